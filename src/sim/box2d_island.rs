@@ -1,0 +1,397 @@
+//! Box2D 2.3's island solve for the lander and its legs, computed by hand for the first steps.
+//!
+//! Gymnasium creates the legs with their joint anchors 0.6 m apart and the joint angles
+//! outside their limits; Box2D's reset step snaps them into place with 180 velocity and up
+//! to 60 position iterations (position corrections move bodies without adding velocity).
+//! Rapier corrects joint errors with bias velocities instead, which leaves the legs and the
+//! lander's spin visibly different for the whole flight. The snap's impulses are then
+//! warm-started into the next steps, where Box2D's motor has not converged yet (the legs turn
+//! at ±0.296 rad/s instead of ±0.3 in the first agent step) and rapier's exact multibody
+//! motor would differ. So the reset step and the first [`SETTLING_STEPS`] agent steps are
+//! solved here the way `b2Island::Solve` does it (three bodies, two revolute joints, no
+//! contacts: the lander starts ~6 m above the highest terrain), and the result is written
+//! into rapier.
+
+/// Box2D 2.3 constants (b2Settings.h).
+const LINEAR_SLOP: f64 = 0.005;
+const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+const MAX_ANGULAR_CORRECTION: f64 = 8.0 / 180.0 * std::f64::consts::PI;
+const MAX_TRANSLATION: f64 = 2.0;
+const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
+/// Gymnasium's `world.Step(1/FPS, 6*30, 2*30)`.
+const VELOCITY_ITERATIONS: usize = 180;
+const POSITION_ITERATIONS: usize = 60;
+/// Agent steps solved here after the reset step; by then Box2D's legs turn within 2e-4 rad/s
+/// of their motor speed.
+pub const SETTLING_STEPS: u32 = 2;
+
+type V2 = [f64; 2];
+
+fn rot(a: f64, v: V2) -> V2 {
+    let (s, c) = a.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+fn cross(a: V2, b: V2) -> f64 {
+    a[0] * b[1] - a[1] * b[0]
+}
+/// ω × r for a scalar angular velocity.
+fn cross_sv(w: f64, r: V2) -> V2 {
+    [-w * r[1], w * r[0]]
+}
+
+/// One body's state: the centre of mass `c` in world coordinates, as Box2D's solver keeps it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BodyState {
+    pub c: V2,
+    pub a: f64,
+    pub v: V2,
+    pub w: f64,
+    pub inv_mass: f64,
+    pub inv_i: f64,
+    pub local_center: V2,
+}
+
+impl BodyState {
+    pub fn origin(&self) -> V2 {
+        let lc = rot(self.a, self.local_center);
+        [self.c[0] - lc[0], self.c[1] - lc[1]]
+    }
+}
+
+/// A revolute joint from the lander (body A) to one leg (body B), with motor and limits.
+#[derive(Clone, Copy, Debug)]
+pub struct RevoluteJoint {
+    pub leg: usize,
+    pub local_anchor_a: V2,
+    pub local_anchor_b: V2,
+    pub reference_angle: f64,
+    pub lower: f64,
+    pub upper: f64,
+    pub motor_speed: f64,
+    pub max_motor_torque: f64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum LimitState {
+    Inactive,
+    AtLower,
+    AtUpper,
+    Equal,
+}
+
+/// Per-joint solver data (b2RevoluteJoint's members set in InitVelocityConstraints).
+struct JointSolver {
+    joint: RevoluteJoint,
+    r_a: V2,
+    r_b: V2,
+    k: [[f64; 3]; 3],
+    motor_mass: f64,
+    impulse: [f64; 3],
+    motor_impulse: f64,
+    limit_state: LimitState,
+}
+
+fn solve33(k: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
+    // Columns ex, ey, ez of b2Mat33.
+    let col = |j: usize| [k[0][j], k[1][j], k[2][j]];
+    let (ex, ey, ez) = (col(0), col(1), col(2));
+    let cross3 = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let mut det = dot3(ex, cross3(ey, ez));
+    if det != 0.0 {
+        det = 1.0 / det;
+    }
+    [
+        det * dot3(b, cross3(ey, ez)),
+        det * dot3(ex, cross3(b, ez)),
+        det * dot3(ex, cross3(ey, b)),
+    ]
+}
+
+fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: V2) -> V2 {
+    let mut det = a11 * a22 - a12 * a21;
+    if det != 0.0 {
+        det = 1.0 / det;
+    }
+    [
+        det * (a22 * b[0] - a12 * b[1]),
+        det * (a11 * b[1] - a21 * b[0]),
+    ]
+}
+
+impl JointSolver {
+    fn new(joint: RevoluteJoint) -> Self {
+        JointSolver {
+            joint,
+            r_a: [0.0; 2],
+            r_b: [0.0; 2],
+            k: [[0.0; 3]; 3],
+            motor_mass: 0.0,
+            impulse: [0.0; 3],
+            motor_impulse: 0.0,
+            limit_state: LimitState::Inactive,
+        }
+    }
+
+    /// b2RevoluteJoint::InitVelocityConstraints, warm-starting with last step's impulses.
+    fn prepare(&mut self, a: &mut BodyState, b: &mut BodyState, warm_start: bool) {
+        let joint = self.joint;
+        let r_a = rot(
+            a.a,
+            [
+                joint.local_anchor_a[0] - a.local_center[0],
+                joint.local_anchor_a[1] - a.local_center[1],
+            ],
+        );
+        let r_b = rot(
+            b.a,
+            [
+                joint.local_anchor_b[0] - b.local_center[0],
+                joint.local_anchor_b[1] - b.local_center[1],
+            ],
+        );
+        let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
+        let mut k = [[0.0; 3]; 3];
+        k[0][0] = m_a + m_b + r_a[1] * r_a[1] * i_a + r_b[1] * r_b[1] * i_b;
+        k[0][1] = -r_a[1] * r_a[0] * i_a - r_b[1] * r_b[0] * i_b;
+        k[0][2] = -r_a[1] * i_a - r_b[1] * i_b;
+        k[1][0] = k[0][1];
+        k[1][1] = m_a + m_b + r_a[0] * r_a[0] * i_a + r_b[0] * r_b[0] * i_b;
+        k[1][2] = r_a[0] * i_a + r_b[0] * i_b;
+        k[2][0] = k[0][2];
+        k[2][1] = k[1][2];
+        k[2][2] = i_a + i_b;
+        self.r_a = r_a;
+        self.r_b = r_b;
+        self.k = k;
+        self.motor_mass = if i_a + i_b > 0.0 {
+            1.0 / (i_a + i_b)
+        } else {
+            0.0
+        };
+        let angle = b.a - a.a - joint.reference_angle;
+        let state = if (joint.upper - joint.lower).abs() < 2.0 * ANGULAR_SLOP {
+            LimitState::Equal
+        } else if angle <= joint.lower {
+            LimitState::AtLower
+        } else if angle >= joint.upper {
+            LimitState::AtUpper
+        } else {
+            LimitState::Inactive
+        };
+        if state != self.limit_state || state == LimitState::Inactive {
+            self.impulse[2] = 0.0;
+        }
+        self.limit_state = state;
+        if warm_start {
+            let p = [self.impulse[0], self.impulse[1]];
+            let z = self.motor_impulse + self.impulse[2];
+            a.v = [a.v[0] - m_a * p[0], a.v[1] - m_a * p[1]];
+            a.w -= i_a * (cross(r_a, p) + z);
+            b.v = [b.v[0] + m_b * p[0], b.v[1] + m_b * p[1]];
+            b.w += i_b * (cross(r_b, p) + z);
+        } else {
+            self.impulse = [0.0; 3];
+            self.motor_impulse = 0.0;
+        }
+    }
+
+    fn solve_velocity(&mut self, a: &mut BodyState, b: &mut BodyState, dt: f64) {
+        let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
+        if self.limit_state != LimitState::Equal {
+            let cdot = b.w - a.w - self.joint.motor_speed;
+            let mut impulse = -self.motor_mass * cdot;
+            let old = self.motor_impulse;
+            let max = dt * self.joint.max_motor_torque;
+            self.motor_impulse = (old + impulse).clamp(-max, max);
+            impulse = self.motor_impulse - old;
+            a.w -= i_a * impulse;
+            b.w += i_b * impulse;
+        }
+        let vel_b = cross_sv(b.w, self.r_b);
+        let vel_a = cross_sv(a.w, self.r_a);
+        let cdot1 = [
+            b.v[0] + vel_b[0] - a.v[0] - vel_a[0],
+            b.v[1] + vel_b[1] - a.v[1] - vel_a[1],
+        ];
+        let k = &self.k;
+        let (p, pz) = if self.limit_state != LimitState::Inactive {
+            let cdot2 = b.w - a.w;
+            let mut imp = solve33(k, [cdot1[0], cdot1[1], cdot2]).map(|x| -x);
+            let new_z = self.impulse[2] + imp[2];
+            let clamp = match self.limit_state {
+                LimitState::AtLower => new_z < 0.0,
+                LimitState::AtUpper => new_z > 0.0,
+                _ => false,
+            };
+            if clamp {
+                let rhs = [
+                    -cdot1[0] + self.impulse[2] * k[0][2],
+                    -cdot1[1] + self.impulse[2] * k[1][2],
+                ];
+                let reduced = solve22(k[0][0], k[0][1], k[1][0], k[1][1], rhs);
+                imp = [reduced[0], reduced[1], -self.impulse[2]];
+                self.impulse[0] += reduced[0];
+                self.impulse[1] += reduced[1];
+                self.impulse[2] = 0.0;
+            } else {
+                for (acc, d) in self.impulse.iter_mut().zip(imp) {
+                    *acc += d;
+                }
+            }
+            ([imp[0], imp[1]], imp[2])
+        } else {
+            let imp = solve22(k[0][0], k[0][1], k[1][0], k[1][1], [-cdot1[0], -cdot1[1]]);
+            self.impulse[0] += imp[0];
+            self.impulse[1] += imp[1];
+            (imp, 0.0)
+        };
+        a.v = [a.v[0] - m_a * p[0], a.v[1] - m_a * p[1]];
+        a.w -= i_a * (cross(self.r_a, p) + pz);
+        b.v = [b.v[0] + m_b * p[0], b.v[1] + m_b * p[1]];
+        b.w += i_b * (cross(self.r_b, p) + pz);
+    }
+
+    /// One position iteration; true when this joint is within Box2D's slop.
+    fn solve_position(&self, a: &mut BodyState, b: &mut BodyState) -> bool {
+        let j = &self.joint;
+        let mut angular_error = 0.0;
+        if self.limit_state != LimitState::Inactive {
+            let angle = b.a - a.a - j.reference_angle;
+            let limit_impulse = match self.limit_state {
+                LimitState::Equal => {
+                    let c =
+                        (angle - j.lower).clamp(-MAX_ANGULAR_CORRECTION, MAX_ANGULAR_CORRECTION);
+                    angular_error = c.abs();
+                    -self.motor_mass * c
+                }
+                LimitState::AtLower => {
+                    let c = angle - j.lower;
+                    angular_error = -c;
+                    -self.motor_mass * (c + ANGULAR_SLOP).clamp(-MAX_ANGULAR_CORRECTION, 0.0)
+                }
+                LimitState::AtUpper => {
+                    let c = angle - j.upper;
+                    angular_error = c;
+                    -self.motor_mass * (c - ANGULAR_SLOP).clamp(0.0, MAX_ANGULAR_CORRECTION)
+                }
+                LimitState::Inactive => 0.0,
+            };
+            a.a -= a.inv_i * limit_impulse;
+            b.a += b.inv_i * limit_impulse;
+        }
+        let r_a = rot(
+            a.a,
+            [
+                j.local_anchor_a[0] - a.local_center[0],
+                j.local_anchor_a[1] - a.local_center[1],
+            ],
+        );
+        let r_b = rot(
+            b.a,
+            [
+                j.local_anchor_b[0] - b.local_center[0],
+                j.local_anchor_b[1] - b.local_center[1],
+            ],
+        );
+        let c = [
+            b.c[0] + r_b[0] - a.c[0] - r_a[0],
+            b.c[1] + r_b[1] - a.c[1] - r_a[1],
+        ];
+        let position_error = (c[0] * c[0] + c[1] * c[1]).sqrt();
+        let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
+        let k11 = m_a + m_b + i_a * r_a[1] * r_a[1] + i_b * r_b[1] * r_b[1];
+        let k12 = -i_a * r_a[0] * r_a[1] - i_b * r_b[0] * r_b[1];
+        let k22 = m_a + m_b + i_a * r_a[0] * r_a[0] + i_b * r_b[0] * r_b[0];
+        let imp = solve22(k11, k12, k12, k22, c).map(|x| -x);
+        a.c = [a.c[0] - m_a * imp[0], a.c[1] - m_a * imp[1]];
+        a.a -= i_a * cross(r_a, imp);
+        b.c = [b.c[0] + m_b * imp[0], b.c[1] + m_b * imp[1]];
+        b.a += i_b * cross(r_b, imp);
+        position_error <= LINEAR_SLOP && angular_error <= ANGULAR_SLOP
+    }
+}
+
+/// External loads on body 0 (the lander) during the step, as Box2D forces (an impulse J
+/// applied before the step is the force J/dt).
+pub struct Loads {
+    pub gravity: f64,
+    pub force: V2,
+    pub torque: f64,
+}
+
+/// The lander and its legs as one Box2D island: bodies `[lander, legs[0], legs[1]]`.
+pub struct Island {
+    pub bodies: [BodyState; 3],
+    solvers: Vec<JointSolver>,
+    /// Box2D's dtRatio is 0 in a new world's first step: nothing to warm-start from.
+    stepped: bool,
+}
+
+impl Island {
+    /// `joints` in island order (Gymnasium's world lists the joint of the leg created last
+    /// first).
+    pub fn new(bodies: [BodyState; 3], joints: &[RevoluteJoint]) -> Self {
+        Island {
+            bodies,
+            solvers: joints.iter().map(|j| JointSolver::new(*j)).collect(),
+            stepped: false,
+        }
+    }
+
+    /// `b2Island::Solve` with Gymnasium's iteration counts.
+    pub fn step(&mut self, loads: &Loads, dt: f64) {
+        let bodies = &mut self.bodies;
+        for (i, b) in bodies.iter_mut().enumerate() {
+            let (f, t) = if i == 0 {
+                (loads.force, loads.torque)
+            } else {
+                ([0.0; 2], 0.0)
+            };
+            b.v[0] += dt * b.inv_mass * f[0];
+            b.v[1] += dt * (loads.gravity + b.inv_mass * f[1]);
+            b.w += dt * b.inv_i * t;
+        }
+        for s in &mut self.solvers {
+            let [lander, rest @ ..] = bodies;
+            s.prepare(lander, &mut rest[s.joint.leg - 1], self.stepped);
+        }
+        self.stepped = true;
+        for _ in 0..VELOCITY_ITERATIONS {
+            for s in &mut self.solvers {
+                let [lander, rest @ ..] = bodies;
+                s.solve_velocity(lander, &mut rest[s.joint.leg - 1], dt);
+            }
+        }
+        for b in bodies.iter_mut() {
+            let t = [dt * b.v[0], dt * b.v[1]];
+            let t2 = t[0] * t[0] + t[1] * t[1];
+            if t2 > MAX_TRANSLATION * MAX_TRANSLATION {
+                let ratio = MAX_TRANSLATION / t2.sqrt();
+                b.v = [b.v[0] * ratio, b.v[1] * ratio];
+            }
+            let r = dt * b.w;
+            if r * r > MAX_ROTATION * MAX_ROTATION {
+                b.w *= MAX_ROTATION / r.abs();
+            }
+            b.c = [b.c[0] + dt * b.v[0], b.c[1] + dt * b.v[1]];
+            b.a += dt * b.w;
+        }
+        for _ in 0..POSITION_ITERATIONS {
+            let mut ok = true;
+            for s in &self.solvers {
+                let [lander, rest @ ..] = bodies;
+                ok &= s.solve_position(lander, &mut rest[s.joint.leg - 1]);
+            }
+            if ok {
+                break;
+            }
+        }
+    }
+}
