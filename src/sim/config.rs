@@ -17,8 +17,8 @@ pub enum PhysicsProfile {
 impl PhysicsProfile {
     pub fn pgs_iterations(self) -> usize {
         match self {
-            PhysicsProfile::Default => 4,
-            PhysicsProfile::Exact => 16,
+            PhysicsProfile::Default => 32,
+            PhysicsProfile::Exact => 64,
         }
     }
 

@@ -91,6 +91,8 @@ pub struct LunarLander {
     /// Unwrapped lander angle (rapier reports it wrapped to (−π, π]).
     angle: f64,
     leg_contact: [bool; 2],
+    /// Whether each leg's motor holds it at its resting limit (see `step`).
+    leg_held: [bool; 2],
     /// Which ground edges each leg touched after the last step (Box2D contact events).
     leg_edges: [Vec<bool>; 2],
     game_over: bool,
@@ -193,6 +195,7 @@ impl LunarLander {
             wind: wind_state,
             angle,
             leg_contact: [false; 2],
+            leg_held: [false; 2],
             leg_edges: [Vec::new(), Vec::new()],
             game_over: false,
             prev_shaping: 0.0,
@@ -356,14 +359,24 @@ impl LunarLander {
             }
         } else {
             for (k, &sign) in LEG_SIGNS.iter().enumerate() {
+                // How far the leg is from its resting limit, positive away from it.
                 let [lower, upper] = physics::leg_limits(sign);
                 let angle = self.world.leg_angle(k);
-                let at_rest_limit = if sign < 0.0 {
-                    angle <= lower
+                let away = if sign < 0.0 {
+                    angle - lower
                 } else {
-                    angle >= upper
+                    upper - angle
                 };
-                self.world.set_leg_motor(k, at_rest_limit);
+                // Box2D's limit holds from the step after the leg reaches it. It is one-sided
+                // and unbounded, so a held leg under load stays held; the motor that stands in
+                // for it gives a little, so it lets go only past the slop.
+                let slack = if self.leg_held[k] {
+                    physics::ANGULAR_SLOP
+                } else {
+                    0.0
+                };
+                self.leg_held[k] = away <= slack;
+                self.world.set_leg_motor(k, self.leg_held[k]);
             }
             let before = self.world.lander().angle;
             self.world.step(force, torque);

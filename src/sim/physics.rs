@@ -25,7 +25,7 @@ use super::{FPS, LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_SPRING_TORQUE, LEG_
 /// Box2D's polygon radius.
 const SKIN: f32 = 0.01;
 /// Box2D's angular slop (2°): how far a limit may be passed before it pushes back.
-const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
 /// Makes rapier's velocity motor rigid, like Box2D's (the softness is 1/(dt·factor)).
 const MOTOR_FACTOR: f32 = 1.0e6;
 const GROUND_GROUP: Group = Group::GROUP_1;
@@ -367,6 +367,14 @@ impl LanderWorld {
     pub fn all_below_sleep_tolerance(&self) -> bool {
         const LIN: f32 = 0.01;
         const ANG: f32 = 2.0 / 180.0 * std::f32::consts::PI;
+        if std::env::var("DBG").is_ok() {
+            eprintln!(
+                "vels {:?} legs {:.4} {:.4}",
+                self.body_velocities(),
+                self.leg_angle(0),
+                self.leg_angle(1)
+            );
+        }
         self.body_velocities()
             .iter()
             .all(|(v, w)| v.length_squared() <= LIN * LIN && w * w <= ANG * ANG)
