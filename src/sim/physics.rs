@@ -158,6 +158,10 @@ impl LanderWorld {
         p.dt = (1.0 / FPS) as f32;
         p.num_solver_iterations = 1;
         p.num_internal_pgs_iterations = profile.pgs_iterations();
+        // Box2D has no speculative contacts: a contact exists once the shapes are within both
+        // skins at the start of a step. Rapier's prediction margin would stop a falling leg a
+        // step earlier.
+        p.normalized_prediction_distance = 0.0;
 
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let mut ground_colliders = Vec::with_capacity(CHUNKS);
