@@ -371,14 +371,6 @@ impl LanderWorld {
     pub fn all_below_sleep_tolerance(&self) -> bool {
         const LIN: f32 = 0.01;
         const ANG: f32 = 2.0 / 180.0 * std::f32::consts::PI;
-        if std::env::var("DBG").is_ok() {
-            eprintln!(
-                "vels {:?} legs {:.4} {:.4}",
-                self.body_velocities(),
-                self.leg_angle(0),
-                self.leg_angle(1)
-            );
-        }
         self.body_velocities()
             .iter()
             .all(|(v, w)| v.length_squared() <= LIN * LIN && w * w <= ANG * ANG)
