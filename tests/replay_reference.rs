@@ -19,10 +19,27 @@ fn replayed_episodes_end_like_gymnasium() {
     );
 }
 
-/// The goal is 1e-3 on every episode; measured now: median ~1e-3, worst 6.8e-3
-/// (see README). This guards what is reached.
+/// The exact profile (Box2D's island solve while no contact can begin) follows Gymnasium
+/// within 1e-3 on every observation component of every free-flight step.
 #[test]
-fn free_flight_follows_gymnasium() {
+fn exact_profile_free_flight_within_1e3() {
+    for ep in common::reference_episodes() {
+        let r = replay(&ep, PhysicsProfile::Exact).unwrap();
+        assert!(
+            r.free_flight_max_err <= 1e-3,
+            "seed {} ({}): {}",
+            r.seed,
+            r.policy,
+            r.free_flight_max_err
+        );
+        assert_eq!(r.profile, "exact");
+    }
+}
+
+/// The default profile hands over to rapier's multibody after the settling steps; measured:
+/// median ~1e-3, worst 6.8e-3. This guards what it reaches.
+#[test]
+fn default_profile_free_flight_stays_close() {
     let mut errs: Vec<f64> = common::reference_episodes()
         .iter()
         .map(|ep| {
@@ -36,6 +53,21 @@ fn free_flight_follows_gymnasium() {
     let worst = errs[errs.len() - 1];
     assert!(median <= 1.5e-3, "median free-flight error {median}");
     assert!(worst <= 1e-2, "worst free-flight error {worst}");
+}
+
+#[test]
+fn exact_profile_ends_like_gymnasium() {
+    let episodes = common::reference_episodes();
+    let same = episodes
+        .iter()
+        .map(|ep| replay(ep, PhysicsProfile::Exact).unwrap())
+        .filter(|r| r.outcome == r.gym_outcome)
+        .count();
+    assert!(
+        same * 10 >= episodes.len() * 9,
+        "same outcome in {same} of {}",
+        episodes.len()
+    );
 }
 
 #[test]

@@ -10,7 +10,9 @@
 //! motor would differ. So the reset step and the first [`SETTLING_STEPS`] agent steps are
 //! solved here the way `b2Island::Solve` does it (three bodies, two revolute joints, no
 //! contacts: the lander starts ~6 m above the highest terrain), and the result is written
-//! into rapier.
+//! into rapier. The `exact` physics profile goes on solving here for as long as no contact
+//! can begin, which rapier's multibody (it treats Coriolis terms semi-implicitly) cannot
+//! match to 1e-3 when the engines turn the lander.
 
 /// Box2D 2.3 constants (b2Settings.h).
 const LINEAR_SLOP: f64 = 0.005;
@@ -334,7 +336,19 @@ pub struct Island {
     stepped: bool,
 }
 
+/// Box2D's sleep tolerances.
+const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
+const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+
 impl Island {
+    /// Every body below Box2D's sleep tolerances.
+    pub fn below_sleep_tolerance(&self) -> bool {
+        self.bodies.iter().all(|b| {
+            b.v[0] * b.v[0] + b.v[1] * b.v[1] <= LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE
+                && b.w * b.w <= ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE
+        })
+    }
+
     /// `joints` in island order (Gymnasium's world lists the joint of the leg created last
     /// first).
     pub fn new(bodies: [BodyState; 3], joints: &[RevoluteJoint]) -> Self {

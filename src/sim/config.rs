@@ -7,19 +7,23 @@ use super::SimError;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum PhysicsProfile {
-    /// What the nodes and training use: fast, and within the replay tolerance.
+    /// What the nodes and training use: rapier from the third agent step on.
     #[default]
     Default,
-    /// More solver iterations per step, for checking how much the default gives up.
+    /// Box2D's island solve, by hand, for as long as no contact can begin; rapier after.
     Exact,
 }
 
 impl PhysicsProfile {
+    /// Rapier's internal solver iterations: 4 leave landers rocking on their legs (78%
+    /// landed instead of Gymnasium's 95%), 32 land like Box2D.
     pub fn pgs_iterations(self) -> usize {
-        match self {
-            PhysicsProfile::Default => 32,
-            PhysicsProfile::Exact => 64,
-        }
+        32
+    }
+
+    /// Whether free flight is solved by Box2D's own island solve.
+    pub fn box2d_free_flight(self) -> bool {
+        self == PhysicsProfile::Exact
     }
 
     pub fn name(self) -> &'static str {

@@ -85,8 +85,9 @@ pub struct LunarLander {
     draw_index: usize,
     terrain: Terrain,
     world: LanderWorld,
-    /// Box2D's own solve of the first steps, until it hands over to `world`.
-    settling: Option<Island>,
+    /// Box2D's own solve of the first steps (and of free flight in the exact profile), until
+    /// it hands over to `world`.
+    island: Option<Island>,
     wind: Option<Wind>,
     /// Unwrapped lander angle (rapier reports it wrapped to (−π, π]).
     angle: f64,
@@ -191,7 +192,7 @@ impl LunarLander {
             draw_index: 0,
             terrain,
             world,
-            settling: Some(island),
+            island: Some(island),
             wind: wind_state,
             angle,
             leg_contact: [false; 2],
@@ -241,7 +242,7 @@ impl LunarLander {
     }
 
     fn kinematics(&self) -> LanderKinematics {
-        match &self.settling {
+        match &self.island {
             Some(island) => {
                 let b = &island.bodies[0];
                 LanderKinematics {
@@ -331,7 +332,7 @@ impl LunarLander {
             impulses.push((at, [-ox * p, -oy * p]));
         }
         // An impulse J at point p over one step is the force J/dt with torque (p − c) × J/dt.
-        let c = match &self.settling {
+        let c = match &self.island {
             Some(island) => island.bodies[0].c,
             None => self.world.lander_com_world(),
         };
@@ -342,8 +343,8 @@ impl LunarLander {
             force[1] += j[1] * FPS;
             torque += ((p[0] - c[0]) * j[1] - (p[1] - c[1]) * j[0]) * FPS;
         }
-        if let Some(island) = &mut self.settling {
-            // Far above the terrain: no contacts, nothing at rest.
+        if let Some(island) = &mut self.island {
+            // Far above the terrain: no contacts.
             island.step(
                 &Loads {
                     gravity: self.config.gravity,
@@ -353,9 +354,17 @@ impl LunarLander {
                 1.0 / FPS,
             );
             self.angle = island.bodies[0].a;
-            if self.steps + 1 >= SETTLING_STEPS {
+            if island.below_sleep_tolerance() {
+                self.rest_steps += 1;
+            } else {
+                self.rest_steps = 0;
+            }
+            let keep = self.steps + 1 < SETTLING_STEPS
+                || (self.config.profile.box2d_free_flight()
+                    && no_contact_next_step(island, &self.terrain));
+            if !keep {
                 self.world.set_state(&island.bodies);
-                self.settling = None;
+                self.island = None;
             }
         } else {
             for (k, &sign) in LEG_SIGNS.iter().enumerate() {
@@ -442,6 +451,33 @@ impl LunarLander {
             self.game_over = true;
         }
     }
+}
+
+/// Whether no collider of the island can come within both contact skins of the ground during
+/// the next step (with a margin for what engines and wind can add in one step).
+fn no_contact_next_step(island: &Island, terrain: &Terrain) -> bool {
+    const SKINS: f64 = 0.02;
+    const MARGIN: f64 = 0.05;
+    const REACH: f64 = 1.0; // no point of the lander or a leg is farther from its centre
+    let mut clearance = f64::INFINITY;
+    let mut speed: f64 = 0.0;
+    let [hx, hy] = physics::leg_half_extents();
+    for (i, b) in island.bodies.iter().enumerate() {
+        let (s, c) = b.a.sin_cos();
+        let local: Vec<[f64; 2]> = if i == 0 {
+            physics::lander_vertices()
+        } else {
+            vec![[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]]
+        };
+        let o = b.origin();
+        let world: Vec<[f64; 2]> = local
+            .iter()
+            .map(|p| [o[0] + c * p[0] - s * p[1], o[1] + s * p[0] + c * p[1]])
+            .collect();
+        clearance = clearance.min(terrain.distance_to_polygon(&world));
+        speed = speed.max((b.v[0] * b.v[0] + b.v[1] * b.v[1]).sqrt() + b.w.abs() * REACH);
+    }
+    clearance > SKINS + MARGIN + 2.0 * speed / FPS
 }
 
 fn wrap_angle(a: f64) -> f64 {

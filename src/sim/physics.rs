@@ -415,3 +415,60 @@ impl LanderWorld {
             .any(|&g| self.touching(self.lander_collider, g))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The lander and legs at rest relative to each other, the lander turned by `angle`.
+    fn world_with(angle: f64, angvel: f64) -> LanderWorld {
+        let mass = MassProperties::compute();
+        let (s, c) = angle.sin_cos();
+        let lander = BodyState {
+            c: [10.0 - s * mass.lander_com[1], 12.0 + c * mass.lander_com[1]],
+            a: angle,
+            v: [0.0; 2],
+            w: angvel,
+            inv_mass: 1.0 / mass.lander_mass,
+            inv_i: 1.0 / mass.lander_inertia,
+            local_center: mass.lander_com,
+        };
+        // Legs inside their limits (joint angles ±0.5); set_state places them at the anchors.
+        let leg = |sign: f64| BodyState {
+            a: angle + 0.05 * sign - 0.5 * sign,
+            inv_mass: 1.0 / mass.leg_mass,
+            inv_i: 1.0 / mass.leg_inertia,
+            local_center: [0.0; 2],
+            ..lander
+        };
+        let terrain = Terrain::from_heights([1.0; CHUNKS + 1]);
+        let bodies = [lander, leg(LEG_SIGNS[0]), leg(LEG_SIGNS[1])];
+        let mut world = LanderWorld::new(-10.0, &terrain, PhysicsProfile::Default, &bodies);
+        for k in 0..2 {
+            world.set_leg_motor(k, true);
+        }
+        world
+    }
+
+    #[test]
+    fn regression_multibody_root_keeps_its_initial_angle() {
+        // Taking the root pose from the body once reset the free joint's angle coordinate to 0.
+        let mut world = world_with(0.3, 0.0);
+        world.step([0.0; 2], 0.0);
+        assert!(
+            (world.lander().angle - 0.3).abs() < 1e-4,
+            "{}",
+            world.lander().angle
+        );
+    }
+
+    #[test]
+    fn regression_multibody_velocity_includes_this_steps_gravity() {
+        // A multibody's body velocities are written before the solve; reading them gave the
+        // previous step's velocity (here 0 instead of g·dt).
+        let mut world = world_with(0.0, 0.0);
+        world.step([0.0; 2], 0.0);
+        let vy = world.lander().linvel[1];
+        assert!((vy - (-10.0 / FPS)).abs() < 1e-3, "{vy}");
+    }
+}

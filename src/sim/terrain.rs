@@ -43,6 +43,35 @@ impl Terrain {
         }
     }
 
+    /// Distance from a convex polygon (world vertices, in order) to the nearest ground edge,
+    /// the bottom edge included: 0 when they overlap.
+    pub fn distance_to_polygon(&self, polygon: &[[f64; 2]]) -> f64 {
+        let mut edges: Vec<([f64; 2], [f64; 2])> = (0..CHUNKS - 1)
+            .map(|i| {
+                (
+                    [self.chunk_x(i), self.smooth_y[i]],
+                    [self.chunk_x(i + 1), self.smooth_y[i + 1]],
+                )
+            })
+            .collect();
+        edges.push(([0.0, 0.0], [W, 0.0]));
+        let n = polygon.len();
+        let mut best = f64::INFINITY;
+        for &(a, b) in &edges {
+            for i in 0..n {
+                let (p, q) = (polygon[i], polygon[(i + 1) % n]);
+                if segments_intersect(a, b, p, q) {
+                    return 0.0;
+                }
+                best = best
+                    .min(point_segment_distance(p, a, b))
+                    .min(point_segment_distance(a, p, q))
+                    .min(point_segment_distance(b, p, q));
+            }
+        }
+        best
+    }
+
     /// Terrain given by its vertex heights directly (a scenario); they must be finite and
     /// leave room for the lander, which starts at y = H.
     pub fn from_smooth_y(smooth_y: [f64; CHUNKS]) -> Result<Self, SimError> {
@@ -62,9 +91,40 @@ impl Terrain {
     }
 }
 
+fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let ap = [p[0] - a[0], p[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let t = if len2 > 0.0 {
+        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let d = [ap[0] - t * ab[0], ap[1] - t * ab[1]];
+    (d[0] * d[0] + d[1] * d[1]).sqrt()
+}
+
+fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+    };
+    let (d1, d2) = (orient(a, b, c), orient(a, b, d));
+    let (d3, d4) = (orient(c, d, a), orient(c, d, b));
+    d1 * d2 < 0.0 && d3 * d4 < 0.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn polygon_distance_to_the_ground() {
+        let t = Terrain::from_heights([1.0; CHUNKS + 1]);
+        let square = |y: f64| vec![[9.0, y], [11.0, y], [11.0, y + 1.0], [9.0, y + 1.0]];
+        let pad = 0.99 * HELIPAD_Y;
+        assert!((t.distance_to_polygon(&square(pad + 0.5)) - 0.5).abs() < 1e-12);
+        assert_eq!(t.distance_to_polygon(&square(pad - 0.5)), 0.0);
+    }
 
     #[test]
     fn helipad_is_flat_at_099_of_its_height() {
