@@ -3,6 +3,8 @@
 //!
 //! - [`sim`]: the simulation core (no ROS, no torch).
 //! - [`learn`]: the learning core (works on episodes, no ROS).
+//! - [`ros`]: the ROS 2 nodes, thin adapters over both cores.
 
 pub mod learn;
+pub mod ros;
 pub mod sim;

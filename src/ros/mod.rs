@@ -1,0 +1,3 @@
+//! Thin ROS 2 adapters over the simulation and learning cores (ros2-client on RustDDS).
+
+pub mod msgs;

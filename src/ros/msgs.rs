@@ -1,0 +1,179 @@
+//! Rust mirrors of the `lander_msgs` interfaces (`msgs/`) and the standard messages the nodes
+//! use. Field order and types follow the `.msg` files exactly: CDR has no field names, so a
+//! mismatch would garble data silently (`tests/msgs_cdr.rs` checks every field against an
+//! independent encoder).
+use ros2_client::{Message, MessageTypeName, ServiceTypeName};
+use serde::{Deserialize, Serialize};
+
+use crate::sim::{Outcome, Step};
+
+/// `builtin_interfaces/Time`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Time {
+    pub sec: i32,
+    pub nanosec: u32,
+}
+
+impl Time {
+    pub fn from_nanos(nanos: u64) -> Self {
+        Time {
+            sec: (nanos / 1_000_000_000) as i32,
+            nanosec: (nanos % 1_000_000_000) as u32,
+        }
+    }
+
+    pub fn as_nanos(&self) -> i64 {
+        self.sec as i64 * 1_000_000_000 + self.nanosec as i64
+    }
+}
+
+/// `rosgraph_msgs/Clock`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Clock {
+    pub clock: Time,
+}
+impl Message for Clock {}
+
+impl Clock {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("rosgraph_msgs", "Clock")
+    }
+}
+
+pub const OUTCOME_NONE: u8 = 0;
+pub const OUTCOME_LANDED: u8 = 1;
+pub const OUTCOME_CRASHED: u8 = 2;
+pub const OUTCOME_TRUNCATED: u8 = 3;
+
+pub fn outcome_code(outcome: Option<Outcome>) -> u8 {
+    match outcome {
+        None => OUTCOME_NONE,
+        Some(Outcome::Landed) => OUTCOME_LANDED,
+        Some(Outcome::Crashed) => OUTCOME_CRASHED,
+        Some(Outcome::Truncated) => OUTCOME_TRUNCATED,
+    }
+}
+
+/// `lander_msgs/LanderState`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LanderState {
+    pub stamp: Time,
+    pub episode: u64,
+    pub step: u32,
+    pub x: f32,
+    pub y: f32,
+    pub vx: f32,
+    pub vy: f32,
+    pub angle: f32,
+    pub angular_velocity: f32,
+    pub leg0_contact: f32,
+    pub leg1_contact: f32,
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub outcome: u8,
+    pub position: [f64; 2],
+    pub velocity: [f64; 2],
+    pub angle_rad: f64,
+    pub angular_velocity_rad: f64,
+    pub legs_contact: [bool; 2],
+    pub main_engine: f32,
+    pub side_engine: f32,
+}
+impl Message for LanderState {}
+
+impl LanderState {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "LanderState")
+    }
+
+    /// The 8 observation values, in Gymnasium's order.
+    pub fn observation(&self) -> [f32; 8] {
+        [
+            self.x,
+            self.y,
+            self.vx,
+            self.vy,
+            self.angle,
+            self.angular_velocity,
+            self.leg0_contact,
+            self.leg1_contact,
+        ]
+    }
+
+    pub fn is_last(&self) -> bool {
+        self.terminated || self.truncated
+    }
+
+    /// The state the simulator is in: `step` is the step that led here (None after a reset).
+    pub fn new(
+        stamp: Time,
+        episode: u64,
+        steps: u32,
+        observation: [f32; 8],
+        pose: &crate::sim::env::LanderPose,
+        step: Option<&Step>,
+    ) -> Self {
+        let [x, y, vx, vy, angle, angular_velocity, leg0_contact, leg1_contact] = observation;
+        let thrust = step.map(|s| s.thrust).unwrap_or_default();
+        LanderState {
+            stamp,
+            episode,
+            step: steps,
+            x,
+            y,
+            vx,
+            vy,
+            angle,
+            angular_velocity,
+            leg0_contact,
+            leg1_contact,
+            reward: step.map_or(0.0, |s| s.reward),
+            terminated: step.is_some_and(|s| s.terminated),
+            truncated: step.is_some_and(|s| s.truncated),
+            outcome: outcome_code(step.and_then(|s| s.outcome)),
+            position: pose.position,
+            velocity: pose.velocity,
+            angle_rad: pose.angle,
+            angular_velocity_rad: pose.angular_velocity,
+            legs_contact: pose.legs_contact,
+            main_engine: thrust.main as f32,
+            side_engine: (thrust.side * thrust.direction) as f32,
+        }
+    }
+}
+
+/// `lander_msgs/ThrustCommand`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ThrustCommand {
+    pub episode: u64,
+    pub step: u32,
+    pub action: i32,
+    pub throttle: [f32; 2],
+}
+impl Message for ThrustCommand {}
+
+impl ThrustCommand {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "ThrustCommand")
+    }
+}
+
+/// `lander_msgs/srv/Reset` request.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResetRequest {
+    pub use_seed: bool,
+    pub seed: u64,
+}
+impl Message for ResetRequest {}
+
+/// `lander_msgs/srv/Reset` response.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ResetResponse {
+    pub state: LanderState,
+}
+impl Message for ResetResponse {}
+
+pub fn reset_service_type() -> ServiceTypeName {
+    ServiceTypeName::new("lander_msgs", "Reset")
+}

@@ -1,0 +1,119 @@
+//! The Rust message types serialise byte for byte like an independent encoder (PyPI
+//! `rosbags`, reading msgs/*.msg) does: every field, in order, with its type.
+mod common;
+
+use std::io::Write;
+use std::process::{Command, Stdio};
+
+use byteorder::LittleEndian;
+use lander::ros::msgs::{
+    LanderState, ResetRequest, ResetResponse, ThrustCommand, Time, OUTCOME_CRASHED,
+};
+use serde::Serialize;
+
+fn rust_cdr<T: Serialize>(value: &T) -> String {
+    // RustDDS: CDR little endian, encapsulation header 0x0001, options 0.
+    let mut bytes = vec![0x00, 0x01, 0x00, 0x00];
+    bytes.extend(cdr_encoding::to_vec::<T, LittleEndian>(value).unwrap());
+    bytes.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn sample_state() -> LanderState {
+    // Distinct values everywhere, so a swapped or mistyped field shows.
+    LanderState {
+        stamp: Time {
+            sec: 12,
+            nanosec: 340_000_000,
+        },
+        episode: 1 << 40 | 7,
+        step: 123_456,
+        x: 0.25,
+        y: 1.5,
+        vx: -0.125,
+        vy: -2.75,
+        angle: 0.0625,
+        angular_velocity: -0.03125,
+        leg0_contact: 1.0,
+        leg1_contact: 0.0,
+        reward: -1.234_567_890_123,
+        terminated: true,
+        truncated: false,
+        outcome: OUTCOME_CRASHED,
+        position: [10.5, 3.25],
+        velocity: [-0.625, -20.5],
+        angle_rad: 0.062_500_000_1,
+        angular_velocity_rad: -0.078_125,
+        legs_contact: [true, false],
+        main_engine: 0.75,
+        side_engine: -0.5,
+    }
+}
+
+#[test]
+fn messages_match_an_independent_cdr_encoder() {
+    let cases: Vec<(&str, serde_json::Value, String)> = vec![
+        (
+            "lander_msgs/msg/LanderState",
+            serde_json::to_value(sample_state()).unwrap(),
+            rust_cdr(&sample_state()),
+        ),
+        {
+            let c = ThrustCommand {
+                episode: 99,
+                step: 7,
+                action: -3,
+                throttle: [0.5, -0.875],
+            };
+            (
+                "lander_msgs/msg/ThrustCommand",
+                serde_json::to_value(&c).unwrap(),
+                rust_cdr(&c),
+            )
+        },
+        {
+            let r = ResetRequest {
+                use_seed: true,
+                seed: u64::MAX - 5,
+            };
+            (
+                "lander_msgs/srv/Reset_Request",
+                serde_json::to_value(&r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+        {
+            let r = ResetResponse {
+                state: sample_state(),
+            };
+            (
+                "lander_msgs/srv/Reset_Response",
+                serde_json::to_value(&r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+    ];
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop/cdr_oracle.py");
+    let mut child = Command::new(common::venv_python())
+        .arg(script)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .unwrap();
+    {
+        let stdin = child.stdin.as_mut().unwrap();
+        for (ty, value, _) in &cases {
+            writeln!(stdin, "{}", serde_json::json!({"type": ty, "value": value})).unwrap();
+        }
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "cdr_oracle.py failed");
+    let oracle: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    assert_eq!(oracle.len(), cases.len());
+    for ((ty, _, ours), theirs) in cases.iter().zip(&oracle) {
+        assert_eq!(ours, theirs, "{ty}");
+    }
+}
