@@ -5,6 +5,8 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use lander::ros::sim_node::{self, SimNodeOptions};
+use lander::ros::sim_session::Mode;
 use lander::sim::fidelity::{self, VARIANTS};
 use lander::sim::rng::NumpyRng;
 use lander::sim::scenario::RecordedEpisode;
@@ -38,11 +40,75 @@ enum Command {
         #[arg(long, value_enum, default_value_t = PhysicsProfile::Default)]
         profile: PhysicsProfile,
     },
+    /// Run the simulator as a ROS 2 node (default: /lander/sim, lock-step).
+    Sim(SimArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
         what: Bench,
     },
+}
+
+/// The lander's options, shared by every command that builds a lander.
+#[derive(clap::Args, Clone, Debug)]
+struct LanderArgs {
+    /// Two continuous throttles instead of four discrete actions.
+    #[arg(long)]
+    continuous: bool,
+    /// Gravity in m/s², -12 < g < 0.
+    #[arg(long, default_value_t = -10.0, allow_negative_numbers = true)]
+    gravity: f64,
+    #[arg(long)]
+    enable_wind: bool,
+    #[arg(long, default_value_t = 15.0)]
+    wind_power: f64,
+    #[arg(long, default_value_t = 1.5)]
+    turbulence_power: f64,
+    #[arg(long, value_enum, default_value_t = PhysicsProfile::Default)]
+    profile: PhysicsProfile,
+}
+
+impl LanderArgs {
+    fn config(&self) -> LanderConfig {
+        LanderConfig {
+            continuous: self.continuous,
+            gravity: self.gravity,
+            enable_wind: self.enable_wind,
+            wind_power: self.wind_power,
+            turbulence_power: self.turbulence_power,
+            profile: self.profile,
+        }
+    }
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct SimArgs {
+    #[command(flatten)]
+    lander: LanderArgs,
+    #[arg(long, value_enum, default_value_t = Mode::LockStep)]
+    mode: Mode,
+    /// Seed of the first episode (Gymnasium's reset(seed)).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    #[arg(long, default_value = "/lander")]
+    namespace: String,
+    #[arg(long, default_value = "sim")]
+    node_name: String,
+    /// Topic names; relative ones resolve in the namespace.
+    #[arg(long, default_value = "state")]
+    state_topic: String,
+    #[arg(long, default_value = "thrust")]
+    command_topic: String,
+    #[arg(long, default_value = "sim_status")]
+    status_topic: String,
+    #[arg(long, default_value = "reset")]
+    reset_service: String,
+    /// Real-time steps per second.
+    #[arg(long, default_value_t = 50.0)]
+    rate: f64,
+    /// Real-time: seconds a command is held before falling back to no-op.
+    #[arg(long, default_value_t = 0.5)]
+    command_timeout: f64,
 }
 
 #[derive(Subcommand)]
@@ -150,8 +216,39 @@ fn bench_sim(steps: u64) -> Result<()> {
     Ok(())
 }
 
+fn sim(args: SimArgs) -> Result<()> {
+    anyhow::ensure!(
+        args.rate.is_finite() && args.rate > 0.0,
+        "--rate must be a positive number of steps per second"
+    );
+    anyhow::ensure!(
+        args.command_timeout.is_finite() && args.command_timeout > 0.0,
+        "--command-timeout must be a positive number of seconds"
+    );
+    let options = SimNodeOptions {
+        namespace: args.namespace,
+        node_name: args.node_name,
+        state_topic: args.state_topic,
+        command_topic: args.command_topic,
+        status_topic: args.status_topic,
+        reset_service: args.reset_service,
+        mode: args.mode,
+        lander: args.lander.config(),
+        seed: args.seed,
+        rate_hz: args.rate,
+        command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
+        resend_after: std::time::Duration::from_millis(200),
+    };
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
+    runtime.block_on(sim_node::run(options))?;
+    Ok(())
+}
+
 fn main() -> Result<()> {
     match Cli::parse().command {
+        Command::Sim(args) => sim(args),
         Command::Replay { files, profile } => replay(&files, profile),
         Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),
         Command::Bench {

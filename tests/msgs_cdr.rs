@@ -7,7 +7,7 @@ use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
 use lander::ros::msgs::{
-    LanderState, ResetRequest, ResetResponse, ThrustCommand, Time, OUTCOME_CRASHED,
+    LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time, OUTCOME_CRASHED,
 };
 use serde::Serialize;
 
@@ -68,6 +68,26 @@ fn messages_match_an_independent_cdr_encoder() {
                 "lander_msgs/msg/ThrustCommand",
                 serde_json::to_value(&c).unwrap(),
                 rust_cdr(&c),
+            )
+        },
+        {
+            let s = SimStatus {
+                stamp: Time { sec: 3, nanosec: 5 },
+                episode: 11,
+                step: 13,
+                mode: "lock_step".into(),
+                steps_total: 17,
+                commands_applied: 19,
+                rejected_stale: 23,
+                rejected_future: 29,
+                rejected_other_episode: 31,
+                rejected_invalid_action: 37,
+                command_publishers: 2,
+            };
+            (
+                "lander_msgs/msg/SimStatus",
+                serde_json::to_value(&s).unwrap(),
+                rust_cdr(&s),
             )
         },
         {

@@ -1,3 +1,8 @@
 //! Thin ROS 2 adapters over the simulation and learning cores (ros2-client on RustDDS).
 
+pub mod context;
 pub mod msgs;
+pub mod parameters;
+pub mod qos;
+pub mod sim_node;
+pub mod sim_session;

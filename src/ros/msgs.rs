@@ -159,6 +159,29 @@ impl ThrustCommand {
     }
 }
 
+/// `lander_msgs/SimStatus`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SimStatus {
+    pub stamp: Time,
+    pub episode: u64,
+    pub step: u32,
+    pub mode: String,
+    pub steps_total: u64,
+    pub commands_applied: u64,
+    pub rejected_stale: u64,
+    pub rejected_future: u64,
+    pub rejected_other_episode: u64,
+    pub rejected_invalid_action: u64,
+    pub command_publishers: u32,
+}
+impl Message for SimStatus {}
+
+impl SimStatus {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "SimStatus")
+    }
+}
+
 /// `lander_msgs/srv/Reset` request.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ResetRequest {

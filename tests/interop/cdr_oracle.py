@@ -34,7 +34,7 @@ def build(typename, value):
     fields = {}
     for name, (kind, detail) in store.fielddefs[typename][1]:
         v = value[name]
-        if kind == 1:  # base type
+        if kind == 1:  # base type (string included)
             fields[name] = v
         elif kind == 2:  # nested message
             fields[name] = build(detail, v)

@@ -1,0 +1,21 @@
+# What the sim node has done and refused, published twice a second on <namespace>/sim_status.
+
+builtin_interfaces/Time stamp
+uint64 episode
+uint32 step
+# "lock_step" or "real_time"
+string mode
+# Physics steps since the node started.
+uint64 steps_total
+uint64 commands_applied
+# Commands refused, by reason. None of them stops the node.
+# answers a state older than the current one
+uint64 rejected_stale
+# answers a state not published yet
+uint64 rejected_future
+# answers another episode
+uint64 rejected_other_episode
+# discrete action outside 0..3, or a NaN or infinite throttle
+uint64 rejected_invalid_action
+# Distinct publishers that have sent commands; more than one is logged as a conflict.
+uint32 command_publishers

@@ -1,0 +1,133 @@
+//! A ros2-client `Context` that honours the ROS 2 environment, which ros2-client does not
+//! read itself: `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY`.
+use std::net::{IpAddr, Ipv4Addr};
+
+use ros2_client::Context;
+use rustdds::DomainParticipantBuilder;
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum EnvError {
+    #[error("ROS_DOMAIN_ID must be an integer in 0..=232, got {0:?}")]
+    DomainId(String),
+    #[error(
+        "ROS_AUTOMATIC_DISCOVERY_RANGE must be SUBNET, LOCALHOST, OFF or SYSTEM_DEFAULT, got {0:?}"
+    )]
+    DiscoveryRange(String),
+    #[error("cannot start DDS: {0}")]
+    Dds(String),
+}
+
+/// How far discovery and data may reach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DiscoveryRange {
+    /// Every interface (ROS 2's default).
+    Subnet,
+    /// Loopback only: nothing leaves the host.
+    Localhost,
+    /// ROS 2's "no discovery"; RustDDS cannot confine a participant to its process, so this
+    /// is loopback only as well.
+    Off,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RosEnv {
+    pub domain_id: u16,
+    pub range: DiscoveryRange,
+}
+
+impl RosEnv {
+    /// Reads the environment the way rcl does.
+    pub fn from_env() -> Result<Self, EnvError> {
+        Self::parse(|k| std::env::var(k).ok())
+    }
+
+    pub fn parse(var: impl Fn(&str) -> Option<String>) -> Result<Self, EnvError> {
+        let domain_id = match var("ROS_DOMAIN_ID").filter(|s| !s.trim().is_empty()) {
+            None => 0,
+            Some(s) => s
+                .trim()
+                .parse::<u16>()
+                .ok()
+                .filter(|d| *d <= 232)
+                .ok_or(EnvError::DomainId(s))?,
+        };
+        let range = match var("ROS_AUTOMATIC_DISCOVERY_RANGE").filter(|s| !s.trim().is_empty()) {
+            Some(s) => match s.trim().to_ascii_uppercase().as_str() {
+                "SUBNET" => DiscoveryRange::Subnet,
+                "LOCALHOST" => DiscoveryRange::Localhost,
+                "OFF" => DiscoveryRange::Off,
+                "SYSTEM_DEFAULT" => DiscoveryRange::Subnet,
+                _ => return Err(EnvError::DiscoveryRange(s)),
+            },
+            // The deprecated switch, honoured when the new one is not set.
+            None if var("ROS_LOCALHOST_ONLY").is_some_and(|s| s.trim() == "1") => {
+                DiscoveryRange::Localhost
+            }
+            None => DiscoveryRange::Subnet,
+        };
+        Ok(RosEnv { domain_id, range })
+    }
+
+    pub fn context(&self) -> Result<Context, EnvError> {
+        let mut builder = DomainParticipantBuilder::new(self.domain_id);
+        if self.range != DiscoveryRange::Subnet {
+            builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+        }
+        let participant = builder.build().map_err(|e| EnvError::Dds(e.to_string()))?;
+        Context::from_domain_participant(participant).map_err(|e| EnvError::Dds(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env(pairs: &[(&str, &str)]) -> Result<RosEnv, EnvError> {
+        RosEnv::parse(|k| {
+            pairs
+                .iter()
+                .find(|(n, _)| *n == k)
+                .map(|(_, v)| v.to_string())
+        })
+    }
+
+    #[test]
+    fn defaults_are_domain_0_on_the_subnet() {
+        assert_eq!(
+            env(&[]),
+            Ok(RosEnv {
+                domain_id: 0,
+                range: DiscoveryRange::Subnet
+            })
+        );
+    }
+
+    #[test]
+    fn range_wins_over_localhost_only() {
+        let e = env(&[
+            ("ROS_AUTOMATIC_DISCOVERY_RANGE", "subnet"),
+            ("ROS_LOCALHOST_ONLY", "1"),
+        ]);
+        assert_eq!(e.unwrap().range, DiscoveryRange::Subnet);
+        let e = env(&[("ROS_LOCALHOST_ONLY", "1"), ("ROS_DOMAIN_ID", "42")]).unwrap();
+        assert_eq!((e.domain_id, e.range), (42, DiscoveryRange::Localhost));
+        let e = env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "OFF")]).unwrap();
+        assert_eq!(e.range, DiscoveryRange::Off);
+    }
+
+    #[test]
+    fn bad_values_are_errors() {
+        assert!(matches!(
+            env(&[("ROS_DOMAIN_ID", "233")]),
+            Err(EnvError::DomainId(_))
+        ));
+        assert!(matches!(
+            env(&[("ROS_DOMAIN_ID", "x")]),
+            Err(EnvError::DomainId(_))
+        ));
+        assert!(matches!(
+            env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LAN")]),
+            Err(EnvError::DiscoveryRange(_))
+        ));
+    }
+}

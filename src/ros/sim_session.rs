@@ -1,0 +1,361 @@
+//! What the sim node decides, without DDS: which commands apply to which state, counting
+//! what is refused, auto-reset, sim time. `sim_node.rs` only moves messages.
+use std::collections::BTreeSet;
+
+use serde::{Deserialize, Serialize};
+
+use super::msgs::{LanderState, SimStatus, ThrustCommand, Time};
+use crate::sim::{Action, LanderConfig, LunarLander, SimError, Step, FPS};
+
+/// How the simulation advances.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    /// Steps only when the command answering the current state arrives (training).
+    #[default]
+    LockStep,
+    /// Steps at 50 Hz with the newest command, falling back to no-op after a silence.
+    RealTime,
+}
+
+impl Mode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Mode::LockStep => "lock_step",
+            Mode::RealTime => "real_time",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Mode> {
+        match s {
+            "lock_step" => Some(Mode::LockStep),
+            "real_time" => Some(Mode::RealTime),
+            _ => None,
+        }
+    }
+}
+
+/// Why a command was not applied.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Rejection {
+    Stale,
+    Future,
+    OtherEpisode,
+    InvalidAction,
+}
+
+impl Rejection {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Rejection::Stale => "answers a state older than the current one",
+            Rejection::Future => "answers a state not published yet",
+            Rejection::OtherEpisode => "answers another episode",
+            Rejection::InvalidAction => "has an out-of-range action or a non-finite throttle",
+        }
+    }
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Counters {
+    pub applied: u64,
+    pub stale: u64,
+    pub future: u64,
+    pub other_episode: u64,
+    pub invalid_action: u64,
+}
+
+pub struct SimSession {
+    env: LunarLander,
+    /// Options for the next episode (the node's parameters may change them).
+    next_config: LanderConfig,
+    episode: u64,
+    steps_total: u64,
+    /// The state published last: the one a lock-step command must answer.
+    current: LanderState,
+    /// Real-time: the newest valid command and when (sim steps) it arrived.
+    held: Option<(ThrustCommand, u64)>,
+    counters: Counters,
+    publishers: BTreeSet<[u8; 16]>,
+}
+
+impl SimSession {
+    pub fn new(config: LanderConfig, seed: u64) -> Result<Self, SimError> {
+        let env = LunarLander::new(config, seed)?;
+        let mut s = SimSession {
+            env,
+            next_config: config,
+            episode: 1,
+            steps_total: 0,
+            current: LanderState::default(),
+            held: None,
+            counters: Counters::default(),
+            publishers: BTreeSet::new(),
+        };
+        s.current = s.state_msg(None);
+        Ok(s)
+    }
+
+    pub fn current(&self) -> &LanderState {
+        &self.current
+    }
+
+    pub fn counters(&self) -> Counters {
+        self.counters
+    }
+
+    pub fn sim_time(&self) -> Time {
+        Time::from_nanos(self.steps_total * (1e9 / FPS) as u64)
+    }
+
+    fn state_msg(&self, step: Option<&Step>) -> LanderState {
+        LanderState::new(
+            self.sim_time(),
+            self.episode,
+            self.env.steps(),
+            self.env.observation(),
+            &self.env.pose(),
+            step,
+        )
+    }
+
+    /// Options for the episodes that start from now on; refused if invalid.
+    pub fn set_next_config(&mut self, config: LanderConfig) -> Result<(), SimError> {
+        config.validate()?;
+        self.next_config = config;
+        Ok(())
+    }
+
+    /// Starts the next episode (Gymnasium's `reset(seed)`; `None` continues the random
+    /// stream, unless the options changed, which starts a stream seeded by the episode id).
+    /// Returns the new first state.
+    pub fn reset(&mut self, seed: Option<u64>) -> &LanderState {
+        if self.next_config != *self.env.config() {
+            let seed = seed.unwrap_or(self.episode + 1);
+            self.env = LunarLander::new(self.next_config, seed).expect("validated when set");
+        } else {
+            self.env.reset(seed);
+        }
+        self.episode += 1;
+        self.held = None;
+        self.current = self.state_msg(None);
+        &self.current
+    }
+
+    /// Records who sent a command; true if this is a publisher not seen before and there
+    /// are now several.
+    pub fn note_publisher(&mut self, gid: [u8; 16]) -> bool {
+        self.publishers.insert(gid) && self.publishers.len() > 1
+    }
+
+    fn action(&self, cmd: &ThrustCommand) -> Action {
+        if self.env.config().continuous {
+            Action::Continuous([cmd.throttle[0] as f64, cmd.throttle[1] as f64])
+        } else {
+            Action::Discrete(cmd.action as i64)
+        }
+    }
+
+    fn reject(&mut self, r: Rejection) -> Result<Vec<LanderState>, Rejection> {
+        match r {
+            Rejection::Stale => self.counters.stale += 1,
+            Rejection::Future => self.counters.future += 1,
+            Rejection::OtherEpisode => self.counters.other_episode += 1,
+            Rejection::InvalidAction => self.counters.invalid_action += 1,
+        }
+        Err(r)
+    }
+
+    /// Steps with `action`; returns the states to publish (the new one, and after an
+    /// episode's last state the next episode's first).
+    fn advance(&mut self, action: Action) -> Result<Vec<LanderState>, SimError> {
+        let step = self.env.step(action)?;
+        self.steps_total += 1;
+        self.current = self.state_msg(Some(&step));
+        let mut out = vec![self.current.clone()];
+        if self.env.is_done() {
+            out.push(self.reset(None).clone());
+        }
+        Ok(out)
+    }
+
+    /// Lock-step: applies `cmd` if it answers the current state.
+    pub fn command_lock_step(
+        &mut self,
+        cmd: &ThrustCommand,
+    ) -> Result<Vec<LanderState>, Rejection> {
+        if cmd.episode != self.current.episode {
+            return self.reject(Rejection::OtherEpisode);
+        }
+        if cmd.step < self.current.step {
+            return self.reject(Rejection::Stale);
+        }
+        if cmd.step > self.current.step {
+            return self.reject(Rejection::Future);
+        }
+        match self.advance(self.action(cmd)) {
+            Ok(states) => {
+                self.counters.applied += 1;
+                Ok(states)
+            }
+            Err(_) => self.reject(Rejection::InvalidAction),
+        }
+    }
+
+    /// Real-time: holds `cmd` as the newest command if it is valid for this episode.
+    pub fn command_real_time(&mut self, cmd: &ThrustCommand) -> Result<(), Rejection> {
+        if cmd.episode != self.current.episode {
+            return self.reject(Rejection::OtherEpisode).map(drop);
+        }
+        if cmd.step > self.current.step {
+            return self.reject(Rejection::Future).map(drop);
+        }
+        if self.held.as_ref().is_some_and(|(h, _)| cmd.step < h.step) {
+            return self.reject(Rejection::Stale).map(drop);
+        }
+        if self.action(cmd).thrust(self.env.action_space()).is_err() {
+            return self.reject(Rejection::InvalidAction).map(drop);
+        }
+        self.held = Some((cmd.clone(), self.steps_total));
+        self.counters.applied += 1;
+        Ok(())
+    }
+
+    /// Real-time: one 50 Hz tick with the held command, or no-op once it is older than
+    /// `timeout_steps`.
+    pub fn tick_real_time(&mut self, timeout_steps: u64) -> Vec<LanderState> {
+        let action = match &self.held {
+            Some((cmd, at)) if self.steps_total - at < timeout_steps => self.action(cmd),
+            _ if self.env.config().continuous => Action::NOOP_CONTINUOUS,
+            _ => Action::NOOP_DISCRETE,
+        };
+        self.advance(action).expect("held commands were validated")
+    }
+
+    pub fn status(&self, mode: Mode) -> SimStatus {
+        SimStatus {
+            stamp: self.sim_time(),
+            episode: self.current.episode,
+            step: self.current.step,
+            mode: mode.name().into(),
+            steps_total: self.steps_total,
+            commands_applied: self.counters.applied,
+            rejected_stale: self.counters.stale,
+            rejected_future: self.counters.future,
+            rejected_other_episode: self.counters.other_episode,
+            rejected_invalid_action: self.counters.invalid_action,
+            command_publishers: self.publishers.len() as u32,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn answer(s: &LanderState, action: i32) -> ThrustCommand {
+        ThrustCommand {
+            episode: s.episode,
+            step: s.step,
+            action,
+            throttle: [0.0; 2],
+        }
+    }
+
+    #[test]
+    fn lock_step_applies_only_the_answer_to_the_current_state() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        let first = s.current().clone();
+        assert_eq!((first.episode, first.step), (1, 0));
+        let states = s.command_lock_step(&answer(&first, 2)).unwrap();
+        assert_eq!(states[0].step, 1);
+        assert_eq!(
+            s.command_lock_step(&answer(&first, 2)),
+            Err(Rejection::Stale)
+        );
+        let mut future = answer(s.current(), 0);
+        future.step += 5;
+        assert_eq!(s.command_lock_step(&future), Err(Rejection::Future));
+        let mut other = answer(s.current(), 0);
+        other.episode = 9;
+        assert_eq!(s.command_lock_step(&other), Err(Rejection::OtherEpisode));
+        let bad = answer(s.current(), 7);
+        assert_eq!(s.command_lock_step(&bad), Err(Rejection::InvalidAction));
+        // Nothing refused moved the lander.
+        assert_eq!(s.current().step, 1);
+        let c = s.counters();
+        assert_eq!(
+            (
+                c.applied,
+                c.stale,
+                c.future,
+                c.other_episode,
+                c.invalid_action
+            ),
+            (1, 1, 1, 1, 1)
+        );
+    }
+
+    #[test]
+    fn nan_throttle_is_refused_in_both_modes() {
+        let config = LanderConfig {
+            continuous: true,
+            ..Default::default()
+        };
+        let mut s = SimSession::new(config, 0).unwrap();
+        let mut cmd = answer(s.current(), 0);
+        cmd.throttle = [f32::NAN, 0.0];
+        assert_eq!(s.command_lock_step(&cmd), Err(Rejection::InvalidAction));
+        assert_eq!(s.command_real_time(&cmd), Err(Rejection::InvalidAction));
+        assert_eq!(s.tick_real_time(25)[0].step, 1);
+    }
+
+    #[test]
+    fn episode_end_auto_resets_with_the_next_id() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        let mut last = Vec::new();
+        while s.current().episode == 1 {
+            last = s.command_lock_step(&answer(s.current(), 0)).unwrap();
+        }
+        assert_eq!(last.len(), 2);
+        assert!(last[0].is_last());
+        assert_eq!((last[1].episode, last[1].step), (2, 0));
+    }
+
+    #[test]
+    fn real_time_holds_then_falls_back_to_noop() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        s.command_real_time(&answer(s.current(), 2)).unwrap();
+        assert!(s.tick_real_time(3)[0].main_engine > 0.0);
+        assert!(s.tick_real_time(3)[0].main_engine > 0.0);
+        assert!(s.tick_real_time(3)[0].main_engine > 0.0);
+        assert_eq!(s.tick_real_time(3)[0].main_engine, 0.0);
+    }
+
+    #[test]
+    fn reset_with_new_config_and_seed() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        let wind = LanderConfig {
+            enable_wind: true,
+            ..Default::default()
+        };
+        s.set_next_config(wind).unwrap();
+        let st = s.reset(Some(5)).clone();
+        assert_eq!((st.episode, st.step), (2, 0));
+        let again = LunarLander::new(wind, 5).unwrap();
+        assert_eq!(st.observation(), again.observation());
+        let bad = LanderConfig {
+            gravity: 3.0,
+            ..Default::default()
+        };
+        assert!(s.set_next_config(bad).is_err());
+        assert_eq!(s.reset(None).episode, 3);
+    }
+
+    #[test]
+    fn a_second_publisher_is_noticed() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        assert!(!s.note_publisher([1; 16]));
+        assert!(!s.note_publisher([1; 16]));
+        assert!(s.note_publisher([2; 16]));
+    }
+}
