@@ -28,3 +28,70 @@ pub fn venv_python() -> std::path::PathBuf {
     );
     python
 }
+
+/// Runs a bash `script` with `$LANDER` (the binary) and `$PY` (the venv's python) set, in a
+/// private network namespace with only loopback when the machine allows one (as root, or
+/// with unprivileged user namespaces), else with LOCALHOST discovery. DDS traffic never
+/// leaves the host either way. `domain` must be unique per test: Fast DDS's shared-memory
+/// transport crosses network namespaces.
+#[allow(dead_code)]
+pub fn run_isolated(script: &str, domain: u16) -> String {
+    use std::process::Command;
+    let unshare = ["--net", "--map-root-user --net"]
+        .into_iter()
+        .find(|flags| {
+            Command::new("unshare")
+                .args(flags.split(' '))
+                .args(["--", "true"])
+                .status()
+                .is_ok_and(|s| s.success())
+        });
+    let body = format!("set -e\n{script}");
+    let mut cmd = match unshare {
+        Some(flags) => {
+            let mut c = Command::new("unshare");
+            c.args(flags.split(' ')).args([
+                "--",
+                "bash",
+                "-c",
+                &format!("ip link set lo up\n{body}"),
+            ]);
+            c
+        }
+        None => {
+            let mut c = Command::new("bash");
+            c.args(["-c", &body]);
+            c
+        }
+    };
+    let out = cmd
+        .env("LANDER", env!("CARGO_BIN_EXE_lander"))
+        .env("PY", venv_python())
+        .env(
+            "INTEROP",
+            concat!(env!("CARGO_MANIFEST_DIR"), "/tests/interop"),
+        )
+        .env("ROS_DOMAIN_ID", domain.to_string())
+        .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        .env("PYTHONUNBUFFERED", "1")
+        .output()
+        .expect("bash runs");
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "isolated script failed ({}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}",
+        out.status
+    );
+    stdout
+}
+
+/// The JSON a test script printed on its `RESULT ` line.
+#[allow(dead_code)]
+pub fn result_json(stdout: &str) -> serde_json::Value {
+    let line = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("RESULT "))
+        .unwrap_or_else(|| panic!("no RESULT line in:\n{stdout}"));
+    serde_json::from_str(line).expect("RESULT is JSON")
+}

@@ -1,0 +1,41 @@
+"""(b) A Python rclpy node flying Gymnasium's heuristic against the sim in lock-step."""
+import sys
+
+import rclpy
+from rclpy.node import Node
+from lander_msgs.msg import LanderState, ThrustCommand
+from lander_msgs.srv import Reset
+
+from util import call, heuristic, observation, report, spin_until
+
+seeds = [int(s) for s in sys.argv[1].split(",")]
+rclpy.init()
+node = Node("heuristic_driver")
+commands = node.create_publisher(ThrustCommand, "/lander/thrust", 10)
+reset = node.create_client(Reset, "/lander/reset")
+episode = {"id": None, "answered": -1, "last": None}
+
+
+def answer(m):
+    if m.episode != episode["id"] or m.step <= episode["answered"]:
+        return
+    if m.terminated or m.truncated:
+        episode["last"] = m
+        return
+    cmd = ThrustCommand(episode=m.episode, step=m.step, action=heuristic(observation(m)))
+    commands.publish(cmd)
+    episode["answered"] = m.step
+
+
+node.create_subscription(LanderState, "/lander/state", answer, 10)
+spin_until(node, lambda: commands.get_subscription_count() > 0, 10.0, "the sim to subscribe")
+outcomes = []
+for seed in seeds:
+    state = call(node, reset, Reset.Request(use_seed=True, seed=seed)).state
+    episode.update(id=state.episode, answered=-1, last=None)
+    answer(state)
+    spin_until(node, lambda: episode["last"] is not None, 60.0, f"the end of seed {seed}")
+    last = episode["last"]
+    outcomes.append({"seed": seed, "steps": last.step, "outcome": last.outcome, "reward": last.reward})
+report(outcomes)
+rclpy.shutdown()

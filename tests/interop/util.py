@@ -1,0 +1,53 @@
+"""Helpers for the rclpy side of the interop tests (what ros2 CLI tools would do)."""
+import json
+import time
+
+import rclpy
+from rclpy.node import Node
+
+
+def spin_until(node: Node, predicate, timeout: float, what: str):
+    """Spins until predicate() is true; fails the test with `what` after timeout seconds."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise SystemExit(f"timed out after {timeout}s waiting for {what}")
+        rclpy.spin_once(node, timeout_sec=0.05)
+
+
+def call(node: Node, client, request, timeout: float = 10.0):
+    """Calls a service once it is available and returns the response."""
+    if not client.wait_for_service(timeout_sec=timeout):
+        raise SystemExit(f"service {client.srv_name} not available")
+    future = client.call_async(request)
+    spin_until(node, future.done, timeout, f"a response from {client.srv_name}")
+    return future.result()
+
+
+def report(result):
+    print("RESULT " + json.dumps(result), flush=True)
+
+
+def heuristic(s, continuous=False):
+    """Gymnasium's heuristic controller."""
+    angle_targ = max(-0.4, min(0.4, s[0] * 0.5 + s[2] * 1.0))
+    hover_targ = 0.55 * abs(s[0])
+    angle_todo = (angle_targ - s[4]) * 0.5 - s[5] * 1.0
+    hover_todo = (hover_targ - s[1]) * 0.5 - s[3] * 0.5
+    if s[6] or s[7]:
+        angle_todo = 0.0
+        hover_todo = -s[3] * 0.5
+    if continuous:
+        clip = lambda x: max(-1.0, min(1.0, x))
+        return [clip(hover_todo * 20 - 1), clip(-angle_todo * 20)]
+    if hover_todo > abs(angle_todo) and hover_todo > 0.05:
+        return 2
+    if angle_todo < -0.05:
+        return 3
+    if angle_todo > 0.05:
+        return 1
+    return 0
+
+
+def observation(m):
+    return [m.x, m.y, m.vx, m.vy, m.angle, m.angular_velocity, m.leg0_contact, m.leg1_contact]

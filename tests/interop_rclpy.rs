@@ -1,0 +1,163 @@
+//! The sim node against real ROS 2: rclpy (Kilted, Fast DDS) from the project's venv, each
+//! test in its own network namespace and DDS domain.
+mod common;
+
+use common::{result_json, run_isolated};
+use lander::sim::{Action, LanderConfig, LunarLander};
+use serde_json::Value;
+
+/// Starts `lander sim ARGS`, runs the python `script ARGS`, stops the sim.
+fn with_sim(sim_args: &str, script: &str, script_args: &str, domain: u16) -> Value {
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim {sim_args} & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             cd \"$INTEROP\" && timeout 120 \"$PY\" {script} {script_args}"
+        ),
+        domain,
+    );
+    result_json(&out)
+}
+
+fn obs(v: &Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+#[test]
+fn a_echo_shows_the_seeded_episode() {
+    // Real-time with no commands: the lander falls with its engines off.
+    let states = with_sim("--mode real-time --seed 3", "echo_states.py", "40", 41);
+    let mut env = LunarLander::new(LanderConfig::default(), 3).unwrap();
+    let mut core = vec![(env.observation(), env.pose().position)];
+    while core.len() < 1001 && !env.is_done() {
+        env.step(Action::Discrete(0)).unwrap();
+        core.push((env.observation(), env.pose().position));
+    }
+    let states = states.as_array().unwrap();
+    assert_eq!(states.len(), 40);
+    for s in states {
+        let step = s["step"].as_u64().unwrap() as usize;
+        assert_eq!(s["episode"], 1);
+        assert_eq!(obs(&s["obs"]), core[step].0.to_vec(), "step {step}");
+        let p = &s["position"];
+        assert_eq!(p[0].as_f64().unwrap(), core[step].1[0], "step {step}");
+        // Sim time: 20 ms per step.
+        assert_eq!(s["stamp_ns"].as_u64().unwrap(), step as u64 * 20_000_000);
+    }
+}
+
+#[test]
+fn b_python_heuristic_lands_in_lock_step() {
+    let outcomes = with_sim("", "heuristic_driver.py", "0,1,2,3,4,5,6,7,8,9", 42);
+    let landed = outcomes
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|o| o["outcome"] == 1)
+        .count();
+    assert!(landed >= 9, "landed {landed} of 10: {outcomes}");
+}
+
+#[test]
+fn c_graph_parameters_and_types() {
+    let g = with_sim("", "graph.py", "", 43);
+    assert!(g["nodes"]
+        .as_array()
+        .unwrap()
+        .contains(&serde_json::json!(["sim", "/lander"])));
+    let topics = &g["topics"];
+    assert_eq!(
+        topics["/lander/state"],
+        serde_json::json!(["lander_msgs/msg/LanderState"])
+    );
+    assert_eq!(
+        topics["/lander/thrust"],
+        serde_json::json!(["lander_msgs/msg/ThrustCommand"])
+    );
+    assert_eq!(
+        topics["/lander/sim_status"],
+        serde_json::json!(["lander_msgs/msg/SimStatus"])
+    );
+    // One type only: ros2-client's spinner would add builtin_interfaces/msg/Time.
+    assert_eq!(
+        topics["/clock"],
+        serde_json::json!(["rosgraph_msgs/msg/Clock"])
+    );
+    assert_eq!(
+        g["services"]["/lander/reset"],
+        serde_json::json!(["lander_msgs/srv/Reset"])
+    );
+    for s in [
+        "get_parameters",
+        "set_parameters",
+        "list_parameters",
+        "describe_parameters",
+    ] {
+        assert!(
+            g["services"].get(format!("/lander/sim/{s}")).is_some(),
+            "{s}"
+        );
+    }
+    let params: Vec<&str> = g["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p.as_str().unwrap())
+        .collect();
+    for p in [
+        "continuous",
+        "enable_wind",
+        "gravity",
+        "mode",
+        "seed",
+        "turbulence_power",
+        "wind_power",
+    ] {
+        assert!(params.contains(&p), "{p} in {params:?}");
+    }
+    assert_eq!(g["gravity"], -10.0);
+    assert_eq!(g["mode"], "lock_step");
+    assert_eq!(g["continuous"], false);
+    assert_eq!(g["set_ok"], true);
+    assert_eq!(g["set_bad"], false);
+    assert!(g["set_bad_reason"].as_str().unwrap().contains("gravity"));
+    assert_eq!(g["set_bad_mode"], false);
+    assert_eq!(g["gravity_after"], -5.0);
+}
+
+#[test]
+fn d_reset_with_seed_matches_the_core() {
+    let states = with_sim("", "reset_seed.py", "42,7,42", 44);
+    for s in states.as_array().unwrap() {
+        let seed = s["seed"].as_u64().unwrap();
+        let env = LunarLander::new(LanderConfig::default(), seed).unwrap();
+        assert_eq!(obs(&s["obs"]), env.observation().to_vec(), "seed {seed}");
+        assert_eq!(s["step"], 0);
+    }
+    let eps: Vec<u64> = states
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["episode"].as_u64().unwrap())
+        .collect();
+    assert!(
+        eps.windows(2).all(|w| w[1] > w[0]),
+        "episode ids count up: {eps:?}"
+    );
+}
+
+#[test]
+fn e_bad_commands_are_refused_and_counted() {
+    let r = with_sim("", "bad_inputs.py", "", 45);
+    assert_eq!(r["future"], 1, "{r}");
+    assert_eq!(r["other_episode"], 1, "{r}");
+    assert_eq!(r["stale"], 1, "{r}");
+    assert_eq!(r["invalid_action"], 5, "{r}");
+    assert_eq!(r["applied"], 3, "{r}");
+    assert_eq!(r["publishers"], 2, "{r}");
+    assert_eq!(r["last_main_engine"], 1.0, "{r}");
+}
