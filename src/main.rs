@@ -119,6 +119,12 @@ enum Bench {
         #[arg(long, default_value_t = 200_000)]
         steps: u64,
     },
+    /// Lock-step steps/s over DDS (sim node and a Rust client in this process, loopback
+    /// only) beside the in-process figure of the same policy.
+    Topics {
+        #[arg(long, default_value_t = 20_000)]
+        steps: u64,
+    },
 }
 
 fn replay(files: &[PathBuf], profile: PhysicsProfile) -> Result<()> {
@@ -242,7 +248,9 @@ fn sim(args: SimArgs) -> Result<()> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
-    runtime.block_on(sim_node::run(options))?;
+    runtime.block_on(sim_node::run(options, async {
+        let _ = tokio::signal::ctrl_c().await;
+    }))?;
     Ok(())
 }
 
@@ -254,5 +262,23 @@ fn main() -> Result<()> {
         Command::Bench {
             what: Bench::Sim { steps },
         } => bench_sim(steps),
+        Command::Bench {
+            what: Bench::Topics { steps },
+        } => bench_topics(steps),
     }
+}
+
+fn bench_topics(steps: u64) -> Result<()> {
+    let f = lander::ros::bench::bench_topics(steps)?;
+    println!(
+        "lock-step over DDS: {:.0} steps/s (round trip median {:.0} µs, p99 {:.0} µs); \
+         in-process: {:.0} steps/s; ratio {:.4}",
+        f.steps_per_s,
+        f.round_trip_us_median,
+        f.round_trip_us_p99,
+        f.in_process_steps_per_s,
+        f.ratio
+    );
+    println!("{}", serde_json::to_string(&f)?);
+    Ok(())
 }

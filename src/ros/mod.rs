@@ -1,5 +1,7 @@
 //! Thin ROS 2 adapters over the simulation and learning cores (ros2-client on RustDDS).
 
+pub mod bench;
+pub mod client;
 pub mod context;
 pub mod msgs;
 pub mod parameters;

@@ -179,10 +179,21 @@ impl Outputs {
     }
 }
 
-/// Runs the node until Ctrl-C.
-pub async fn run(options: SimNodeOptions) -> Result<(), SimNodeError> {
+/// Runs the node on the ROS environment's domain until `shutdown` completes.
+pub async fn run(
+    options: SimNodeOptions,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<(), SimNodeError> {
+    run_in(RosEnv::from_env()?.context()?, options, shutdown).await
+}
+
+/// Runs the node in `context` until `shutdown` completes.
+pub async fn run_in(
+    context: ros2_client::Context,
+    options: SimNodeOptions,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<(), SimNodeError> {
     options.lander.validate()?;
-    let context = RosEnv::from_env()?.context()?;
     let node_name = NodeName::new(&options.namespace, &options.node_name)
         .map_err(|e| SimNodeError::Name(format!("{e:?}")))?;
     let mut node = create(context.new_node(node_name, declare_parameters(&options)))?;
@@ -239,7 +250,6 @@ pub async fn run(options: SimNodeOptions) -> Result<(), SimNodeError> {
     let mut last_progress = Instant::now();
     let mut last_status = Instant::now();
     let mut rejected_log: [RateLimited; 5] = std::array::from_fn(|_| RateLimited::new());
-    let shutdown = tokio::signal::ctrl_c();
     tokio::pin!(shutdown);
 
     loop {

@@ -1,0 +1,141 @@
+//! `lander bench topics`: lock-step over DDS against the same policy in-process.
+use std::time::{Duration, Instant};
+
+use ros2_client::NodeName;
+use serde::Serialize;
+
+use super::client::{ClientError, LanderClient, LanderTopics};
+use super::context::{DiscoveryRange, EnvError, RosEnv};
+use super::sim_node::{self, SimNodeError, SimNodeOptions};
+use super::sim_session::Mode;
+use crate::sim::heuristic::heuristic;
+use crate::sim::{Action, LanderConfig, LunarLander};
+
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Env(#[from] EnvError),
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    #[error(transparent)]
+    Sim(#[from] SimNodeError),
+    #[error("the sim node thread failed: {0}")]
+    Thread(String),
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TopicsFigures {
+    pub steps: u64,
+    /// Lock-step over DDS (loopback), the sim node and the client in one process.
+    pub steps_per_s: f64,
+    /// The same policy on the core in-process, measured in the same run.
+    pub in_process_steps_per_s: f64,
+    pub ratio: f64,
+    /// From publishing an answer to receiving the next state.
+    pub round_trip_us_median: f64,
+    pub round_trip_us_p99: f64,
+}
+
+fn in_process(steps: u64) -> f64 {
+    let mut env = LunarLander::new(LanderConfig::default(), 0).expect("default config");
+    let start = Instant::now();
+    for _ in 0..steps {
+        if env.is_done() {
+            env.reset(None);
+        }
+        env.step(heuristic(&env.observation(), false))
+            .expect("heuristic actions are valid");
+    }
+    steps as f64 / start.elapsed().as_secs_f64()
+}
+
+/// Runs `steps` lock-step steps of Gymnasium's heuristic against a sim node over DDS. The
+/// participant is loopback-only whatever the environment says; `ROS_DOMAIN_ID` is honoured.
+pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
+    let env = RosEnv {
+        range: DiscoveryRange::Localhost,
+        ..RosEnv::from_env()?
+    };
+    // One participant each: RustDDS does not deliver between endpoints of one participant.
+    let context = env.context()?;
+    let sim_context = env.context()?;
+    let options = SimNodeOptions {
+        namespace: "/lander_bench".into(),
+        node_name: "sim".into(),
+        state_topic: "state".into(),
+        command_topic: "thrust".into(),
+        status_topic: "sim_status".into(),
+        reset_service: "reset".into(),
+        mode: Mode::LockStep,
+        lander: LanderConfig::default(),
+        seed: 0,
+        rate_hz: 50.0,
+        command_timeout: Duration::from_millis(500),
+        resend_after: Duration::from_millis(200),
+    };
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let sim = std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(|e| BenchError::Thread(e.to_string()))?;
+        rt.block_on(sim_node::run_in(sim_context, options, async {
+            let _ = stopped.await;
+        }))
+        .map_err(BenchError::from)
+    });
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(|e| BenchError::Thread(e.to_string()))?;
+    let figures = rt.block_on(async {
+        let client = LanderClient::new(
+            &context,
+            NodeName::new("/lander_bench", "bench_client").expect("valid name"),
+            LanderTopics::in_namespace("/lander_bench"),
+        )?;
+        let warm_up = (steps / 10).max(100);
+        let mut round_trips = Vec::with_capacity(steps as usize);
+        let (mut answered, mut start) = (0u64, Instant::now());
+        let mut sent_at: Option<Instant> = None;
+        let mut last_answered = (0, u32::MAX);
+        while answered < warm_up + steps {
+            let state = client.next_state().await?;
+            if let Some(t) = sent_at.take() {
+                round_trips.push(t.elapsed());
+            }
+            if state.is_last() || (state.episode, state.step) == last_answered {
+                continue;
+            }
+            let Action::Discrete(a) = heuristic(&state.observation(), false) else {
+                unreachable!("the discrete heuristic")
+            };
+            client.answer(&state, a as i32, [0.0; 2]);
+            sent_at = Some(Instant::now());
+            last_answered = (state.episode, state.step);
+            answered += 1;
+            if answered == warm_up {
+                start = Instant::now();
+                round_trips.clear();
+            }
+        }
+        let rate = steps as f64 / start.elapsed().as_secs_f64();
+        round_trips.sort();
+        let pct =
+            |p: f64| round_trips[((round_trips.len() - 1) as f64 * p) as usize].as_secs_f64() * 1e6;
+        Ok::<_, BenchError>((rate, pct(0.5), pct(0.99)))
+    });
+    let _ = stop.send(());
+    sim.join()
+        .map_err(|_| BenchError::Thread("panicked".into()))??;
+    let (steps_per_s, median, p99) = figures?;
+    let in_process_steps_per_s = in_process(steps);
+    Ok(TopicsFigures {
+        steps,
+        steps_per_s,
+        in_process_steps_per_s,
+        ratio: steps_per_s / in_process_steps_per_s,
+        round_trip_us_median: median,
+        round_trip_us_p99: p99,
+    })
+}

@@ -1,0 +1,110 @@
+//! A lock-step client of the sim node over topics: what the learner and `lander bench
+//! topics` use to drive a lander. Runs no ros2-client spinner (see `parameters.rs`).
+use std::time::Duration;
+
+use futures::StreamExt;
+use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+
+use super::msgs::{LanderState, ThrustCommand};
+use super::qos::default_qos;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ClientError {
+    #[error("cannot create the client: {0}")]
+    Create(String),
+    #[error("no state from the sim node on {topic} for {seconds} s: is `lander sim` running on this domain?")]
+    Silent { topic: String, seconds: f64 },
+    #[error("the state stream ended")]
+    Closed,
+}
+
+fn create<T>(r: Result<T, impl std::fmt::Debug>) -> Result<T, ClientError> {
+    r.map_err(|e| ClientError::Create(format!("{e:?}")))
+}
+
+/// Names of one lander's topics.
+#[derive(Clone, Debug)]
+pub struct LanderTopics {
+    pub state: String,
+    pub command: String,
+}
+
+impl LanderTopics {
+    /// The default topics of a sim node in `namespace` (e.g. "/lander").
+    pub fn in_namespace(namespace: &str) -> Self {
+        let ns = namespace.trim_end_matches('/');
+        LanderTopics {
+            state: format!("{ns}/state"),
+            command: format!("{ns}/thrust"),
+        }
+    }
+}
+
+pub struct LanderClient {
+    // The node must outlive its endpoints.
+    _node: Node,
+    topics: LanderTopics,
+    states: Subscription<LanderState>,
+    commands: Publisher<ThrustCommand>,
+    /// How long to wait for a state before giving up.
+    pub patience: Duration,
+}
+
+impl LanderClient {
+    pub fn new(
+        context: &Context,
+        node_name: NodeName,
+        topics: LanderTopics,
+    ) -> Result<Self, ClientError> {
+        let mut node = create(context.new_node(node_name, NodeOptions::new().enable_rosout(true)))?;
+        let qos = default_qos();
+        let name = |s: &str| create(Name::parse(s));
+        let state_topic =
+            create(node.create_topic(&name(&topics.state)?, LanderState::type_name(), &qos))?;
+        let command_topic =
+            create(node.create_topic(&name(&topics.command)?, ThrustCommand::type_name(), &qos))?;
+        Ok(LanderClient {
+            states: create(node.create_subscription(&state_topic, None))?,
+            commands: create(node.create_publisher(&command_topic, None))?,
+            _node: node,
+            topics,
+            patience: Duration::from_secs(10),
+        })
+    }
+
+    /// The next state the sim publishes (states with undecodable payloads are skipped).
+    pub async fn next_state(&self) -> Result<LanderState, ClientError> {
+        loop {
+            // take() first: a state already waiting needs no wake-up round trip.
+            match self.states.take() {
+                Ok(Some((state, _))) => return Ok(state),
+                Ok(None) => {}
+                Err(_) => continue,
+            }
+            let mut stream = Box::pin(self.states.async_stream());
+            match tokio::time::timeout(self.patience, stream.next()).await {
+                Err(_) => {
+                    return Err(ClientError::Silent {
+                        topic: self.topics.state.clone(),
+                        seconds: self.patience.as_secs_f64(),
+                    })
+                }
+                Ok(None) => return Err(ClientError::Closed),
+                Ok(Some(Ok((state, _)))) => return Ok(state),
+                Ok(Some(Err(_))) => continue,
+            }
+        }
+    }
+
+    /// Answers `state` with a discrete action and throttles (the sim reads the one its
+    /// action space uses).
+    pub fn answer(&self, state: &LanderState, action: i32, throttle: [f32; 2]) {
+        // A failed write is seen as a resend of the state, which is answered again.
+        let _ = self.commands.publish(ThrustCommand {
+            episode: state.episode,
+            step: state.step,
+            action,
+            throttle,
+        });
+    }
+}
