@@ -7,6 +7,7 @@ find_package(rosidl_default_generators REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LanderState.msg"
+  "msg/LearnerStats.msg"
   "msg/SimStatus.msg"
   "msg/ThrustCommand.msg"
   "srv/Reset.srv"

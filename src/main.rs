@@ -5,6 +5,9 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
+use lander::learn::reinforce::ReinforceConfig;
+use lander::ros::context::RosEnv;
+use lander::ros::learner_node::{self, EvalReport, LearnOptions};
 use lander::ros::sim_node::{self, SimNodeOptions};
 use lander::ros::sim_session::Mode;
 use lander::sim::fidelity::{self, VARIANTS};
@@ -42,6 +45,33 @@ enum Command {
     },
     /// Run the simulator as a ROS 2 node (default: /lander/sim, lock-step).
     Sim(SimArgs),
+    /// Learn to land with REINFORCE over the sim node's topics, then serve the greedy policy.
+    Learn(LearnArgs),
+    /// Serve a saved policy (greedy) as the controller of running sim nodes.
+    Control {
+        #[arg(long)]
+        policy: PathBuf,
+        #[command(flatten)]
+        landers: LandersArgs,
+        /// Stop after this many episodes (default: until Ctrl-C).
+        #[arg(long)]
+        episodes: Option<u64>,
+    },
+    /// Run seeded episodes through a sim node with a saved policy and report the outcomes.
+    Eval {
+        #[arg(long)]
+        policy: PathBuf,
+        #[arg(long, default_value_t = 100)]
+        episodes: u64,
+        /// Episodes use seeds SEED, SEED+1, ... (Gymnasium's reset(seed)).
+        #[arg(long, default_value_t = 10_000)]
+        seed: u64,
+        /// Sample from the policy instead of acting greedily.
+        #[arg(long)]
+        sample: bool,
+        #[arg(long, default_value = "/lander")]
+        namespace: String,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -81,6 +111,65 @@ impl LanderArgs {
     }
 }
 
+/// Which landers a learner or controller drives.
+#[derive(clap::Args, Clone, Debug)]
+struct LandersArgs {
+    /// Namespace of the sim node; with several landers, NAMESPACE_0 .. NAMESPACE_{N-1}.
+    #[arg(long, default_value = "/lander")]
+    namespace: String,
+    /// How many landers to drive at once (one batched forward pass per step).
+    #[arg(long, default_value_t = 1)]
+    landers: usize,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct LearnArgs {
+    #[command(flatten)]
+    landers: LandersArgs,
+    /// The sim nodes are continuous (Gaussian actor) rather than discrete (categorical).
+    #[arg(long)]
+    continuous: bool,
+    /// Environment steps to learn from.
+    #[arg(long, default_value_t = 800_000)]
+    total_steps: u64,
+    /// Whole episodes are collected until a batch holds at least this many steps.
+    #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch)]
+    steps_per_batch: usize,
+    /// Adam's learning rate.
+    #[arg(long, default_value_t = ReinforceConfig::default().learning_rate)]
+    lr: f64,
+    /// Discount of the reward-to-go.
+    #[arg(long, default_value_t = ReinforceConfig::default().gamma)]
+    gamma: f64,
+    /// Seeds the network's initial weights and the action sampling.
+    #[arg(long, default_value_t = 0)]
+    seed: i64,
+    /// Checkpoint path: writes POLICY.safetensors and POLICY.json.
+    #[arg(long, default_value = "runs/policy")]
+    policy: PathBuf,
+    /// Continue the run saved at --policy.
+    #[arg(long)]
+    resume: bool,
+    /// Write a checkpoint every this many updates (and at the end).
+    #[arg(long, default_value_t = 10)]
+    checkpoint_every: u64,
+    /// CSV log: env_steps, wall_seconds, mean_return, episodes, loss.
+    #[arg(long, default_value = "runs/progress.csv")]
+    csv: PathBuf,
+    #[arg(long, default_value = "/lander/learner/stats")]
+    stats_topic: String,
+    /// After training, serve the greedy policy for this many episodes, print the result
+    /// and exit (default: serve until Ctrl-C).
+    #[arg(long)]
+    serve_episodes: Option<u64>,
+    /// Intra-op threads of libtorch (1 avoids libgomp's spin-waiting).
+    #[arg(long, default_value_t = 1)]
+    torch_threads: i32,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
 #[derive(clap::Args, Clone, Debug)]
 struct SimArgs {
     #[command(flatten)]
@@ -109,6 +198,9 @@ struct SimArgs {
     /// Real-time: seconds a command is held before falling back to no-op.
     #[arg(long, default_value_t = 0.5)]
     command_timeout: f64,
+    /// Host this many landers, in NAMESPACE_0 .. NAMESPACE_{N-1} (seeds SEED, SEED+1, ...).
+    #[arg(long, default_value_t = 1)]
+    landers: usize,
 }
 
 #[derive(Subcommand)]
@@ -231,32 +323,134 @@ fn sim(args: SimArgs) -> Result<()> {
         args.command_timeout.is_finite() && args.command_timeout > 0.0,
         "--command-timeout must be a positive number of seconds"
     );
-    let options = SimNodeOptions {
-        namespace: args.namespace,
-        node_name: args.node_name,
-        state_topic: args.state_topic,
-        command_topic: args.command_topic,
-        status_topic: args.status_topic,
-        reset_service: args.reset_service,
+    anyhow::ensure!(args.landers >= 1, "--landers must be at least 1");
+    let options = |i: usize| SimNodeOptions {
+        namespace: if args.landers == 1 {
+            args.namespace.clone()
+        } else {
+            format!("{}_{i}", args.namespace.trim_end_matches('/'))
+        },
+        node_name: args.node_name.clone(),
+        state_topic: args.state_topic.clone(),
+        command_topic: args.command_topic.clone(),
+        status_topic: args.status_topic.clone(),
+        reset_service: args.reset_service.clone(),
         mode: args.mode,
         lander: args.lander.config(),
-        seed: args.seed,
+        seed: args.seed + i as u64,
         rate_hz: args.rate,
         command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
         resend_after: std::time::Duration::from_millis(200),
     };
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()?;
-    runtime.block_on(sim_node::run(options, async {
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    let context = RosEnv::from_env()?.context()?;
+    let (stop, stopped) = tokio::sync::watch::channel(false);
+    let local = tokio::task::LocalSet::new();
+    let nodes: Vec<_> = (0..args.landers)
+        .map(|i| {
+            let mut stopped = stopped.clone();
+            local.spawn_local(sim_node::run_in(context.clone(), options(i), async move {
+                let _ = stopped.changed().await;
+            }))
+        })
+        .collect();
+    local.block_on(&runtime, async {
         let _ = tokio::signal::ctrl_c().await;
-    }))?;
+        let _ = stop.send(true);
+        for node in nodes {
+            node.await??;
+        }
+        Ok::<_, anyhow::Error>(())
+    })
+}
+
+fn print_report(what: &str, r: &EvalReport) -> Result<()> {
+    println!(
+        "{what}: {} episodes, mean return {:.1} (std {:.1}), landed {:.0}%, crashed {:.0}%, truncated {:.0}%, mean length {:.0}",
+        r.episodes,
+        r.mean_return,
+        r.std_return,
+        100.0 * r.landed,
+        100.0 * r.crashed,
+        100.0 * r.truncated,
+        r.mean_length
+    );
+    println!("{}", serde_json::to_string(r)?);
     Ok(())
+}
+
+fn ros_runtime() -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    Ok((runtime, RosEnv::from_env()?.context()?))
+}
+
+fn learn(a: LearnArgs) -> Result<()> {
+    anyhow::ensure!(a.landers.landers >= 1, "--landers must be at least 1");
+    anyhow::ensure!(a.steps_per_batch >= 1, "--steps-per-batch must be at least 1");
+    anyhow::ensure!(a.lr.is_finite() && a.lr > 0.0, "--lr must be a positive number");
+    anyhow::ensure!((0.0..=1.0).contains(&a.gamma), "--gamma must be in [0, 1]");
+    anyhow::ensure!(a.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
+    anyhow::ensure!(a.torch_threads >= 1, "--torch-threads must be at least 1");
+    let options = LearnOptions {
+        reinforce: ReinforceConfig {
+            gamma: a.gamma,
+            learning_rate: a.lr,
+            steps_per_batch: a.steps_per_batch,
+        },
+        total_steps: a.total_steps,
+        seed: a.seed,
+        continuous: a.continuous,
+        namespace: a.landers.namespace,
+        landers: a.landers.landers,
+        policy: a.policy,
+        resume: a.resume,
+        checkpoint_every: a.checkpoint_every,
+        csv: Some(a.csv),
+        stats_topic: a.stats_topic,
+        serve_episodes: a.serve_episodes,
+        progress_bar: !a.quiet,
+    };
+    let (runtime, context) = ros_runtime()?;
+    let report = runtime.block_on(async {
+        tch::set_num_threads(a.torch_threads);
+        learner_node::learn(&context, &options).await
+    })?;
+    print_report("greedy policy", &report)
 }
 
 fn main() -> Result<()> {
     match Cli::parse().command {
         Command::Sim(args) => sim(args),
+        Command::Learn(args) => learn(args),
+        Command::Control {
+            policy,
+            landers,
+            episodes,
+        } => {
+            let (runtime, context) = ros_runtime()?;
+            let report = runtime.block_on(learner_node::control(
+                &context,
+                &policy,
+                &landers.namespace,
+                landers.landers,
+                episodes,
+            ))?;
+            print_report("controller", &report)
+        }
+        Command::Eval {
+            policy,
+            episodes,
+            seed,
+            sample,
+            namespace,
+        } => {
+            anyhow::ensure!(episodes >= 1, "--episodes must be at least 1");
+            let (runtime, context) = ros_runtime()?;
+            let report = runtime.block_on(learner_node::eval(
+                &context, &policy, &namespace, episodes, seed, sample,
+            ))?;
+            print_report(if sample { "sampled policy" } else { "greedy policy" }, &report)
+        }
         Command::Replay { files, profile } => replay(&files, profile),
         Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),
         Command::Bench {

@@ -7,7 +7,7 @@ use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
 use lander::ros::msgs::{
-    LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time, OUTCOME_CRASHED,
+    LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time, OUTCOME_CRASHED,
 };
 use serde::Serialize;
 
@@ -89,6 +89,23 @@ fn messages_match_an_independent_cdr_encoder() {
                 serde_json::to_value(&s).unwrap(),
                 rust_cdr(&s),
             )
+        },
+        {
+            let l = LearnerStats {
+                stamp: Time {
+                    sec: 41,
+                    nanosec: 43,
+                },
+                phase: "training".into(),
+                env_steps: 47,
+                updates: 53,
+                episodes: 59,
+                episodes_dropped: 61,
+                mean_return: -67.5,
+                loss: 0.125,
+                steps_per_s: 7100.25,
+            };
+            ("lander_msgs/msg/LearnerStats", serde_json::to_value(&l).unwrap(), rust_cdr(&l))
         },
         {
             let r = ResetRequest {

@@ -1,3 +1,6 @@
-//! The learning core: policies and REINFORCE on whole episodes (no ROS).
+//! The learning core: policies, REINFORCE on whole episodes, checkpoints (no ROS).
 
+pub mod checkpoint;
 pub mod policy;
+pub mod reinforce;
+pub mod rollout;

@@ -1,50 +1,167 @@
-//! Policy networks on tch: the categorical actor for discrete thrust.
+//! The two actors of the tutorial, on tch: obs → 64 → 64 → out with tanh.
+//!
+//! Tensor names (as saved in checkpoints): `actor.l0.weight` [64, 8], `actor.l0.bias` [64],
+//! `actor.l1.weight` [64, 64], `actor.l1.bias` [64], `actor.l2.weight` [out, 64],
+//! `actor.l2.bias` [out], and for the Gaussian actor `actor.log_std` [2].
+use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
-use tch::{Device, Kind, Tensor};
+use tch::{Kind, Tensor};
 
 pub const OBS_DIM: i64 = 8;
 pub const HIDDEN: i64 = 64;
+/// The Gaussian actor's initial log standard deviation (the tutorial's −0.5).
+pub const INITIAL_LOG_STD: f64 = -0.5;
 
-/// obs → 64 → 64 → n_actions with tanh, giving the logits of a categorical distribution.
-pub struct CategoricalActor {
-    net: nn::Sequential,
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActorKind {
+    /// Logits of the 4 discrete actions.
+    Categorical,
+    /// Mean of the 2 continuous throttles, with a state-independent learnable log-std.
+    Gaussian,
 }
 
-impl CategoricalActor {
-    pub fn new(vs: &nn::Path, n_actions: i64) -> Self {
+impl ActorKind {
+    pub fn for_continuous(continuous: bool) -> Self {
+        if continuous {
+            ActorKind::Gaussian
+        } else {
+            ActorKind::Categorical
+        }
+    }
+
+    /// Output width: 4 logits or 2 means.
+    pub fn out_dim(self) -> i64 {
+        match self {
+            ActorKind::Categorical => 4,
+            ActorKind::Gaussian => 2,
+        }
+    }
+}
+
+pub struct Actor {
+    pub kind: ActorKind,
+    net: nn::Sequential,
+    log_std: Option<Tensor>,
+}
+
+impl Actor {
+    /// Creates the actor's variables under `vs` (use `vs.root() / "actor"`).
+    pub fn new(vs: &nn::Path, kind: ActorKind) -> Self {
         let net = nn::seq()
             .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
             .add_fn(|x| x.tanh())
             .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
             .add_fn(|x| x.tanh())
-            .add(nn::linear(vs / "l2", HIDDEN, n_actions, Default::default()));
-        CategoricalActor { net }
+            .add(nn::linear(vs / "l2", HIDDEN, kind.out_dim(), Default::default()));
+        let log_std = (kind == ActorKind::Gaussian).then(|| {
+            vs.var(
+                "log_std",
+                &[kind.out_dim()],
+                nn::Init::Const(INITIAL_LOG_STD),
+            )
+        });
+        Actor { kind, net, log_std }
     }
 
-    pub fn logits(&self, obs: &Tensor) -> Tensor {
+    /// Logits (categorical) or means (Gaussian) for a batch of observations [N, 8].
+    pub fn head(&self, obs: &Tensor) -> Tensor {
         self.net.forward(obs)
     }
 
-    /// The most likely action for one observation.
-    pub fn greedy(&self, obs: &[f32; 8]) -> i64 {
-        let x = Tensor::from_slice(obs)
-            .to_kind(Kind::Float)
-            .to_device(Device::Cpu);
-        tch::no_grad(|| self.logits(&x).argmax(-1, false).int64_value(&[]))
+    /// log π(a | s) per sample, [N]. Actions are int64 [N] (categorical) or float [N, 2].
+    pub fn log_prob(&self, obs: &Tensor, actions: &Tensor) -> Tensor {
+        let head = self.head(obs);
+        match &self.log_std {
+            None => head
+                .log_softmax(-1, Kind::Float)
+                .gather(1, &actions.unsqueeze(1), false)
+                .squeeze_dim(1),
+            Some(log_std) => {
+                let var = (log_std * 2.0).exp();
+                let z = (actions - &head).square() / (var * 2.0);
+                (-z - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
+                    -1,
+                    false,
+                    Kind::Float,
+                )
+            }
+        }
+    }
+
+    /// Samples one action per observation (no gradient): int64 [N] or float [N, 2].
+    pub fn sample(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let head = self.head(obs);
+            match &self.log_std {
+                None => head.softmax(-1, Kind::Float).multinomial(1, true).squeeze_dim(1),
+                Some(log_std) => &head + head.randn_like() * log_std.exp(),
+            }
+        })
+    }
+
+    /// The greedy action: argmax of the logits, or the Gaussian's mean.
+    pub fn greedy(&self, obs: &Tensor) -> Tensor {
+        tch::no_grad(|| {
+            let head = self.head(obs);
+            match self.log_std {
+                None => head.argmax(-1, false),
+                Some(_) => head,
+            }
+        })
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use tch::Device;
 
     #[test]
-    fn actor_runs_on_libtorch() {
+    fn categorical_log_prob_is_log_softmax_of_the_taken_action() {
         let vs = nn::VarStore::new(Device::Cpu);
-        let actor = CategoricalActor::new(&vs.root(), 4);
-        let batch = Tensor::zeros([5, OBS_DIM], (Kind::Float, Device::Cpu));
-        assert_eq!(actor.logits(&batch).size(), vec![5, 4]);
-        let a = actor.greedy(&[0.1; 8]);
-        assert!((0..4).contains(&a));
+        let actor = Actor::new(&(vs.root() / "actor"), ActorKind::Categorical);
+        let obs = Tensor::from_slice(&[0.1f32; 16]).view([2, 8]);
+        let logits = actor.head(&obs);
+        let actions = Tensor::from_slice(&[3i64, 0]);
+        let lp = actor.log_prob(&obs, &actions);
+        for (row, a) in [(0i64, 3i64), (1, 0)] {
+            let l: Vec<f32> = Vec::try_from(logits.get(row)).unwrap();
+            let lse = l.iter().map(|x| x.exp()).sum::<f32>().ln();
+            let expected = l[a as usize] - lse;
+            assert!((lp.double_value(&[row]) as f32 - expected).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn gaussian_log_prob_matches_the_normal_density() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let actor = Actor::new(&(vs.root() / "actor"), ActorKind::Gaussian);
+        let obs = Tensor::from_slice(&[0.2f32; 8]).view([1, 8]);
+        let mean: Vec<f32> = Vec::try_from(actor.head(&obs).get(0)).unwrap();
+        let a = [mean[0] + 0.3, mean[1] - 1.0];
+        let lp = actor.log_prob(&obs, &Tensor::from_slice(&a).view([1, 2]));
+        // Hand-computed: σ = e^−0.5, log N(x; μ, σ) = −(x−μ)²/(2σ²) − ln σ − ½ ln 2π.
+        let sigma = (-0.5f64).exp();
+        let expected: f64 = [0.3f64, -1.0]
+            .iter()
+            .map(|d| -d * d / (2.0 * sigma * sigma) + 0.5 - 0.5 * (2.0 * std::f64::consts::PI).ln())
+            .sum();
+        assert!((lp.double_value(&[0]) - expected).abs() < 1e-4, "{lp:?} vs {expected}");
+    }
+
+    #[test]
+    fn greedy_is_argmax_and_mean() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let c = Actor::new(&(vs.root() / "c"), ActorKind::Categorical);
+        let g = Actor::new(&(vs.root() / "g"), ActorKind::Gaussian);
+        let obs = Tensor::from_slice(&[0.5f32; 8]).view([1, 8]);
+        assert_eq!(
+            c.greedy(&obs).int64_value(&[0]),
+            c.head(&obs).argmax(-1, false).int64_value(&[0])
+        );
+        assert!(g.greedy(&obs).allclose(&g.head(&obs), 0.0, 0.0, false));
+        assert_eq!(c.sample(&obs).size(), vec![1]);
+        assert_eq!(g.sample(&obs).size(), vec![1, 2]);
     }
 }

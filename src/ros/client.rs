@@ -3,9 +3,12 @@
 use std::time::Duration;
 
 use futures::StreamExt;
-use ros2_client::{Context, Name, Node, NodeName, NodeOptions, Publisher, Subscription};
+use ros2_client::service::Client;
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping, Subscription,
+};
 
-use super::msgs::{LanderState, ThrustCommand};
+use super::msgs::{reset_service_type, LanderState, ResetRequest, ResetResponse, ThrustCommand};
 use super::qos::default_qos;
 
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +19,8 @@ pub enum ClientError {
     Silent { topic: String, seconds: f64 },
     #[error("the state stream ended")]
     Closed,
+    #[error("no answer from the reset service {service} for {seconds} s")]
+    ResetUnanswered { service: String, seconds: f64 },
 }
 
 fn create<T>(r: Result<T, impl std::fmt::Debug>) -> Result<T, ClientError> {
@@ -27,6 +32,7 @@ fn create<T>(r: Result<T, impl std::fmt::Debug>) -> Result<T, ClientError> {
 pub struct LanderTopics {
     pub state: String,
     pub command: String,
+    pub reset: String,
 }
 
 impl LanderTopics {
@@ -36,6 +42,7 @@ impl LanderTopics {
         LanderTopics {
             state: format!("{ns}/state"),
             command: format!("{ns}/thrust"),
+            reset: format!("{ns}/reset"),
         }
     }
 }
@@ -46,6 +53,7 @@ pub struct LanderClient {
     topics: LanderTopics,
     states: Subscription<LanderState>,
     commands: Publisher<ThrustCommand>,
+    reset: Client<ResetRequest, ResetResponse>,
     /// How long to wait for a state before giving up.
     pub patience: Duration,
 }
@@ -63,23 +71,40 @@ impl LanderClient {
             create(node.create_topic(&name(&topics.state)?, LanderState::type_name(), &qos))?;
         let command_topic =
             create(node.create_topic(&name(&topics.command)?, ThrustCommand::type_name(), &qos))?;
+        let reset = create(node.create_client(
+            ServiceMapping::Enhanced,
+            &name(&topics.reset)?,
+            &reset_service_type(),
+            qos.clone(),
+            qos.clone(),
+        ))?;
         Ok(LanderClient {
             states: create(node.create_subscription(&state_topic, None))?,
             commands: create(node.create_publisher(&command_topic, None))?,
+            reset,
             _node: node,
             topics,
             patience: Duration::from_secs(10),
         })
     }
 
+    /// A state already delivered, if any (undecodable ones are skipped).
+    pub fn try_next_state(&self) -> Result<Option<LanderState>, ClientError> {
+        loop {
+            match self.states.take() {
+                Ok(Some((state, _))) => return Ok(Some(state)),
+                Ok(None) => return Ok(None),
+                Err(_) => continue,
+            }
+        }
+    }
+
     /// The next state the sim publishes (states with undecodable payloads are skipped).
     pub async fn next_state(&self) -> Result<LanderState, ClientError> {
         loop {
-            // take() first: a state already waiting needs no wake-up round trip.
-            match self.states.take() {
-                Ok(Some((state, _))) => return Ok(state),
-                Ok(None) => {}
-                Err(_) => continue,
+            // A state already waiting needs no wake-up round trip.
+            if let Some(state) = self.try_next_state()? {
+                return Ok(state);
             }
             let mut stream = Box::pin(self.states.async_stream());
             match tokio::time::timeout(self.patience, stream.next()).await {
@@ -94,6 +119,30 @@ impl LanderClient {
                 Ok(Some(Err(_))) => continue,
             }
         }
+    }
+
+    /// Calls the reset service (Gymnasium's `reset(seed)`) and returns the first state.
+    /// Requests sent before the service is discovered are lost, so it asks again every
+    /// 300 ms (a repeated request only starts one more episode).
+    pub async fn reset(&self, seed: Option<u64>) -> Result<LanderState, ClientError> {
+        let request = ResetRequest {
+            use_seed: seed.is_some(),
+            seed: seed.unwrap_or(0),
+        };
+        let deadline = tokio::time::Instant::now() + self.patience;
+        while tokio::time::Instant::now() < deadline {
+            let attempt = tokio::time::timeout(
+                Duration::from_millis(300),
+                self.reset.async_call_service(request.clone()),
+            );
+            if let Ok(Ok(response)) = attempt.await {
+                return Ok(response.state);
+            }
+        }
+        Err(ClientError::ResetUnanswered {
+            service: self.topics.reset.clone(),
+            seconds: self.patience.as_secs_f64(),
+        })
     }
 
     /// Answers `state` with a discrete action and throttles (the sim reads the one its

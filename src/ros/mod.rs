@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod client;
 pub mod context;
+pub mod learner_node;
 pub mod msgs;
 pub mod parameters;
 pub mod qos;

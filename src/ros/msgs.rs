@@ -182,6 +182,27 @@ impl SimStatus {
     }
 }
 
+/// `lander_msgs/LearnerStats`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LearnerStats {
+    pub stamp: Time,
+    pub phase: String,
+    pub env_steps: u64,
+    pub updates: u64,
+    pub episodes: u64,
+    pub episodes_dropped: u64,
+    pub mean_return: f64,
+    pub loss: f64,
+    pub steps_per_s: f64,
+}
+impl Message for LearnerStats {}
+
+impl LearnerStats {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "LearnerStats")
+    }
+}
+
 /// `lander_msgs/srv/Reset` request.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ResetRequest {

@@ -1,0 +1,271 @@
+//! Policy checkpoints: `NAME.safetensors` (the actor's tensors, names in `policy.rs`;
+//! loadable with Python's `safetensors` package) beside `NAME.json` (format, actor kind,
+//! hyperparameters, progress, tensor shapes). Both are written to a temporary file and
+//! renamed, so a crash never leaves a half-written checkpoint.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use tch::Tensor;
+
+use super::policy::{ActorKind, HIDDEN, OBS_DIM};
+use super::reinforce::{LearnError, Reinforce, ReinforceConfig};
+
+pub const FORMAT: &str = "lander-policy/1";
+
+/// How far a run has come.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    pub env_steps: u64,
+    pub updates: u64,
+    pub episodes: u64,
+    pub wall_seconds: f64,
+    /// Mean return of the last batch.
+    pub mean_return: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sidecar {
+    pub format: String,
+    pub actor: ActorKind,
+    pub obs_dim: i64,
+    pub hidden: [i64; 2],
+    pub action_dim: i64,
+    pub seed: i64,
+    pub config: ReinforceConfig,
+    pub progress: Progress,
+    pub tensors: BTreeMap<String, Vec<i64>>,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("{path} is not a lander checkpoint sidecar: {reason}")]
+    BadSidecar { path: PathBuf, reason: String },
+    #[error("{path} holds format {found:?}, this lander reads {FORMAT:?}")]
+    Format { path: PathBuf, found: String },
+    #[error("{path} does not match its sidecar: {reason}")]
+    Mismatch { path: PathBuf, reason: String },
+    #[error("{path} is not a readable safetensors file (truncated or corrupt?): {reason}")]
+    Corrupt { path: PathBuf, reason: String },
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+}
+
+/// `dir/name.safetensors` and `dir/name.json` for a path given with either extension or none.
+pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
+    let stem = match path.extension().and_then(|e| e.to_str()) {
+        Some("safetensors" | "json") => path.with_extension(""),
+        _ => path.to_path_buf(),
+    };
+    (stem.with_extension("safetensors"), stem.with_extension("json"))
+}
+
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
+    move |source| CheckpointError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<(), CheckpointError>,
+) -> Result<(), CheckpointError> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io(dir))?;
+    }
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    write(&tmp)?;
+    std::fs::rename(&tmp, path).map_err(io(path))
+}
+
+/// Saves the learner's actor and the run's progress.
+pub fn save(
+    learner: &Reinforce,
+    seed: i64,
+    progress: &Progress,
+    path: &Path,
+) -> Result<(), CheckpointError> {
+    let (tensors_path, sidecar_path) = paths(path);
+    let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+    named.sort_by(|a, b| a.0.cmp(&b.0));
+    let sidecar = Sidecar {
+        format: FORMAT.into(),
+        actor: learner.actor.kind,
+        obs_dim: OBS_DIM,
+        hidden: [HIDDEN, HIDDEN],
+        action_dim: learner.actor.kind.out_dim(),
+        seed,
+        config: learner.config.clone(),
+        progress: progress.clone(),
+        tensors: named.iter().map(|(n, t)| (n.clone(), t.size())).collect(),
+    };
+    write_atomically(&tensors_path, |tmp| {
+        Tensor::write_safetensors(&named, tmp).map_err(|e| CheckpointError::Corrupt {
+            path: tmp.to_path_buf(),
+            reason: e.to_string(),
+        })
+    })?;
+    write_atomically(&sidecar_path, |tmp| {
+        let text = serde_json::to_string_pretty(&sidecar).expect("sidecar serialises");
+        std::fs::write(tmp, text).map_err(io(tmp))
+    })
+}
+
+fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
+    let text = std::fs::read_to_string(path).map_err(io(path))?;
+    let value: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| CheckpointError::BadSidecar {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+    if let Some(found) = value.get("format").and_then(|f| f.as_str()) {
+        if found != FORMAT {
+            return Err(CheckpointError::Format {
+                path: path.to_path_buf(),
+                found: found.into(),
+            });
+        }
+    }
+    serde_json::from_value(value).map_err(|e| CheckpointError::BadSidecar {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
+}
+
+/// Loads a checkpoint into a learner (fresh Adam moments) with the saved hyperparameters.
+pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
+    let (tensors_path, sidecar_path) = paths(path);
+    let sidecar = read_sidecar(&sidecar_path)?;
+    let learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed)?;
+    let mismatch = |reason: String| CheckpointError::Mismatch {
+        path: tensors_path.clone(),
+        reason,
+    };
+    let expected: BTreeMap<String, Vec<i64>> = learner
+        .vs
+        .variables()
+        .into_iter()
+        .map(|(n, t)| (n, t.size()))
+        .collect();
+    if expected != sidecar.tensors {
+        return Err(CheckpointError::Mismatch {
+            path: sidecar_path,
+            reason: format!(
+                "a {:?} actor has tensors {expected:?}, the sidecar lists {:?}",
+                sidecar.actor, sidecar.tensors
+            ),
+        });
+    }
+    let file = std::fs::read(&tensors_path).map_err(io(&tensors_path))?;
+    let stored = safetensors::SafeTensors::deserialize(&file).map_err(|e| {
+        CheckpointError::Corrupt {
+            path: tensors_path.clone(),
+            reason: e.to_string(),
+        }
+    })?;
+    let mut variables = learner.vs.variables();
+    for (name, shape) in &expected {
+        let view = stored
+            .tensor(name)
+            .map_err(|_| mismatch(format!("tensor {name} is missing")))?;
+        let dims: Vec<i64> = view.shape().iter().map(|&d| d as i64).collect();
+        if &dims != shape || view.dtype() != safetensors::Dtype::F32 {
+            return Err(mismatch(format!(
+                "tensor {name} is {:?} {dims:?}, expected F32 {shape:?}",
+                view.dtype()
+            )));
+        }
+        let values: Vec<f32> = view
+            .data()
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        if values.iter().any(|v| !v.is_finite()) {
+            return Err(mismatch(format!("tensor {name} holds NaN or infinite values")));
+        }
+        let var = variables.get_mut(name).expect("listed above");
+        tch::no_grad(|| var.copy_(&Tensor::from_slice(&values).view(shape.as_slice())));
+    }
+    Ok((learner, sidecar))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tmpdir(name: &str) -> PathBuf {
+        let d = std::env::temp_dir().join(format!("lander-ckpt-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    }
+
+    #[test]
+    fn round_trip_keeps_weights_config_and_progress() {
+        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
+            let dir = tmpdir(&format!("{kind:?}"));
+            let learner = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            let progress = Progress {
+                env_steps: 1234,
+                updates: 3,
+                episodes: 12,
+                wall_seconds: 1.5,
+                mean_return: -80.0,
+            };
+            save(&learner, 7, &progress, &dir.join("p")).unwrap();
+            let (loaded, sidecar) = load(&dir.join("p.safetensors")).unwrap();
+            assert_eq!(sidecar.progress, progress);
+            assert_eq!(sidecar.actor, kind);
+            let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, 8]);
+            assert!(learner.actor.head(&obs).allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
+            assert!(!dir.join("p.json.tmp").exists() && !dir.join("p.safetensors.tmp").exists());
+        }
+    }
+
+    #[test]
+    fn bad_files_are_clear_errors() {
+        let dir = tmpdir("bad");
+        let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1).unwrap();
+        save(&learner, 1, &Progress::default(), &dir.join("p")).unwrap();
+        let (tensors, sidecar) = paths(&dir.join("p"));
+
+        // Truncated tensors.
+        let bytes = std::fs::read(&tensors).unwrap();
+        std::fs::write(&tensors, &bytes[..bytes.len() / 2]).unwrap();
+        assert!(matches!(load(&tensors), Err(CheckpointError::Corrupt { .. })));
+        std::fs::write(&tensors, &bytes).unwrap();
+
+        // A Gaussian sidecar over categorical tensors.
+        let good = std::fs::read_to_string(&sidecar).unwrap();
+        std::fs::write(&sidecar, good.replace("\"categorical\"", "\"gaussian\"")).unwrap();
+        assert!(matches!(load(&tensors), Err(CheckpointError::Mismatch { .. })));
+
+        // Not JSON, a future format, a missing file.
+        std::fs::write(&sidecar, "{ not json").unwrap();
+        assert!(matches!(load(&tensors), Err(CheckpointError::BadSidecar { .. })));
+        std::fs::write(&sidecar, good.replace(FORMAT, "lander-policy/9")).unwrap();
+        assert!(matches!(load(&tensors), Err(CheckpointError::Format { .. })));
+        assert!(matches!(load(&dir.join("nope")), Err(CheckpointError::Io { .. })));
+
+        // NaN weights.
+        std::fs::write(&sidecar, &good).unwrap();
+        let nan = Tensor::from_slice(&[f32::NAN; 64]);
+        let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+        for (n, t) in named.iter_mut() {
+            if n == "actor.l0.bias" {
+                *t = nan.shallow_clone();
+            }
+        }
+        Tensor::write_safetensors(&named, &tensors).unwrap();
+        assert!(matches!(load(&tensors), Err(CheckpointError::Mismatch { .. })));
+    }
+}
