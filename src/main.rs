@@ -341,8 +341,11 @@ fn sim(args: SimArgs) -> Result<()> {
         rate_hz: args.rate,
         command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
         resend_after: std::time::Duration::from_millis(200),
+        publish_clock: i == 0,
     };
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
     let context = RosEnv::from_env()?.context()?;
     let (stop, stopped) = tokio::sync::watch::channel(false);
     let local = tokio::task::LocalSet::new();
@@ -380,16 +383,27 @@ fn print_report(what: &str, r: &EvalReport) -> Result<()> {
 }
 
 fn ros_runtime() -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build()?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()?;
     Ok((runtime, RosEnv::from_env()?.context()?))
 }
 
 fn learn(a: LearnArgs) -> Result<()> {
     anyhow::ensure!(a.landers.landers >= 1, "--landers must be at least 1");
-    anyhow::ensure!(a.steps_per_batch >= 1, "--steps-per-batch must be at least 1");
-    anyhow::ensure!(a.lr.is_finite() && a.lr > 0.0, "--lr must be a positive number");
+    anyhow::ensure!(
+        a.steps_per_batch >= 1,
+        "--steps-per-batch must be at least 1"
+    );
+    anyhow::ensure!(
+        a.lr.is_finite() && a.lr > 0.0,
+        "--lr must be a positive number"
+    );
     anyhow::ensure!((0.0..=1.0).contains(&a.gamma), "--gamma must be in [0, 1]");
-    anyhow::ensure!(a.checkpoint_every >= 1, "--checkpoint-every must be at least 1");
+    anyhow::ensure!(
+        a.checkpoint_every >= 1,
+        "--checkpoint-every must be at least 1"
+    );
     anyhow::ensure!(a.torch_threads >= 1, "--torch-threads must be at least 1");
     let options = LearnOptions {
         reinforce: ReinforceConfig {
@@ -449,7 +463,14 @@ fn main() -> Result<()> {
             let report = runtime.block_on(learner_node::eval(
                 &context, &policy, &namespace, episodes, seed, sample,
             ))?;
-            print_report(if sample { "sampled policy" } else { "greedy policy" }, &report)
+            print_report(
+                if sample {
+                    "sampled policy"
+                } else {
+                    "greedy policy"
+                },
+                &report,
+            )
         }
         Command::Replay { files, profile } => replay(&files, profile),
         Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),

@@ -7,7 +7,8 @@ use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
 use lander::ros::msgs::{
-    LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time, OUTCOME_CRASHED,
+    LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time,
+    OUTCOME_CRASHED,
 };
 use serde::Serialize;
 
@@ -105,7 +106,11 @@ fn messages_match_an_independent_cdr_encoder() {
                 loss: 0.125,
                 steps_per_s: 7100.25,
             };
-            ("lander_msgs/msg/LearnerStats", serde_json::to_value(&l).unwrap(), rust_cdr(&l))
+            (
+                "lander_msgs/msg/LearnerStats",
+                serde_json::to_value(&l).unwrap(),
+                rust_cdr(&l),
+            )
         },
         {
             let r = ResetRequest {

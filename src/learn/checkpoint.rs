@@ -62,7 +62,10 @@ pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
         Some("safetensors" | "json") => path.with_extension(""),
         _ => path.to_path_buf(),
     };
-    (stem.with_extension("safetensors"), stem.with_extension("json"))
+    (
+        stem.with_extension("safetensors"),
+        stem.with_extension("json"),
+    )
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
@@ -166,12 +169,11 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
         });
     }
     let file = std::fs::read(&tensors_path).map_err(io(&tensors_path))?;
-    let stored = safetensors::SafeTensors::deserialize(&file).map_err(|e| {
-        CheckpointError::Corrupt {
+    let stored =
+        safetensors::SafeTensors::deserialize(&file).map_err(|e| CheckpointError::Corrupt {
             path: tensors_path.clone(),
             reason: e.to_string(),
-        }
-    })?;
+        })?;
     let mut variables = learner.vs.variables();
     for (name, shape) in &expected {
         let view = stored
@@ -190,7 +192,9 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
             .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
             .collect();
         if values.iter().any(|v| !v.is_finite()) {
-            return Err(mismatch(format!("tensor {name} holds NaN or infinite values")));
+            return Err(mismatch(format!(
+                "tensor {name} holds NaN or infinite values"
+            )));
         }
         let var = variables.get_mut(name).expect("listed above");
         tch::no_grad(|| var.copy_(&Tensor::from_slice(&values).view(shape.as_slice())));
@@ -226,7 +230,10 @@ mod tests {
             assert_eq!(sidecar.progress, progress);
             assert_eq!(sidecar.actor, kind);
             let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, 8]);
-            assert!(learner.actor.head(&obs).allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
+            assert!(learner
+                .actor
+                .head(&obs)
+                .allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
             assert!(!dir.join("p.json.tmp").exists() && !dir.join("p.safetensors.tmp").exists());
         }
     }
@@ -234,27 +241,43 @@ mod tests {
     #[test]
     fn bad_files_are_clear_errors() {
         let dir = tmpdir("bad");
-        let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1).unwrap();
+        let learner =
+            Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1).unwrap();
         save(&learner, 1, &Progress::default(), &dir.join("p")).unwrap();
         let (tensors, sidecar) = paths(&dir.join("p"));
 
         // Truncated tensors.
         let bytes = std::fs::read(&tensors).unwrap();
         std::fs::write(&tensors, &bytes[..bytes.len() / 2]).unwrap();
-        assert!(matches!(load(&tensors), Err(CheckpointError::Corrupt { .. })));
+        assert!(matches!(
+            load(&tensors),
+            Err(CheckpointError::Corrupt { .. })
+        ));
         std::fs::write(&tensors, &bytes).unwrap();
 
         // A Gaussian sidecar over categorical tensors.
         let good = std::fs::read_to_string(&sidecar).unwrap();
         std::fs::write(&sidecar, good.replace("\"categorical\"", "\"gaussian\"")).unwrap();
-        assert!(matches!(load(&tensors), Err(CheckpointError::Mismatch { .. })));
+        assert!(matches!(
+            load(&tensors),
+            Err(CheckpointError::Mismatch { .. })
+        ));
 
         // Not JSON, a future format, a missing file.
         std::fs::write(&sidecar, "{ not json").unwrap();
-        assert!(matches!(load(&tensors), Err(CheckpointError::BadSidecar { .. })));
+        assert!(matches!(
+            load(&tensors),
+            Err(CheckpointError::BadSidecar { .. })
+        ));
         std::fs::write(&sidecar, good.replace(FORMAT, "lander-policy/9")).unwrap();
-        assert!(matches!(load(&tensors), Err(CheckpointError::Format { .. })));
-        assert!(matches!(load(&dir.join("nope")), Err(CheckpointError::Io { .. })));
+        assert!(matches!(
+            load(&tensors),
+            Err(CheckpointError::Format { .. })
+        ));
+        assert!(matches!(
+            load(&dir.join("nope")),
+            Err(CheckpointError::Io { .. })
+        ));
 
         // NaN weights.
         std::fs::write(&sidecar, &good).unwrap();
@@ -266,6 +289,9 @@ mod tests {
             }
         }
         Tensor::write_safetensors(&named, &tensors).unwrap();
-        assert!(matches!(load(&tensors), Err(CheckpointError::Mismatch { .. })));
+        assert!(matches!(
+            load(&tensors),
+            Err(CheckpointError::Mismatch { .. })
+        ));
     }
 }

@@ -53,7 +53,12 @@ impl Actor {
             .add_fn(|x| x.tanh())
             .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
             .add_fn(|x| x.tanh())
-            .add(nn::linear(vs / "l2", HIDDEN, kind.out_dim(), Default::default()));
+            .add(nn::linear(
+                vs / "l2",
+                HIDDEN,
+                kind.out_dim(),
+                Default::default(),
+            ));
         let log_std = (kind == ActorKind::Gaussian).then(|| {
             vs.var(
                 "log_std",
@@ -94,7 +99,10 @@ impl Actor {
         tch::no_grad(|| {
             let head = self.head(obs);
             match &self.log_std {
-                None => head.softmax(-1, Kind::Float).multinomial(1, true).squeeze_dim(1),
+                None => head
+                    .softmax(-1, Kind::Float)
+                    .multinomial(1, true)
+                    .squeeze_dim(1),
                 Some(log_std) => &head + head.randn_like() * log_std.exp(),
             }
         })
@@ -147,7 +155,10 @@ mod tests {
             .iter()
             .map(|d| -d * d / (2.0 * sigma * sigma) + 0.5 - 0.5 * (2.0 * std::f64::consts::PI).ln())
             .sum();
-        assert!((lp.double_value(&[0]) - expected).abs() < 1e-4, "{lp:?} vs {expected}");
+        assert!(
+            (lp.double_value(&[0]) - expected).abs() < 1e-4,
+            "{lp:?} vs {expected}"
+        );
     }
 
     #[test]

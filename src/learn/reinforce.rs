@@ -7,7 +7,9 @@ use tch::{Device, Kind, Tensor};
 
 use super::policy::{Actor, ActorKind, OBS_DIM};
 
-/// Hyperparameters; the defaults are what `lander learn` uses.
+/// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process on six
+/// seeds at 800k steps: lr 5e-3 with 8000-step batches reached 70–251 (median ~121); lr 1e-2
+/// learnt faster but collapsed on some seeds (−846 once).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     pub gamma: f64,
@@ -21,7 +23,7 @@ impl Default for ReinforceConfig {
         ReinforceConfig {
             gamma: 0.99,
             learning_rate: 5e-3,
-            steps_per_batch: 4000,
+            steps_per_batch: 8000,
         }
     }
 }
@@ -258,6 +260,9 @@ mod tests {
             Err(LearnError::RaggedEpisode { .. })
         ));
         let wrong = episode(ActorKind::Gaussian, vec![1.0]);
-        assert!(matches!(learner.update(&[wrong]), Err(LearnError::WrongActions(..))));
+        assert!(matches!(
+            learner.update(&[wrong]),
+            Err(LearnError::WrongActions(..))
+        ));
     }
 }

@@ -1,11 +1,9 @@
-//! Collecting whole episodes with an actor: the pairing of observations, actions and
-//! rewards (`EpisodeBuilder`), and an in-process collector over several landers with one
-//! batched forward pass per step (the baseline `lander bench learn` compares topics with).
+//! Acting on a batch of observations in one forward pass, and building whole episodes from
+//! (observation, action) pairs and the rewards that followed.
 use tch::Tensor;
 
 use super::policy::{Actor, ActorKind, OBS_DIM};
 use super::reinforce::{Actions, Episode};
-use crate::sim::{Action, LunarLander};
 
 /// An action as the actor produced it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,20 +12,15 @@ pub enum ActorAction {
     Continuous([f32; 2]),
 }
 
-impl ActorAction {
-    pub fn to_sim(self) -> Action {
-        match self {
-            ActorAction::Discrete(a) => Action::Discrete(a),
-            ActorAction::Continuous([m, s]) => Action::Continuous([m as f64, s as f64]),
-        }
-    }
-}
-
 /// One forward pass for a batch of observations: sampled or greedy actions.
 pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<ActorAction> {
     let n = observations.len() as i64;
     let obs = Tensor::from_slice(observations.concat().as_slice()).view([n, OBS_DIM]);
-    let out = if sample { actor.sample(&obs) } else { actor.greedy(&obs) };
+    let out = if sample {
+        actor.sample(&obs)
+    } else {
+        actor.greedy(&obs)
+    };
     match actor.kind {
         ActorKind::Categorical => Vec::<i64>::try_from(out)
             .expect("int64 actions")
@@ -73,7 +66,10 @@ impl EpisodeBuilder {
     /// The finished episode; None unless every action has its reward.
     pub fn finish(self) -> Option<Episode> {
         let n = self.observations.len();
-        if n == 0 || self.rewards.len() != n || (self.discrete.len() != n && self.continuous.len() != n) {
+        if n == 0
+            || self.rewards.len() != n
+            || (self.discrete.len() != n && self.continuous.len() != n)
+        {
             return None;
         }
         let actions = if self.continuous.is_empty() {
@@ -89,43 +85,6 @@ impl EpisodeBuilder {
     }
 }
 
-/// Runs `envs` side by side with `actor` until the finished episodes hold at least
-/// `min_steps` steps. Episodes in progress carry over to the next call.
-pub struct InProcessCollector {
-    pub envs: Vec<LunarLander>,
-    building: Vec<EpisodeBuilder>,
-}
-
-impl InProcessCollector {
-    pub fn new(envs: Vec<LunarLander>) -> Self {
-        let building = vec![EpisodeBuilder::default(); envs.len()];
-        InProcessCollector { envs, building }
-    }
-
-    pub fn collect(&mut self, actor: &Actor, min_steps: usize, sample: bool) -> Vec<Episode> {
-        let mut done = Vec::new();
-        let mut steps = 0;
-        while steps < min_steps {
-            let obs: Vec<[f32; 8]> = self.envs.iter().map(|e| e.observation()).collect();
-            let actions = act(actor, &obs, sample);
-            for (i, env) in self.envs.iter_mut().enumerate() {
-                let step = env.step(actions[i].to_sim()).expect("actor actions are valid");
-                self.building[i].act(obs[i], actions[i]);
-                self.building[i].reward(step.reward);
-                if env.is_done() {
-                    env.reset(None);
-                    let ep = std::mem::take(&mut self.building[i]).finish();
-                    if let Some(ep) = ep {
-                        steps += ep.len();
-                        done.push(ep);
-                    }
-                }
-            }
-        }
-        done
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -136,7 +95,11 @@ mod tests {
         b.act([0.0; 8], ActorAction::Discrete(2));
         b.reward(1.5);
         b.act([1.0; 8], ActorAction::Discrete(0));
-        assert_eq!(b.clone().finish(), None, "the last action has no reward yet");
+        assert_eq!(
+            b.clone().finish(),
+            None,
+            "the last action has no reward yet"
+        );
         b.reward(-100.0);
         let ep = b.finish().unwrap();
         assert_eq!(ep.rewards, vec![1.5, -100.0]);

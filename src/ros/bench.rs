@@ -72,6 +72,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         rate_hz: 50.0,
         command_timeout: Duration::from_millis(500),
         resend_after: Duration::from_millis(200),
+        publish_clock: true,
     };
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let sim = std::thread::spawn(move || {

@@ -5,7 +5,7 @@
 //! lock-step (one forward pass for every lander with a state waiting), builds whole episodes
 //! by (episode, step) ids, and drops an episode whose stream breaks (a sim node restarted, a
 //! state went missing) instead of learning from it.
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -47,7 +47,9 @@ pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
         vec![LanderTopics::in_namespace(namespace)]
     } else {
         (0..landers)
-            .map(|i| LanderTopics::in_namespace(&format!("{}_{i}", namespace.trim_end_matches('/'))))
+            .map(|i| {
+                LanderTopics::in_namespace(&format!("{}_{i}", namespace.trim_end_matches('/')))
+            })
             .collect()
     }
 }
@@ -112,7 +114,11 @@ impl Slot {
                 return;
             }
         }
-        if self.waiting.as_ref().is_some_and(|w| (w.episode, w.step) == (state.episode, state.step)) {
+        if self
+            .waiting
+            .as_ref()
+            .is_some_and(|w| (w.episode, w.step) == (state.episode, state.step))
+        {
             return; // a re-published state we have not answered yet
         }
         // Anything else breaks the episode being built, unless it is a fresh start.
@@ -131,7 +137,11 @@ pub struct Collector {
 }
 
 impl Collector {
-    pub fn new(context: &Context, topics: Vec<LanderTopics>, node_base: &str) -> Result<Self, LearnerError> {
+    pub fn new(
+        context: &Context,
+        topics: Vec<LanderTopics>,
+        node_base: &str,
+    ) -> Result<Self, LearnerError> {
         let slots = topics
             .into_iter()
             .enumerate()
@@ -177,7 +187,13 @@ impl Collector {
             }
             let obs: Vec<[f32; 8]> = waiting
                 .iter()
-                .map(|&i| self.slots[i].waiting.as_ref().expect("waiting").observation())
+                .map(|&i| {
+                    self.slots[i]
+                        .waiting
+                        .as_ref()
+                        .expect("waiting")
+                        .observation()
+                })
                 .collect();
             for (&i, action) in waiting.iter().zip(act(actor, &obs, sample)) {
                 self.slots[i].answer(action);
@@ -312,14 +328,25 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
                 "{} holds a {:?} actor, but the lander is {}",
                 o.policy.display(),
                 l.actor.kind,
-                if o.continuous { "continuous" } else { "discrete" }
+                if o.continuous {
+                    "continuous"
+                } else {
+                    "discrete"
+                }
             )));
         }
         (l, sidecar.progress)
     } else {
-        (Reinforce::new(kind, o.reinforce.clone(), o.seed)?, Progress::default())
+        (
+            Reinforce::new(kind, o.reinforce.clone(), o.seed)?,
+            Progress::default(),
+        )
     };
-    let mut csv = o.csv.as_deref().map(|p| open_csv(p, o.resume)).transpose()?;
+    let mut csv = o
+        .csv
+        .as_deref()
+        .map(|p| open_csv(p, o.resume))
+        .transpose()?;
     let stats = StatsOut::new(context, &o.stats_topic)?;
     let mut collector = Collector::new(context, lander_topics(&o.namespace, o.landers), "learner")?;
     let start = Instant::now() - Duration::from_secs_f64(progress.wall_seconds);
@@ -327,7 +354,9 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
     while progress.env_steps < o.total_steps {
         let t = Instant::now();
         let done = collector
-            .run(&learner.actor, true, |eps| eps.iter().map(|(e, _)| e.len()).sum::<usize>() >= batch)
+            .run(&learner.actor, true, |eps| {
+                eps.iter().map(|(e, _)| e.len()).sum::<usize>() >= batch
+            })
             .await?;
         let episodes: Vec<Episode> = done.into_iter().map(|(e, _)| e).collect();
         let update = learner.update(&episodes)?;
@@ -341,7 +370,11 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             let _ = writeln!(
                 f,
                 "{},{:.3},{:.3},{},{:.6}",
-                progress.env_steps, progress.wall_seconds, update.mean_return, progress.episodes, update.loss
+                progress.env_steps,
+                progress.wall_seconds,
+                update.mean_return,
+                progress.episodes,
+                update.loss
             );
         }
         stats.publish(LearnerStats {
@@ -355,9 +388,10 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             loss: update.loss,
             steps_per_s: rate,
         });
-        if o.progress_bar {
+        if o.progress_bar && std::io::stderr().is_terminal() {
             let width = 30;
-            let filled = ((progress.env_steps.min(o.total_steps) as f64 / o.total_steps as f64) * width as f64) as usize;
+            let filled = ((progress.env_steps.min(o.total_steps) as f64 / o.total_steps as f64)
+                * width as f64) as usize;
             eprint!(
                 "\r[{}{}] {:>8}/{} steps  {:>6.0} steps/s  mean return {:>7.1}  episodes {:>6}",
                 "#".repeat(filled),
@@ -368,16 +402,28 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
                 update.mean_return,
                 progress.episodes
             );
+        } else if o.progress_bar && progress.updates % 10 == 0 {
+            eprintln!(
+                "{}/{} steps, {:.0} steps/s, mean return {:.1}, episodes {}",
+                progress.env_steps, o.total_steps, rate, update.mean_return, progress.episodes
+            );
         }
         if progress.updates % o.checkpoint_every == 0 {
             checkpoint::save(&learner, o.seed, &progress, &o.policy)?;
         }
     }
-    if o.progress_bar {
+    if o.progress_bar && std::io::stderr().is_terminal() {
         eprintln!();
     }
     checkpoint::save(&learner, o.seed, &progress, &o.policy)?;
-    serve(&mut collector, &learner.actor, o.serve_episodes, Some(&stats), &progress).await
+    serve(
+        &mut collector,
+        &learner.actor,
+        o.serve_episodes,
+        Some(&stats),
+        &progress,
+    )
+    .await
 }
 
 /// Serves `actor` greedily on the landers until `episodes` have ended (None: forever).
@@ -390,7 +436,9 @@ async fn serve(
 ) -> Result<EvalReport, LearnerError> {
     let mut served: Vec<(Episode, LanderState)> = Vec::new();
     loop {
-        let want = episodes.map_or(1, |n| n as usize - served.len().min(n as usize)).max(1);
+        let want = episodes
+            .map_or(1, |n| n as usize - served.len().min(n as usize))
+            .max(1);
         let done = collector.run(actor, false, |eps| eps.len() >= want).await?;
         served.extend(done);
         let report = EvalReport::from_episodes(&served);
@@ -424,7 +472,14 @@ pub async fn control(
     tch::set_num_threads(1);
     let (learner, sidecar) = checkpoint::load(policy)?;
     let mut collector = Collector::new(context, lander_topics(namespace, landers), "controller")?;
-    serve(&mut collector, &learner.actor, episodes, None, &sidecar.progress).await
+    serve(
+        &mut collector,
+        &learner.actor,
+        episodes,
+        None,
+        &sidecar.progress,
+    )
+    .await
 }
 
 /// `lander eval`: `episodes` seeded episodes (seed, seed+1, ...) through the sim node's reset
@@ -444,7 +499,11 @@ pub async fn eval(
     for i in 0..episodes {
         let first = collector.slots[0].client.reset(Some(seed + i)).await?;
         collector.restart_with(first);
-        done.extend(collector.run(&learner.actor, sample, |eps| !eps.is_empty()).await?);
+        done.extend(
+            collector
+                .run(&learner.actor, sample, |eps| !eps.is_empty())
+                .await?,
+        );
     }
     Ok(EvalReport::from_episodes(&done))
 }

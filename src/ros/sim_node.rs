@@ -40,6 +40,8 @@ pub struct SimNodeOptions {
     /// Lock-step: re-publish the current state when no answer came for this long (a
     /// volatile topic loses what was published before a subscriber matched).
     pub resend_after: Duration,
+    /// Publish `/clock`. One clock per graph: of several landers, only the first does.
+    pub publish_clock: bool,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -163,7 +165,7 @@ impl RateLimited {
 
 struct Outputs {
     state: Publisher<LanderState>,
-    clock: Publisher<Clock>,
+    clock: Option<Publisher<Clock>>,
 }
 
 impl Outputs {
@@ -173,8 +175,8 @@ impl Outputs {
                 rosout!(*node, LogLevel::Error, "publishing the state failed: {e:?}");
             }
         }
-        if let Some(last) = states.last() {
-            let _ = self.clock.publish(Clock { clock: last.stamp });
+        if let (Some(clock), Some(last)) = (&self.clock, states.last()) {
+            let _ = clock.publish(Clock { clock: last.stamp });
         }
     }
 }
@@ -207,11 +209,15 @@ pub async fn run_in(
     ))?;
     let status_topic =
         create(node.create_topic(&name(&options.status_topic)?, SimStatus::type_name(), &qos))?;
-    let clock_topic =
-        create(node.create_topic(&name("/clock")?, Clock::type_name(), &clock_qos()))?;
+    let clock = if options.publish_clock {
+        let topic = create(node.create_topic(&name("/clock")?, Clock::type_name(), &clock_qos()))?;
+        Some(create(node.create_publisher::<Clock>(&topic, None))?)
+    } else {
+        None
+    };
     let outputs = Outputs {
         state: create(node.create_publisher::<LanderState>(&state_topic, None))?,
-        clock: create(node.create_publisher::<Clock>(&clock_topic, None))?,
+        clock,
     };
     let status = create(node.create_publisher::<SimStatus>(&status_topic, None))?;
     let commands = create(node.create_subscription::<ThrustCommand>(&command_topic, None))?;
