@@ -54,64 +54,74 @@ pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
     }
 }
 
-/// One lander as the collector sees it.
-struct Slot {
-    client: LanderClient,
+/// What to do after taking in a state.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Next {
+    /// Nothing (an old or repeated state, or a terminal state that finished nothing).
+    Nothing,
+    /// The state needs an action.
+    Act,
+    /// The sim re-published a state already answered: send this answer again.
+    Resend(LanderState, ActorAction),
+    /// An episode ended; here it is with its last state.
+    Finished(Box<(Episode, LanderState)>),
+}
+
+/// Builds whole episodes from one lander's state stream by (episode, step) ids: each action
+/// is paired with the state it answered and the reward of the state that followed. A stream
+/// that breaks (a sim restart, a lost state) drops the episode in progress.
+#[derive(Debug, Default)]
+pub struct EpisodeStream {
     building: EpisodeBuilder,
-    /// (episode, step) of the state answered last, and the answer (re-sent if the sim
-    /// re-publishes that state because our answer was lost).
-    answered: Option<(u64, u32, ActorAction)>,
+    /// (episode, step) answered last, and the answer.
+    answered: Option<(LanderState, ActorAction)>,
     /// A state waiting for an action.
     waiting: Option<LanderState>,
     /// States of episodes below this id are old news (set after a reset call).
     floor: u64,
+    pub dropped: u64,
 }
 
-/// Finished episodes of one lander, and what was thrown away.
-#[derive(Default)]
-struct Harvest {
-    episodes: Vec<(Episode, LanderState)>,
-    dropped: u64,
-}
-
-impl Slot {
-    fn answer(&mut self, action: ActorAction) {
-        let state = self.waiting.take().expect("answer only waiting states");
-        let (a, throttle) = match action {
-            ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
-            ActorAction::Continuous(t) => (0, t),
-        };
-        self.client.answer(&state, a, throttle);
-        self.building.act(state.observation(), action);
-        self.answered = Some((state.episode, state.step, action));
+impl EpisodeStream {
+    pub fn waiting(&self) -> Option<&LanderState> {
+        self.waiting.as_ref()
     }
 
-    /// Takes in one state from the sim.
-    fn receive(&mut self, state: LanderState, harvest: &mut Harvest) {
+    /// Records the action sent for the waiting state; returns that state.
+    pub fn answered(&mut self, action: ActorAction) -> LanderState {
+        let state = self.waiting.take().expect("answer only a waiting state");
+        self.building.act(state.observation(), action);
+        self.answered = Some((state.clone(), action));
+        state
+    }
+
+    /// Starts over from `state` (what a reset call returned), ignoring older episodes.
+    pub fn restart_with(&mut self, state: LanderState) {
+        self.building = EpisodeBuilder::default();
+        self.answered = None;
+        self.floor = state.episode;
+        self.waiting = Some(state);
+    }
+
+    pub fn receive(&mut self, state: LanderState) -> Next {
         if state.episode < self.floor {
-            return;
+            return Next::Nothing;
         }
-        if let Some((e, k, action)) = self.answered {
-            if (state.episode, state.step) == (e, k) {
-                // The sim re-published a state we answered: our answer was lost.
-                let (a, throttle) = match action {
-                    ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
-                    ActorAction::Continuous(t) => (0, t),
-                };
-                self.client.answer(&state, a, throttle);
-                return;
+        if let Some((last, action)) = &self.answered {
+            if (state.episode, state.step) == (last.episode, last.step) {
+                return Next::Resend(state, *action);
             }
-            if state.episode == e && state.step == k + 1 {
+            if state.episode == last.episode && state.step == last.step + 1 {
                 self.building.reward(state.reward);
                 self.answered = None;
                 if state.is_last() {
-                    if let Some(ep) = std::mem::take(&mut self.building).finish() {
-                        harvest.episodes.push((ep, state));
-                    }
-                } else {
-                    self.waiting = Some(state);
+                    return match std::mem::take(&mut self.building).finish() {
+                        Some(ep) => Next::Finished(Box::new((ep, state))),
+                        None => Next::Nothing,
+                    };
                 }
-                return;
+                self.waiting = Some(state);
+                return Next::Act;
             }
         }
         if self
@@ -119,21 +129,49 @@ impl Slot {
             .as_ref()
             .is_some_and(|w| (w.episode, w.step) == (state.episode, state.step))
         {
-            return; // a re-published state we have not answered yet
+            return Next::Nothing; // re-published before we answered
         }
-        // Anything else breaks the episode being built, unless it is a fresh start.
+        // Anything else breaks the episode in progress, unless it is a fresh start.
         if self.building.steps() > 0 || self.answered.is_some() {
-            harvest.dropped += 1;
+            self.dropped += 1;
         }
         self.building = EpisodeBuilder::default();
         self.answered = None;
-        self.waiting = (state.step == 0 && !state.is_last()).then_some(state);
+        self.waiting = None;
+        if state.step == 0 && !state.is_last() {
+            self.waiting = Some(state);
+            return Next::Act;
+        }
+        Next::Nothing
+    }
+}
+
+fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
+    let (a, throttle) = match action {
+        ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
+        ActorAction::Continuous(t) => (0, t),
+    };
+    client.answer(state, a, throttle);
+}
+
+/// One lander as the collector sees it.
+struct Slot {
+    client: LanderClient,
+    stream: EpisodeStream,
+}
+
+impl Slot {
+    fn receive(&mut self, state: LanderState, finished: &mut Vec<(Episode, LanderState)>) {
+        match self.stream.receive(state) {
+            Next::Resend(state, action) => send(&self.client, &state, action),
+            Next::Finished(done) => finished.push(*done),
+            Next::Act | Next::Nothing => {}
+        }
     }
 }
 
 pub struct Collector {
     slots: Vec<Slot>,
-    pub dropped: u64,
 }
 
 impl Collector {
@@ -150,14 +188,16 @@ impl Collector {
                     .map_err(|e| LearnerError::Create(format!("{e:?}")))?;
                 Ok(Slot {
                     client: LanderClient::new(context, name, t)?,
-                    building: EpisodeBuilder::default(),
-                    answered: None,
-                    waiting: None,
-                    floor: 0,
+                    stream: EpisodeStream::default(),
                 })
             })
             .collect::<Result<Vec<_>, LearnerError>>()?;
-        Ok(Collector { slots, dropped: 0 })
+        Ok(Collector { slots })
+    }
+
+    /// Episodes thrown away because their stream broke.
+    pub fn dropped(&self) -> u64 {
+        self.slots.iter().map(|s| s.stream.dropped).sum()
     }
 
     /// Runs until `enough` says the finished episodes suffice; one forward pass answers
@@ -168,39 +208,48 @@ impl Collector {
         sample: bool,
         mut enough: impl FnMut(&[(Episode, LanderState)]) -> bool,
     ) -> Result<Vec<(Episode, LanderState)>, LearnerError> {
-        let mut harvest = Harvest::default();
-        while !enough(&harvest.episodes) {
+        let mut finished = Vec::new();
+        while !enough(&finished) {
             // Everything already delivered, without waiting.
             for slot in &mut self.slots {
                 while let Some(state) = slot.client.try_next_state()? {
-                    slot.receive(state, &mut harvest);
+                    slot.receive(state, &mut finished);
                 }
             }
             let waiting: Vec<usize> = (0..self.slots.len())
-                .filter(|&i| self.slots[i].waiting.is_some())
+                .filter(|&i| self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
-                let next = select_all(self.slots.iter().map(|s| Box::pin(s.client.next_state())));
-                let (state, i, _) = next.await;
-                self.slots[i].receive(state?, &mut harvest);
+                let (next, i) = {
+                    let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
+                    let (next, i, _) = select_all(futures).await;
+                    (next, i)
+                };
+                match next {
+                    Ok(state) => self.slots[i].receive(state, &mut finished),
+                    // A sim that went quiet may come back (a restart): keep waiting.
+                    Err(e @ ClientError::Silent { .. }) => eprintln!("warning: {e}; still waiting"),
+                    Err(e) => return Err(e.into()),
+                }
                 continue;
             }
             let obs: Vec<[f32; 8]> = waiting
                 .iter()
                 .map(|&i| {
                     self.slots[i]
-                        .waiting
-                        .as_ref()
+                        .stream
+                        .waiting()
                         .expect("waiting")
                         .observation()
                 })
                 .collect();
             for (&i, action) in waiting.iter().zip(act(actor, &obs, sample)) {
-                self.slots[i].answer(action);
+                let slot = &mut self.slots[i];
+                let state = slot.stream.answered(action);
+                send(&slot.client, &state, action);
             }
         }
-        self.dropped += harvest.dropped;
-        Ok(harvest.episodes)
+        Ok(finished)
     }
 }
 
@@ -383,7 +432,7 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             env_steps: progress.env_steps,
             updates: progress.updates,
             episodes: progress.episodes,
-            episodes_dropped: collector.dropped,
+            episodes_dropped: collector.dropped(),
             mean_return: update.mean_return,
             loss: update.loss,
             steps_per_s: rate,
@@ -449,7 +498,7 @@ async fn serve(
                 env_steps: progress.env_steps,
                 updates: progress.updates,
                 episodes: served.len() as u64,
-                episodes_dropped: collector.dropped,
+                episodes_dropped: collector.dropped(),
                 mean_return: report.mean_return,
                 loss: 0.0,
                 steps_per_s: 0.0,
@@ -498,7 +547,7 @@ pub async fn eval(
     let mut done = Vec::new();
     for i in 0..episodes {
         let first = collector.slots[0].client.reset(Some(seed + i)).await?;
-        collector.restart_with(first);
+        collector.slots[0].stream.restart_with(first);
         done.extend(
             collector
                 .run(&learner.actor, sample, |eps| !eps.is_empty())
@@ -508,14 +557,82 @@ pub async fn eval(
     Ok(EvalReport::from_episodes(&done))
 }
 
-impl Collector {
-    /// Starts building from `state` (the answer of a reset call) on the first lander,
-    /// abandoning whatever was in progress there.
-    fn restart_with(&mut self, state: LanderState) {
-        let slot = &mut self.slots[0];
-        slot.building = EpisodeBuilder::default();
-        slot.answered = None;
-        slot.floor = state.episode;
-        slot.waiting = Some(state);
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn state(episode: u64, step: u32, reward: f64, last: bool) -> LanderState {
+        LanderState {
+            episode,
+            step,
+            reward,
+            terminated: last,
+            x: step as f32,
+            ..Default::default()
+        }
+    }
+
+    fn fly(stream: &mut EpisodeStream, s: LanderState) -> Next {
+        let next = stream.receive(s);
+        if next == Next::Act {
+            stream.answered(ActorAction::Discrete(2));
+        }
+        next
+    }
+
+    #[test]
+    fn pairs_actions_with_the_following_rewards() {
+        let mut st = EpisodeStream::default();
+        assert_eq!(fly(&mut st, state(1, 0, 0.0, false)), Next::Act);
+        assert_eq!(fly(&mut st, state(1, 1, 1.5, false)), Next::Act);
+        let Next::Finished(done) = fly(&mut st, state(1, 2, -100.0, true)) else {
+            panic!("episode should finish")
+        };
+        let (ep, last) = *done;
+        assert_eq!(ep.rewards, vec![1.5, -100.0]);
+        assert_eq!(
+            ep.observations.iter().map(|o| o[0]).collect::<Vec<_>>(),
+            vec![0.0, 1.0]
+        );
+        assert_eq!((last.episode, last.step), (1, 2));
+        assert_eq!(st.dropped, 0);
+    }
+
+    #[test]
+    fn a_sim_restart_drops_the_broken_episode() {
+        let mut st = EpisodeStream::default();
+        fly(&mut st, state(7, 0, 0.0, false));
+        fly(&mut st, state(7, 1, 0.5, false));
+        // The sim restarted: episode ids begin again at 1.
+        assert_eq!(fly(&mut st, state(1, 0, 0.0, false)), Next::Act);
+        assert_eq!(st.dropped, 1);
+        // A lost state (step 2 never seen) breaks the new one too.
+        fly(&mut st, state(1, 1, 0.1, false));
+        assert_eq!(fly(&mut st, state(1, 3, 0.1, false)), Next::Nothing);
+        assert_eq!(st.dropped, 2);
+        // Nothing is learnt until a fresh start.
+        assert_eq!(fly(&mut st, state(1, 4, 0.1, false)), Next::Nothing);
+        assert_eq!(fly(&mut st, state(2, 0, 0.0, false)), Next::Act);
+    }
+
+    #[test]
+    fn a_republished_state_gets_the_same_answer_again() {
+        let mut st = EpisodeStream::default();
+        fly(&mut st, state(3, 0, 0.0, false));
+        assert!(matches!(
+            st.receive(state(3, 0, 0.0, false)),
+            Next::Resend(_, ActorAction::Discrete(2))
+        ));
+        assert_eq!(fly(&mut st, state(3, 1, 0.2, false)), Next::Act);
+        assert_eq!(st.dropped, 0);
+    }
+
+    #[test]
+    fn after_a_reset_call_older_episodes_are_ignored() {
+        let mut st = EpisodeStream::default();
+        st.restart_with(state(9, 0, 0.0, false));
+        // The auto-reset state of the episode before arrives late.
+        assert_eq!(st.receive(state(8, 0, 0.0, false)), Next::Nothing);
+        assert_eq!(st.waiting().map(|s| s.episode), Some(9));
     }
 }
