@@ -441,10 +441,12 @@ fn main() -> Result<()> {
             landers,
             episodes,
         } => {
+            tch::set_num_threads(1);
+            let loaded = lander::learn::checkpoint::load(&policy)?;
             let (runtime, context) = ros_runtime()?;
             let report = runtime.block_on(learner_node::control(
                 &context,
-                &policy,
+                &loaded,
                 &landers.namespace,
                 landers.landers,
                 episodes,
@@ -459,9 +461,11 @@ fn main() -> Result<()> {
             namespace,
         } => {
             anyhow::ensure!(episodes >= 1, "--episodes must be at least 1");
+            tch::set_num_threads(1);
+            let (learner, _) = lander::learn::checkpoint::load(&policy)?;
             let (runtime, context) = ros_runtime()?;
             let report = runtime.block_on(learner_node::eval(
-                &context, &policy, &namespace, episodes, seed, sample,
+                &context, &learner, &namespace, episodes, seed, sample,
             ))?;
             print_report(
                 if sample {

@@ -68,12 +68,16 @@ pub enum Next {
 }
 
 /// Builds whole episodes from one lander's state stream by (episode, step) ids: each action
-/// is paired with the state it answered and the reward of the state that followed. A stream
-/// that breaks (a sim restart, a lost state) drops the episode in progress.
+/// is paired with the state it answered and the reward of the state that followed. Every
+/// non-terminal state gets an action (a learner or controller that joins mid-episode still
+/// flies the lander), but only episodes followed from step 0 are returned; one whose stream
+/// breaks (a sim restart, a lost state) is dropped.
 #[derive(Debug, Default)]
 pub struct EpisodeStream {
     building: EpisodeBuilder,
-    /// (episode, step) answered last, and the answer.
+    /// Whether the episode in progress was followed from its first state.
+    tracked: bool,
+    /// The state answered last, and the answer.
     answered: Option<(LanderState, ActorAction)>,
     /// A state waiting for an action.
     waiting: Option<LanderState>,
@@ -90,17 +94,29 @@ impl EpisodeStream {
     /// Records the action sent for the waiting state; returns that state.
     pub fn answered(&mut self, action: ActorAction) -> LanderState {
         let state = self.waiting.take().expect("answer only a waiting state");
-        self.building.act(state.observation(), action);
+        if self.tracked {
+            self.building.act(state.observation(), action);
+        }
         self.answered = Some((state.clone(), action));
         state
     }
 
     /// Starts over from `state` (what a reset call returned), ignoring older episodes.
     pub fn restart_with(&mut self, state: LanderState) {
+        self.floor = state.episode;
+        self.start(state);
+    }
+
+    fn start(&mut self, state: LanderState) -> Next {
         self.building = EpisodeBuilder::default();
         self.answered = None;
-        self.floor = state.episode;
+        self.tracked = state.step == 0;
+        self.waiting = None;
+        if state.is_last() {
+            return Next::Nothing;
+        }
         self.waiting = Some(state);
+        Next::Act
     }
 
     pub fn receive(&mut self, state: LanderState) -> Next {
@@ -112,16 +128,19 @@ impl EpisodeStream {
                 return Next::Resend(state, *action);
             }
             if state.episode == last.episode && state.step == last.step + 1 {
-                self.building.reward(state.reward);
                 self.answered = None;
-                if state.is_last() {
-                    return match std::mem::take(&mut self.building).finish() {
-                        Some(ep) => Next::Finished(Box::new((ep, state))),
-                        None => Next::Nothing,
-                    };
+                if self.tracked {
+                    self.building.reward(state.reward);
                 }
-                self.waiting = Some(state);
-                return Next::Act;
+                if !state.is_last() {
+                    self.waiting = Some(state);
+                    return Next::Act;
+                }
+                let building = std::mem::take(&mut self.building);
+                return match building.finish().filter(|_| self.tracked) {
+                    Some(ep) => Next::Finished(Box::new((ep, state))),
+                    None => Next::Nothing,
+                };
             }
         }
         if self
@@ -131,18 +150,11 @@ impl EpisodeStream {
         {
             return Next::Nothing; // re-published before we answered
         }
-        // Anything else breaks the episode in progress, unless it is a fresh start.
-        if self.building.steps() > 0 || self.answered.is_some() {
+        // Anything else breaks the episode in progress.
+        if self.tracked && (self.building.steps() > 0 || self.answered.is_some()) {
             self.dropped += 1;
         }
-        self.building = EpisodeBuilder::default();
-        self.answered = None;
-        self.waiting = None;
-        if state.step == 0 && !state.is_last() {
-            self.waiting = Some(state);
-            return Next::Act;
-        }
-        Next::Nothing
+        self.start(state)
     }
 }
 
@@ -513,13 +525,11 @@ async fn serve(
 /// `lander control`: serves a saved policy (greedy) on the landers.
 pub async fn control(
     context: &Context,
-    policy: &Path,
+    (learner, sidecar): &(Reinforce, checkpoint::Sidecar),
     namespace: &str,
     landers: usize,
     episodes: Option<u64>,
 ) -> Result<EvalReport, LearnerError> {
-    tch::set_num_threads(1);
-    let (learner, sidecar) = checkpoint::load(policy)?;
     let mut collector = Collector::new(context, lander_topics(namespace, landers), "controller")?;
     serve(
         &mut collector,
@@ -535,14 +545,12 @@ pub async fn control(
 /// service, greedy unless `sample`.
 pub async fn eval(
     context: &Context,
-    policy: &Path,
+    learner: &Reinforce,
     namespace: &str,
     episodes: u64,
     seed: u64,
     sample: bool,
 ) -> Result<EvalReport, LearnerError> {
-    tch::set_num_threads(1);
-    let (learner, _) = checkpoint::load(policy)?;
     let mut collector = Collector::new(context, lander_topics(namespace, 1), "evaluator")?;
     let mut done = Vec::new();
     for i in 0..episodes {
@@ -606,13 +614,17 @@ mod tests {
         // The sim restarted: episode ids begin again at 1.
         assert_eq!(fly(&mut st, state(1, 0, 0.0, false)), Next::Act);
         assert_eq!(st.dropped, 1);
-        // A lost state (step 2 never seen) breaks the new one too.
+        // A lost state (step 2 never seen) breaks the new one too; the lander is still flown.
         fly(&mut st, state(1, 1, 0.1, false));
-        assert_eq!(fly(&mut st, state(1, 3, 0.1, false)), Next::Nothing);
+        assert_eq!(fly(&mut st, state(1, 3, 0.1, false)), Next::Act);
         assert_eq!(st.dropped, 2);
-        // Nothing is learnt until a fresh start.
-        assert_eq!(fly(&mut st, state(1, 4, 0.1, false)), Next::Nothing);
+        // ...but nothing is learnt from it.
+        assert_eq!(fly(&mut st, state(1, 4, 0.1, true)), Next::Nothing);
         assert_eq!(fly(&mut st, state(2, 0, 0.0, false)), Next::Act);
+        assert!(matches!(
+            fly(&mut st, state(2, 1, 1.0, true)),
+            Next::Finished(_)
+        ));
     }
 
     #[test]
@@ -624,6 +636,14 @@ mod tests {
             Next::Resend(_, ActorAction::Discrete(2))
         ));
         assert_eq!(fly(&mut st, state(3, 1, 0.2, false)), Next::Act);
+        assert_eq!(st.dropped, 0);
+    }
+
+    #[test]
+    fn joining_mid_episode_flies_but_does_not_learn() {
+        let mut st = EpisodeStream::default();
+        assert_eq!(fly(&mut st, state(4, 37, 0.0, false)), Next::Act);
+        assert_eq!(fly(&mut st, state(4, 38, 0.5, true)), Next::Nothing);
         assert_eq!(st.dropped, 0);
     }
 

@@ -1,0 +1,18 @@
+"""What `ros2 topic echo /lander/learner/stats` shows: wait for learner statistics."""
+import sys
+
+import rclpy
+from rclpy.node import Node
+from lander_msgs.msg import LearnerStats
+
+from util import report, spin_until
+
+want = int(sys.argv[1])
+rclpy.init()
+node = Node("echo_stats")
+got = []
+node.create_subscription(LearnerStats, "/lander/learner/stats", got.append, 10)
+spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
+report([{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
+         "mean_return": m.mean_return} for m in got])
+rclpy.shutdown()

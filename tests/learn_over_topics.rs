@@ -1,0 +1,104 @@
+//! A short REINFORCE run over real topics (sim node + learner, own network namespace), the
+//! checkpoint it writes, resuming it, and serving and evaluating the saved policy.
+mod common;
+
+use common::{result_json, run_isolated};
+use lander::learn::checkpoint;
+
+#[test]
+fn short_training_run_checkpoints_resumes_and_serves() {
+    let dir = std::env::temp_dir().join(format!("lander-learn-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.display();
+    let learn = "\"$LANDER\" learn --landers 2 --steps-per-batch 1000 --quiet";
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --landers 2 & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 > {d}/stats.txt) & echo_pid=$!\n\
+             sleep 1\n\
+             timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
+             cp {d}/p.json {d}/first.json\n\
+             timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
+             wait $echo_pid\n\
+             timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
+             timeout 120 \"$LANDER\" eval --policy {d}/p --namespace /lander_1 --episodes 3 --seed 10000 > {d}/eval.txt\n\
+             echo RESULT '{{}}'"
+        ),
+        51,
+    );
+    result_json(&out);
+    let read = |f: &str| std::fs::read_to_string(dir.join(f)).unwrap();
+
+    // Training: finite losses logged, a checkpoint at the end.
+    let csv = read("p.csv");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "env_steps,wall_seconds,mean_return,episodes,loss"
+    );
+    assert!(rows.len() >= 6, "{csv}");
+    assert!(rows.iter().all(|r| r[4].is_finite()), "{csv}");
+    let first: checkpoint::Sidecar = serde_json::from_str(&read("first.json")).unwrap();
+    assert!(first.progress.env_steps >= 3000);
+
+    // Resumed: the same run goes on (steps and updates continue, the CSV is appended).
+    let (_, resumed) = checkpoint::load(&dir.join("p.safetensors")).unwrap();
+    assert!(resumed.progress.env_steps >= 6000, "{:?}", resumed.progress);
+    assert!(resumed.progress.updates > first.progress.updates);
+    assert!(
+        rows.windows(2).all(|w| w[1][0] > w[0][0]),
+        "steps grow across the resume"
+    );
+
+    // Serving after training, the controller and eval complete episodes.
+    for (file, episodes) in [
+        ("first.txt", 2),
+        ("resumed.txt", 1),
+        ("control.txt", 2),
+        ("eval.txt", 3),
+    ] {
+        let report = result_line(&read(file));
+        assert_eq!(report["episodes"], episodes, "{file}: {report}");
+        assert!(report["mean_return"].as_f64().unwrap().is_finite());
+    }
+
+    // rclpy saw the statistics topic.
+    let stats = result_json(&read("stats.txt"));
+    let stats = stats.as_array().unwrap();
+    assert!(stats.len() >= 4);
+    assert!(stats
+        .iter()
+        .any(|s| s["phase"] == "training" && s["loss"].as_f64().unwrap().is_finite()));
+}
+
+/// The last JSON line a `lander` command printed.
+fn result_line(out: &str) -> serde_json::Value {
+    serde_json::from_str(out.lines().last().unwrap()).unwrap()
+}
+
+#[test]
+fn corrupt_checkpoint_is_a_clear_error() {
+    let dir = std::env::temp_dir().join(format!("lander-corrupt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("p.json"),
+        "{ \"format\": \"lander-policy/1\", \"actor\": 3 }",
+    )
+    .unwrap();
+    std::fs::write(dir.join("p.safetensors"), b"garbage").unwrap();
+    // The checkpoint is read before DDS starts: no network is touched.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lander"))
+        .args(["eval", "--policy"])
+        .arg(dir.join("p"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("is not a lander checkpoint sidecar"), "{err}");
+}
