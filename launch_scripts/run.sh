@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
-# Sets up a fresh machine and runs the simulator's checks against Gymnasium: the replay of
-# the recorded episodes, the fidelity table and the speed benchmark. (Training and the
-# greedy controller over ROS 2 topics arrive with the learner node.)
+# The main job: set up, start the sim node (16 landers) and the learner on loopback only,
+# learn to land with REINFORCE over the topics, then serve the greedy policy for a few
+# evaluation episodes and print the result. Flags go to `lander learn` (e.g. --total-steps).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 bash launch_scripts/setup.sh
 cargo build --release
-lander=target/release/lander
-"$lander" replay tests/fixtures/reference/*.jsonl | tail -n 1
-"$lander" fidelity
-"$lander" bench sim
+# shellcheck source=launch_scripts/isolate.sh
+source launch_scripts/isolate.sh
+landers=${LANDERS:-16}
+isolated bash -c '
+    set -euo pipefail
+    lander=target/release/lander
+    n=$1; shift
+    "$lander" sim --landers "$n" & sim=$!
+    trap "kill $sim 2>/dev/null || true" EXIT
+    "$lander" learn --landers "$n" --serve-episodes 20 "$@"
+' run "$landers" "$@"
+echo "policy: runs/policy.safetensors (+ runs/policy.json), log: runs/progress.csv" >&2
