@@ -102,3 +102,24 @@ fn corrupt_checkpoint_is_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("is not a lander checkpoint sidecar"), "{err}");
 }
+
+#[test]
+fn continuous_lander_learns_with_the_gaussian_actor() {
+    let dir = std::env::temp_dir().join(format!("lander-gauss-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let d = dir.display();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --continuous --landers 2 & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             timeout 120 \"$LANDER\" learn --continuous --landers 2 --steps-per-batch 1000 --quiet \
+                 --total-steps 2000 --policy {d}/g --csv {d}/g.csv --serve-episodes 1 | tail -n 1"
+        ),
+        53,
+    );
+    let report = result_line(&out);
+    assert_eq!(report["episodes"], 1, "{report}");
+    let (learner, sidecar) = checkpoint::load(&dir.join("g")).unwrap();
+    assert_eq!(sidecar.actor, lander::learn::policy::ActorKind::Gaussian);
+    assert!(learner.vs.variables().contains_key("actor.log_std"));
+}

@@ -7,16 +7,18 @@ use lander::sim::PhysicsProfile;
 #[test]
 fn replayed_episodes_end_like_gymnasium() {
     let episodes = common::reference_episodes();
-    let same = episodes
-        .iter()
-        .map(|ep| replay(ep, PhysicsProfile::Default).unwrap())
-        .filter(|r| r.outcome == r.gym_outcome)
-        .count();
-    assert!(
-        same * 10 >= episodes.len() * 9,
-        "same outcome in {same} of {}",
-        episodes.len()
-    );
+    for profile in [PhysicsProfile::Default, PhysicsProfile::Exact] {
+        let same = episodes
+            .iter()
+            .map(|ep| replay(ep, profile).unwrap())
+            .filter(|r| r.outcome == r.gym_outcome)
+            .count();
+        assert!(
+            same * 10 >= episodes.len() * 9,
+            "{profile:?}: same outcome in {same} of {}",
+            episodes.len()
+        );
+    }
 }
 
 /// The exact profile (Box2D's island solve while no contact can begin) follows Gymnasium
@@ -53,21 +55,6 @@ fn default_profile_free_flight_stays_close() {
     let worst = errs[errs.len() - 1];
     assert!(median <= 1.5e-3, "median free-flight error {median}");
     assert!(worst <= 1e-2, "worst free-flight error {worst}");
-}
-
-#[test]
-fn exact_profile_ends_like_gymnasium() {
-    let episodes = common::reference_episodes();
-    let same = episodes
-        .iter()
-        .map(|ep| replay(ep, PhysicsProfile::Exact).unwrap())
-        .filter(|r| r.outcome == r.gym_outcome)
-        .count();
-    assert!(
-        same * 10 >= episodes.len() * 9,
-        "same outcome in {same} of {}",
-        episodes.len()
-    );
 }
 
 #[test]

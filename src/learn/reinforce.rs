@@ -7,9 +7,10 @@ use tch::{Device, Kind, Tensor};
 
 use super::policy::{Actor, ActorKind, OBS_DIM};
 
-/// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process on six
-/// seeds at 800k steps: lr 5e-3 with 8000-step batches reached 70–251 (median ~121); lr 1e-2
-/// learnt faster but collapsed on some seeds (−846 once).
+/// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process with 16
+/// landers on eight seeds, batch mean return at 800k steps: lr 5e-3 with 6000-step batches
+/// −187..259, median ~161; with 8000-step batches median ~85, with 4000 ~58; lr 7e-3 and
+/// 1e-2 collapsed on some seeds; γ 0.995 learnt slower.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     pub gamma: f64,
@@ -23,7 +24,7 @@ impl Default for ReinforceConfig {
         ReinforceConfig {
             gamma: 0.99,
             learning_rate: 5e-3,
-            steps_per_batch: 8000,
+            steps_per_batch: 6000,
         }
     }
 }

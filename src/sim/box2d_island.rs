@@ -73,6 +73,22 @@ pub struct RevoluteJoint {
     pub max_motor_torque: f64,
 }
 
+impl RevoluteJoint {
+    /// The anchors relative to each body's centre of mass, in world axes.
+    fn arms(&self, a: &BodyState, b: &BodyState) -> (V2, V2) {
+        let arm = |body: &BodyState, anchor: V2| {
+            rot(
+                body.a,
+                [
+                    anchor[0] - body.local_center[0],
+                    anchor[1] - body.local_center[1],
+                ],
+            )
+        };
+        (arm(a, self.local_anchor_a), arm(b, self.local_anchor_b))
+    }
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum LimitState {
     Inactive,
@@ -144,20 +160,7 @@ impl JointSolver {
     /// b2RevoluteJoint::InitVelocityConstraints, warm-starting with last step's impulses.
     fn prepare(&mut self, a: &mut BodyState, b: &mut BodyState, warm_start: bool) {
         let joint = self.joint;
-        let r_a = rot(
-            a.a,
-            [
-                joint.local_anchor_a[0] - a.local_center[0],
-                joint.local_anchor_a[1] - a.local_center[1],
-            ],
-        );
-        let r_b = rot(
-            b.a,
-            [
-                joint.local_anchor_b[0] - b.local_center[0],
-                joint.local_anchor_b[1] - b.local_center[1],
-            ],
-        );
+        let (r_a, r_b) = joint.arms(a, b);
         let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
         let mut k = [[0.0; 3]; 3];
         k[0][0] = m_a + m_b + r_a[1] * r_a[1] * i_a + r_b[1] * r_b[1] * i_b;
@@ -288,20 +291,7 @@ impl JointSolver {
             a.a -= a.inv_i * limit_impulse;
             b.a += b.inv_i * limit_impulse;
         }
-        let r_a = rot(
-            a.a,
-            [
-                j.local_anchor_a[0] - a.local_center[0],
-                j.local_anchor_a[1] - a.local_center[1],
-            ],
-        );
-        let r_b = rot(
-            b.a,
-            [
-                j.local_anchor_b[0] - b.local_center[0],
-                j.local_anchor_b[1] - b.local_center[1],
-            ],
-        );
+        let (r_a, r_b) = j.arms(a, b);
         let c = [
             b.c[0] + r_b[0] - a.c[0] - r_a[0],
             b.c[1] + r_b[1] - a.c[1] - r_a[1],
