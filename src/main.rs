@@ -343,25 +343,37 @@ fn sim(args: SimArgs) -> Result<()> {
         resend_after: std::time::Duration::from_millis(200),
         publish_clock: i == 0,
     };
+    // Bad options are refused before DDS starts.
+    args.lander.config().validate()?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
     let context = RosEnv::from_env()?.context()?;
     let (stop, stopped) = tokio::sync::watch::channel(false);
     let local = tokio::task::LocalSet::new();
-    let nodes: Vec<_> = (0..args.landers)
-        .map(|i| {
-            let mut stopped = stopped.clone();
-            local.spawn_local(sim_node::run_in(context.clone(), options(i), async move {
-                let _ = stopped.changed().await;
-            }))
-        })
-        .collect();
+    let mut nodes = tokio::task::JoinSet::new();
+    for i in 0..args.landers {
+        let mut stopped = stopped.clone();
+        let shutdown = async move {
+            let _ = stopped.changed().await;
+        };
+        nodes.spawn_local_on(
+            sim_node::run_in(context.clone(), options(i), shutdown),
+            &local,
+        );
+    }
     local.block_on(&runtime, async {
-        let _ = tokio::signal::ctrl_c().await;
+        // Until Ctrl-C, or until a node fails: then the others stop too.
+        let first = tokio::select! {
+            _ = tokio::signal::ctrl_c() => None,
+            Some(ended) = nodes.join_next() => Some(ended),
+        };
         let _ = stop.send(true);
-        for node in nodes {
-            node.await??;
+        if let Some(ended) = first {
+            ended??;
+        }
+        while let Some(ended) = nodes.join_next().await {
+            ended??;
         }
         Ok::<_, anyhow::Error>(())
     })

@@ -1,4 +1,6 @@
 //! Bad input is a typed error, never a panic, and leaves the lander usable.
+mod common;
+
 use lander::sim::scenario::{RecordedEpisode, Scenario};
 use lander::sim::{Action, LanderConfig, LunarLander, SimError};
 
@@ -91,4 +93,41 @@ fn scenario_with_non_finite_values() {
             Err(SimError::InvalidScenario(_))
         ));
     }
+}
+
+/// Regression: `lander sim --gravity 3` started DDS and then waited for Ctrl-C forever,
+/// because a node that failed at start was only awaited after Ctrl-C. Run isolated with a
+/// timeout, so a regression can neither hang the suite nor reach the network.
+#[test]
+fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
+    let cases = [
+        "sim --bogus",
+        "sim --gravity 3",
+        "sim --rate 0",
+        "sim --wind-power nan",
+        "learn --lr -1",
+        "learn --gamma 2",
+        "eval --episodes 0 --policy x",
+        "replay",
+    ];
+    let script: String = cases
+        .iter()
+        .map(|c| {
+            format!(
+                "timeout 10 \"$LANDER\" {c} >/dev/null 2>err.txt && s=0 || s=$?; \
+                 printf '%s\\t%s\\t%s\\n' \"{c}\" $s \"$(grep -c panicked err.txt || true)\"\n"
+            )
+        })
+        .collect();
+    let dir = std::env::temp_dir().join(format!("lander-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = common::run_isolated(&format!("cd {}\n{script}", dir.display()), 54);
+    for line in out.lines() {
+        let [case, status, panics]: [&str; 3] =
+            line.split('\t').collect::<Vec<_>>().try_into().unwrap();
+        assert_ne!(status, "0", "{case} should fail");
+        assert_ne!(status, "124", "{case} hung");
+        assert_eq!(panics, "0", "{case} panicked");
+    }
+    assert_eq!(out.lines().count(), cases.len(), "{out}");
 }
