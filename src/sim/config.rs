@@ -15,12 +15,6 @@ pub enum PhysicsProfile {
 }
 
 impl PhysicsProfile {
-    /// Rapier's internal solver iterations: 4 leave landers rocking on their legs (78%
-    /// landed instead of Gymnasium's 95%), 32 land like Box2D.
-    pub fn pgs_iterations(self) -> usize {
-        32
-    }
-
     /// Whether free flight is solved by Box2D's own island solve.
     pub fn box2d_free_flight(self) -> bool {
         self == PhysicsProfile::Exact

@@ -119,8 +119,7 @@ impl LunarLander {
             self.rng = NumpyRng::from_seed(seed);
         }
         let episode = Self::draw_episode(&self.config, &mut self.rng);
-        let rng = std::mem::replace(&mut self.rng, NumpyRng::from_seed(0));
-        *self = Self::start(self.config, rng, Draws::Rng, episode);
+        *self = Self::start(self.config, self.rng.clone(), Draws::Rng, episode);
         self.observation
     }
 
@@ -170,8 +169,10 @@ impl LunarLander {
         };
         // Gymnasium's reset ends with step(0): one physics step with the initial force (and
         // wind), no engine, two dispersion draws. Box2D's solve of it is reproduced by hand.
-        let mass = MassProperties::compute();
-        let mut island = Island::new(initial_bodies(&mass), &leg_joints_in_island_order());
+        let mut island = Island::new(
+            initial_bodies(MassProperties::get()),
+            &leg_joints_in_island_order(),
+        );
         let mut wind_state = wind;
         let (wind_force, wind_torque) = next_wind(&config, &mut wind_state, [false; 2]);
         island.step(
@@ -182,7 +183,7 @@ impl LunarLander {
             },
             1.0 / FPS,
         );
-        let world = LanderWorld::new(config.gravity, &terrain, config.profile, &island.bodies);
+        let world = LanderWorld::new(config.gravity, &terrain, &island.bodies);
         let angle = island.bodies[0].a;
         let mut env = LunarLander {
             config,

@@ -18,7 +18,6 @@
 use rapier2d::prelude::*;
 
 use super::box2d_island::BodyState;
-use super::config::PhysicsProfile;
 use super::terrain::{Terrain, CHUNKS};
 use super::{FPS, LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_SPRING_TORQUE, LEG_W, SCALE, W};
 
@@ -26,6 +25,9 @@ use super::{FPS, LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_SPRING_TORQUE, LEG_
 const SKIN: f32 = 0.01;
 /// Box2D's angular slop (2°): how far a limit may be passed before it pushes back.
 pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+/// Rapier's internal solver iterations per step: 4 leave landers rocking on their legs (78%
+/// landed instead of Gymnasium's 95%), 32 land like Box2D, 64 change nothing measurable.
+const SOLVER_ITERATIONS: usize = 32;
 /// Makes rapier's velocity motor rigid, like Box2D's (the softness is 1/(dt·factor)).
 const MOTOR_FACTOR: f32 = 1.0e6;
 const GROUND_GROUP: Group = Group::GROUP_1;
@@ -121,7 +123,13 @@ pub struct MassProperties {
 }
 
 impl MassProperties {
-    pub fn compute() -> Self {
+    /// Computed once: every episode's bodies are the same.
+    pub fn get() -> &'static Self {
+        static MASS: std::sync::OnceLock<MassProperties> = std::sync::OnceLock::new();
+        MASS.get_or_init(Self::compute)
+    }
+
+    fn compute() -> Self {
         let lander = body_collider(
             ColliderBuilder::convex_hull(&lander_vertices().into_iter().map(v).collect::<Vec<_>>())
                 .expect("the lander polygon is convex"),
@@ -146,18 +154,13 @@ impl MassProperties {
 impl LanderWorld {
     /// Builds the world with the three bodies in the state Box2D's reset step left them.
     /// `bodies` is `[lander, legs[0], legs[1]]`, positions at the centres of mass.
-    pub fn new(
-        gravity: f64,
-        terrain: &Terrain,
-        profile: PhysicsProfile,
-        bodies: &[BodyState; 3],
-    ) -> Self {
+    pub fn new(gravity: f64, terrain: &Terrain, bodies: &[BodyState; 3]) -> Self {
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::new(0.0, gravity as f32);
         let p = &mut world.integration_parameters;
         p.dt = (1.0 / FPS) as f32;
         p.num_solver_iterations = 1;
-        p.num_internal_pgs_iterations = profile.pgs_iterations();
+        p.num_internal_pgs_iterations = SOLVER_ITERATIONS;
         // Box2D has no speculative contacts: a contact exists once the shapes are within both
         // skins at the start of a step. Rapier's prediction margin would stop a falling leg a
         // step earlier.
@@ -173,7 +176,7 @@ impl LanderWorld {
         ground_colliders
             .push(world.insert_collider(ground_collider([0.0, 0.0], [W, 0.0], 0.2), Some(ground)));
 
-        let mass = MassProperties::compute();
+        let mass = MassProperties::get();
         let [lander_state, leg_states @ ..] = bodies;
         let lander = world.insert_body(
             RigidBodyBuilder::dynamic()
@@ -422,7 +425,7 @@ mod tests {
 
     /// The lander and legs at rest relative to each other, the lander turned by `angle`.
     fn world_with(angle: f64, angvel: f64) -> LanderWorld {
-        let mass = MassProperties::compute();
+        let mass = MassProperties::get();
         let (s, c) = angle.sin_cos();
         let lander = BodyState {
             c: [10.0 - s * mass.lander_com[1], 12.0 + c * mass.lander_com[1]],
@@ -443,7 +446,7 @@ mod tests {
         };
         let terrain = Terrain::from_heights([1.0; CHUNKS + 1]);
         let bodies = [lander, leg(LEG_SIGNS[0]), leg(LEG_SIGNS[1])];
-        let mut world = LanderWorld::new(-10.0, &terrain, PhysicsProfile::Default, &bodies);
+        let mut world = LanderWorld::new(-10.0, &terrain, &bodies);
         for k in 0..2 {
             world.set_leg_motor(k, true);
         }
