@@ -160,4 +160,13 @@ fn e_bad_commands_are_refused_and_counted() {
     assert_eq!(r["applied"], 3, "{r}");
     assert_eq!(r["publishers"], 2, "{r}");
     assert_eq!(r["last_main_engine"], 1.0, "{r}");
+    // Logged at warn on /rosout, by the sim node.
+    assert!(
+        r["rosout_warns"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n.as_str().unwrap().contains("sim")),
+        "{r}"
+    );
 }

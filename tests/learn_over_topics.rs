@@ -24,6 +24,12 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
              timeout 120 \"$LANDER\" eval --policy {d}/p --namespace /lander_1 --episodes 3 --seed 10000 > {d}/eval.txt\n\
+             \"$LANDER\" sim --mode real-time --namespace /rt & rt=$!\n\
+             timeout 120 \"$LANDER\" control --policy {d}/p --namespace /rt --episodes 1 > {d}/realtime.txt\n\
+             kill $rt\n\
+             \"$PY\" -c 'import sys, json; from safetensors.numpy import load_file; \
+                 print(json.dumps({{k: list(v.shape) for k, v in load_file(sys.argv[1]).items()}}))' \
+                 {d}/p.safetensors > {d}/python.json\n\
              echo RESULT '{{}}'"
         ),
         51,
@@ -67,6 +73,12 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         assert_eq!(report["episodes"], episodes, "{file}: {report}");
         assert!(report["mean_return"].as_f64().unwrap().is_finite());
     }
+
+    // Python's safetensors reads the checkpoint, with the documented names and shapes.
+    let shapes: serde_json::Value = serde_json::from_str(&read("python.json")).unwrap();
+    assert_eq!(shapes["actor.l0.weight"], serde_json::json!([64, 8]));
+    assert_eq!(shapes["actor.l2.weight"], serde_json::json!([4, 64]));
+    assert_eq!(shapes.as_object().unwrap().len(), 6);
 
     // rclpy saw the statistics topic.
     let stats = result_json(&read("stats.txt"));

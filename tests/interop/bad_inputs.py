@@ -5,6 +5,7 @@ import rclpy
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.parameter_client import AsyncParameterClient
+from rcl_interfaces.msg import Log
 from lander_msgs.msg import LanderState, SimStatus, ThrustCommand
 from lander_msgs.srv import Reset
 
@@ -19,6 +20,8 @@ reset = node.create_client(Reset, "/lander/reset")
 latest = {}
 node.create_subscription(LanderState, "/lander/state", lambda m: latest.update(state=m), 10)
 node.create_subscription(SimStatus, "/lander/sim_status", lambda m: latest.update(status=m), 10)
+logs = []
+node.create_subscription(Log, "/rosout", logs.append, 100)
 spin_until(node, lambda: commands.get_subscription_count() > 0, 10.0, "the sim to subscribe")
 spin_until(node, lambda: intruder.get_subscription_count() > 0, 10.0, "the sim to see the second publisher")
 
@@ -57,8 +60,10 @@ spin_until(node, lambda: latest["state"].episode == e and latest["state"].step =
            "a continuous step after the NaN throttles")
 spin_until(node, lambda: "status" in latest and latest["status"].rejected_invalid_action >= 5
            and latest["status"].commands_applied >= 3, 10.0, "the status to count everything")
+spin_until(node, lambda: any("refused" in m.msg for m in logs), 10.0, "a refusal on /rosout")
 s = latest["status"]
 report({
+    "rosout_warns": sorted({m.name for m in logs if m.level == Log.WARN and "refused" in m.msg}),
     "applied": s.commands_applied,
     "stale": s.rejected_stale,
     "future": s.rejected_future,
