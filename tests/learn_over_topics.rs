@@ -119,6 +119,7 @@ fn corrupt_checkpoint_is_a_clear_error() {
 fn continuous_lander_learns_with_the_gaussian_actor() {
     let dir = std::env::temp_dir().join(format!("lander-gauss-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
     let d = dir.display();
     let out = run_isolated(
         &format!(
@@ -134,4 +135,36 @@ fn continuous_lander_learns_with_the_gaussian_actor() {
     let (learner, sidecar) = checkpoint::load(&dir.join("g")).unwrap();
     assert_eq!(sidecar.actor, lander::learn::policy::ActorKind::Gaussian);
     assert!(learner.vs.variables().contains_key("actor.log_std"));
+}
+
+/// A sim node that dies mid-training and comes back: the learner waits, drops the broken
+/// episodes, and finishes the run.
+#[test]
+fn learner_survives_a_sim_restart() {
+    let dir = std::env::temp_dir().join(format!("lander-restart-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.display();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim & sim=$!\n\
+             timeout 120 \"$LANDER\" learn --steps-per-batch 1000 --total-steps 12000 --quiet \
+                 --policy {d}/r --csv {d}/r.csv --serve-episodes 1 > {d}/out.txt & learner=$!\n\
+             for _ in $(seq 600); do [ -s {d}/r.csv ] && [ $(wc -l < {d}/r.csv) -ge 3 ] && break; sleep 0.05; done\n\
+             kill -9 $sim; sleep 0.5\n\
+             \"$LANDER\" sim & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             wait $learner\n\
+             tail -n 1 {d}/out.txt"
+        ),
+        55,
+    );
+    let report = result_line(&out);
+    assert_eq!(report["episodes"], 1, "{report}");
+    let (_, sidecar) = checkpoint::load(&dir.join("r")).unwrap();
+    assert!(
+        sidecar.progress.env_steps >= 12000,
+        "{:?}",
+        sidecar.progress
+    );
 }

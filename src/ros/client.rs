@@ -9,7 +9,7 @@ use ros2_client::{
 };
 
 use super::msgs::{reset_service_type, LanderState, ResetRequest, ResetResponse, ThrustCommand};
-use super::qos::default_qos;
+use super::qos::{default_qos, lock_step_qos};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {
@@ -79,8 +79,8 @@ impl LanderClient {
             qos.clone(),
         ))?;
         Ok(LanderClient {
-            states: create(node.create_subscription(&state_topic, None))?,
-            commands: create(node.create_publisher(&command_topic, None))?,
+            states: create(node.create_subscription(&state_topic, Some(lock_step_qos())))?,
+            commands: create(node.create_publisher(&command_topic, Some(lock_step_qos())))?,
             reset,
             _node: node,
             topics,

@@ -17,7 +17,7 @@ use super::msgs::{
     reset_service_type, Clock, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
 };
 use super::parameters::ParameterServices;
-use super::qos::{clock_qos, default_qos};
+use super::qos::{clock_qos, default_qos, lock_step_qos};
 use super::sim_session::{Mode, Rejection, SimSession};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
 
@@ -220,7 +220,8 @@ pub async fn run_in(
         clock,
     };
     let status = create(node.create_publisher::<SimStatus>(&status_topic, None))?;
-    let commands = create(node.create_subscription::<ThrustCommand>(&command_topic, None))?;
+    let commands =
+        create(node.create_subscription::<ThrustCommand>(&command_topic, Some(lock_step_qos())))?;
     let reset = create(node.create_server::<ResetRequest, ResetResponse>(
         ServiceMapping::Enhanced,
         &name(&options.reset_service)?,
