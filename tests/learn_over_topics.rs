@@ -104,14 +104,17 @@ fn corrupt_checkpoint_is_a_clear_error() {
     )
     .unwrap();
     std::fs::write(dir.join("p.safetensors"), b"garbage").unwrap();
-    // The checkpoint is read before DDS starts: no network is touched.
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lander"))
-        .args(["eval", "--policy"])
-        .arg(dir.join("p"))
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let err = String::from_utf8_lossy(&out.stderr);
+    // The checkpoint is read before DDS starts; isolated anyway, so a regression could not
+    // reach the network.
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" eval --policy {}/p 2>&1 && echo 'RESULT \"ok\"' || echo 'RESULT \"failed\"'",
+            dir.display()
+        ),
+        52,
+    );
+    assert_eq!(result_json(&out), "failed", "{out}");
+    let err = out;
     assert!(err.contains("is not a lander checkpoint sidecar"), "{err}");
 }
 
