@@ -21,10 +21,6 @@ impl Time {
             nanosec: (nanos % 1_000_000_000) as u32,
         }
     }
-
-    pub fn as_nanos(&self) -> i64 {
-        self.sec as i64 * 1_000_000_000 + self.nanosec as i64
-    }
 }
 
 /// `rosgraph_msgs/Clock`.

@@ -248,7 +248,6 @@ impl LunarLander {
                 let b = &island.bodies[0];
                 LanderKinematics {
                     origin: b.origin(),
-                    angle: b.a,
                     linvel: b.v,
                     angvel: b.w,
                 }
@@ -388,9 +387,9 @@ impl LunarLander {
                 self.leg_held[k] = away <= slack;
                 self.world.set_leg_motor(k, self.leg_held[k]);
             }
-            let before = self.world.lander().angle;
+            let before = self.world.lander_angle();
             self.world.step(force, torque);
-            self.angle += wrap_angle(self.world.lander().angle - before);
+            self.angle += wrap_angle(self.world.lander_angle() - before);
             self.update_contacts();
             if self.world.all_below_sleep_tolerance() {
                 self.rest_steps += 1;

@@ -61,11 +61,10 @@ pub fn leg_anchor(sign: f64) -> [f64; 2] {
     [sign * LEG_AWAY / SCALE, LEG_DOWN / SCALE]
 }
 
-/// The lander's pose and velocity in Box2D's terms (body origin, unwrapped angle later).
+/// The lander's origin and velocity in Box2D's terms (the angle is unwrapped by the env).
 #[derive(Clone, Copy, Debug)]
 pub struct LanderKinematics {
     pub origin: [f64; 2],
-    pub angle: f64,
     pub linvel: [f64; 2],
     pub angvel: f64,
 }
@@ -327,7 +326,7 @@ impl LanderWorld {
             .expect("leg joint exists");
         let q = mb.generalized_velocity();
         let lander = &self.world.bodies[self.lander];
-        let (v0, w0) = (Vector::new(q[0], q[1]), q[2]);
+        let (v0, w0) = self.lander_velocity();
         let c0 = lander.translation();
         let anchor = c0 + *lander.rotation() * (v(self.lander_com) * -1.0);
         let perp = |w: f32, r: Vector| Vector::new(-w * r.y, w * r.x);
@@ -346,19 +345,34 @@ impl LanderWorld {
         out
     }
 
+    /// The lander's (root's) velocity, the first three generalized velocities.
+    fn lander_velocity(&self) -> (Vector, f32) {
+        let (mb, _) = self
+            .world
+            .multibody_joints
+            .get(self.leg_joints[0])
+            .expect("leg joint exists");
+        let q = mb.generalized_velocity();
+        (Vector::new(q[0], q[1]), q[2])
+    }
+
+    /// The lander's angle, wrapped to (−π, π].
+    pub fn lander_angle(&self) -> f64 {
+        self.world.bodies[self.lander].rotation().angle() as f64
+    }
+
     pub fn lander(&self) -> LanderKinematics {
         let rb = &self.world.bodies[self.lander];
         let angle = rb.rotation().angle() as f64;
         let c = rb.translation();
         let (s, co) = angle.sin_cos();
         let [lx, ly] = self.lander_com;
-        let (linvel, angvel) = self.body_velocities()[0];
+        let (linvel, angvel) = self.lander_velocity();
         LanderKinematics {
             origin: [
                 c.x as f64 - (co * lx - s * ly),
                 c.y as f64 - (s * lx + co * ly),
             ],
-            angle,
             linvel: [linvel.x as f64, linvel.y as f64],
             angvel: angvel as f64,
         }
@@ -459,9 +473,9 @@ mod tests {
         let mut world = world_with(0.3, 0.0);
         world.step([0.0; 2], 0.0);
         assert!(
-            (world.lander().angle - 0.3).abs() < 1e-4,
+            (world.lander_angle() - 0.3).abs() < 1e-4,
             "{}",
-            world.lander().angle
+            world.lander_angle()
         );
     }
 
