@@ -5,7 +5,7 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 
-use lander::learn::reinforce::ReinforceConfig;
+use lander::learn::reinforce::{LrSchedule, ReinforceConfig};
 use lander::ros::context::RosEnv;
 use lander::ros::learner_node::{self, EvalReport, LearnOptions};
 use lander::ros::sim_node::{self, SimNodeOptions};
@@ -135,9 +135,15 @@ struct LearnArgs {
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch)]
     steps_per_batch: usize,
-    /// Adam's learning rate.
+    /// Adam's learning rate (at the start, with --lr-schedule linear).
     #[arg(long, default_value_t = ReinforceConfig::default().learning_rate)]
     lr: f64,
+    #[arg(long, value_enum, default_value_t = ReinforceConfig::default().lr_schedule)]
+    lr_schedule: LrSchedule,
+    /// Weigh each action by π_θ/π_b, the current policy's probability of it over the acting
+    /// policy's (1 when on-policy); false gives the plain REINFORCE loss.
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().importance_weights)]
+    importance_weights: bool,
     /// Discount of the reward-to-go.
     #[arg(long, default_value_t = ReinforceConfig::default().gamma)]
     gamma: f64,
@@ -421,7 +427,9 @@ fn learn(a: LearnArgs) -> Result<()> {
         reinforce: ReinforceConfig {
             gamma: a.gamma,
             learning_rate: a.lr,
+            lr_schedule: a.lr_schedule,
             steps_per_batch: a.steps_per_batch,
+            importance_weights: a.importance_weights,
         },
         total_steps: a.total_steps,
         seed: a.seed,

@@ -76,7 +76,11 @@ impl Actor {
 
     /// log π(a | s) per sample, [N]. Actions are int64 [N] (categorical) or float [N, 2].
     pub fn log_prob(&self, obs: &Tensor, actions: &Tensor) -> Tensor {
-        let head = self.head(obs);
+        self.log_prob_of(&self.head(obs), actions)
+    }
+
+    /// log π(a | s) from the head's output for s.
+    fn log_prob_of(&self, head: &Tensor, actions: &Tensor) -> Tensor {
         match &self.log_std {
             None => head
                 .log_softmax(-1, Kind::Float)
@@ -84,7 +88,7 @@ impl Actor {
                 .squeeze_dim(1),
             Some(log_std) => {
                 let var = (log_std * 2.0).exp();
-                let z = (actions - &head).square() / (var * 2.0);
+                let z = (actions - head).square() / (var * 2.0);
                 (-z - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
                     -1,
                     false,
@@ -94,28 +98,34 @@ impl Actor {
         }
     }
 
-    /// Samples one action per observation (no gradient): int64 [N] or float [N, 2].
-    pub fn sample(&self, obs: &Tensor) -> Tensor {
+    /// Samples one action per observation (no gradient): int64 [N] or float [N, 2], with
+    /// its log-probability [N].
+    pub fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
         tch::no_grad(|| {
             let head = self.head(obs);
-            match &self.log_std {
+            let actions = match &self.log_std {
                 None => head
                     .softmax(-1, Kind::Float)
                     .multinomial(1, true)
                     .squeeze_dim(1),
                 Some(log_std) => &head + head.randn_like() * log_std.exp(),
-            }
+            };
+            let log_probs = self.log_prob_of(&head, &actions);
+            (actions, log_probs)
         })
     }
 
-    /// The greedy action: argmax of the logits, or the Gaussian's mean.
-    pub fn greedy(&self, obs: &Tensor) -> Tensor {
+    /// The greedy action (argmax of the logits, or the Gaussian's mean), with the
+    /// log-probability the policy gives it.
+    pub fn greedy(&self, obs: &Tensor) -> (Tensor, Tensor) {
         tch::no_grad(|| {
             let head = self.head(obs);
-            match self.log_std {
+            let actions = match self.log_std {
                 None => head.argmax(-1, false),
-                Some(_) => head,
-            }
+                Some(_) => head.shallow_clone(),
+            };
+            let log_probs = self.log_prob_of(&head, &actions);
+            (actions, log_probs)
         })
     }
 }
@@ -167,12 +177,29 @@ mod tests {
         let c = Actor::new(&(vs.root() / "c"), ActorKind::Categorical);
         let g = Actor::new(&(vs.root() / "g"), ActorKind::Gaussian);
         let obs = Tensor::from_slice(&[0.5f32; 8]).view([1, 8]);
+        let (a, lp) = c.greedy(&obs);
         assert_eq!(
-            c.greedy(&obs).int64_value(&[0]),
+            a.int64_value(&[0]),
             c.head(&obs).argmax(-1, false).int64_value(&[0])
         );
-        assert!(g.greedy(&obs).allclose(&g.head(&obs), 0.0, 0.0, false));
-        assert_eq!(c.sample(&obs).size(), vec![1]);
-        assert_eq!(g.sample(&obs).size(), vec![1, 2]);
+        assert!(lp.allclose(&c.log_prob(&obs, &a), 1e-6, 1e-6, false));
+        let (a, lp) = g.greedy(&obs);
+        assert!(a.allclose(&g.head(&obs), 0.0, 0.0, false));
+        assert!(lp.allclose(&g.log_prob(&obs, &a), 1e-6, 1e-6, false));
+    }
+
+    #[test]
+    fn sampled_actions_come_with_their_log_probs() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let obs = Tensor::from_slice(&[0.3f32; 24]).view([3, 8]);
+        for (kind, shape) in [
+            (ActorKind::Categorical, vec![3]),
+            (ActorKind::Gaussian, vec![3, 2]),
+        ] {
+            let actor = Actor::new(&(vs.root() / format!("{kind:?}")), kind);
+            let (a, lp) = actor.sample(&obs);
+            assert_eq!(a.size(), shape);
+            assert!(lp.allclose(&actor.log_prob(&obs, &a), 1e-5, 1e-5, false));
+        }
     }
 }

@@ -1,6 +1,12 @@
 //! REINFORCE as the tutorial gives it: batches of whole episodes, reward-to-go with discount
-//! γ, advantage = (ret − mean) / (std + 1e-8), loss = −mean(log π(a|s) · adv), one Adam step
-//! per batch.
+//! γ, advantage = (ret − mean) / (std + 1e-8), loss = −mean(w · log π(a|s) · adv), one Adam
+//! step per batch.
+//!
+//! w is the tutorial's off-policy importance weight, per step: π_θ(a|s) / π_b(a|s), with π_b
+//! the policy that acted. It is 1 for every action the current policy took, which makes the
+//! loss the tutorial's on-policy one; it matters for several landers feeding one learner,
+//! where an episode in flight when a batch closes finishes under the next policy and its
+//! first steps were acted by an older one.
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, OptimizerConfig};
 use tch::{Device, Kind, Tensor};
@@ -8,15 +14,24 @@ use tch::{Device, Kind, Tensor};
 use super::policy::{Actor, ActorKind, OBS_DIM};
 
 /// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process with 16
-/// landers on eight seeds, batch mean return at 800k steps: lr 5e-3 with 6000-step batches
-/// −187..259, median ~161; with 8000-step batches median ~85, with 4000 ~58; lr 7e-3 and
-/// 1e-2 collapsed on some seeds; γ 0.995 learnt slower.
+/// landers, batch mean return at 800k steps (mean of the last three batches): the defaults
+/// reached ≥ 100 on 23 of 24 seeds (median 128). With a constant rate, 17 of 24; without
+/// the importance weights, 9 of 24; with neither, 3 of 8. lr 7e-3 reached 100 on 11 of 16;
+/// 4000- and 8000-step batches did worse.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     pub gamma: f64,
+    /// Adam's learning rate at the start of the run.
     pub learning_rate: f64,
+    /// Missing in checkpoints older than the option: they used a constant rate and no
+    /// weights.
+    #[serde(default)]
+    pub lr_schedule: LrSchedule,
     /// Whole episodes are collected until the batch holds at least this many steps.
     pub steps_per_batch: usize,
+    /// Weigh actions an older policy took by π_θ / π_b (off when false: the plain loss).
+    #[serde(default)]
+    pub importance_weights: bool,
 }
 
 impl Default for ReinforceConfig {
@@ -24,7 +39,36 @@ impl Default for ReinforceConfig {
         ReinforceConfig {
             gamma: 0.99,
             learning_rate: 5e-3,
+            lr_schedule: LrSchedule::Linear,
             steps_per_batch: 6000,
+            importance_weights: true,
+        }
+    }
+}
+
+/// How the learning rate moves over a run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LrSchedule {
+    /// The same rate throughout.
+    #[default]
+    Constant,
+    /// Falls linearly from the rate to 5% of it at the run's last step.
+    Linear,
+}
+
+/// The linear schedule's floor, as a fraction of the initial rate.
+const LINEAR_FLOOR: f64 = 0.05;
+
+impl ReinforceConfig {
+    /// The learning rate for the update after `done` of `total` env steps.
+    pub fn learning_rate_at(&self, done: u64, total: u64) -> f64 {
+        match self.lr_schedule {
+            LrSchedule::Constant => self.learning_rate,
+            LrSchedule::Linear => {
+                let left = 1.0 - done as f64 / total.max(1) as f64;
+                self.learning_rate * left.max(LINEAR_FLOOR)
+            }
         }
     }
 }
@@ -49,12 +93,13 @@ impl Actions {
     }
 }
 
-/// One complete episode: the observation each action answered, the action, and the reward
-/// that followed it.
+/// One complete episode: the observation each action answered, the action, the
+/// log-probability the acting policy gave it, and the reward that followed it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Episode {
     pub observations: Vec<[f32; 8]>,
     pub actions: Actions,
+    pub log_probs: Vec<f32>,
     pub rewards: Vec<f32>,
 }
 
@@ -96,6 +141,8 @@ pub struct UpdateStats {
     pub steps: usize,
     /// Mean undiscounted return of the batch's episodes.
     pub mean_return: f64,
+    /// Largest importance weight in the batch (1 when every action was on-policy).
+    pub max_weight: f64,
 }
 
 pub struct Reinforce {
@@ -109,11 +156,14 @@ pub struct Reinforce {
 pub enum LearnError {
     #[error("a batch needs at least one non-empty episode")]
     EmptyBatch,
-    #[error("episode {index} has {obs} observations, {actions} actions and {rewards} rewards")]
+    #[error(
+        "episode {index} has {obs} observations, {actions} actions, {log_probs} log-probs and {rewards} rewards"
+    )]
     RaggedEpisode {
         index: usize,
         obs: usize,
         actions: usize,
+        log_probs: usize,
         rewards: usize,
     },
     #[error("episode {0} has {1} actions, but the actor is {2:?}")]
@@ -138,21 +188,31 @@ impl Reinforce {
         })
     }
 
+    pub fn set_learning_rate(&mut self, lr: f64) {
+        self.optimizer.set_lr(lr);
+    }
+
     /// One policy-gradient step on a batch of complete episodes.
     pub fn update(&mut self, episodes: &[Episode]) -> Result<UpdateStats, LearnError> {
         let mut obs = Vec::new();
         let mut returns = Vec::new();
         let mut discrete = Vec::new();
         let mut continuous = Vec::new();
+        let mut behaviour = Vec::new();
         for (index, ep) in episodes.iter().enumerate() {
-            if ep.observations.len() != ep.len() || ep.actions.len() != ep.len() {
+            if ep.observations.len() != ep.len()
+                || ep.actions.len() != ep.len()
+                || ep.log_probs.len() != ep.len()
+            {
                 return Err(LearnError::RaggedEpisode {
                     index,
                     obs: ep.observations.len(),
                     actions: ep.actions.len(),
+                    log_probs: ep.log_probs.len(),
                     rewards: ep.len(),
                 });
             }
+            behaviour.extend_from_slice(&ep.log_probs);
             match (&ep.actions, self.actor.kind) {
                 (Actions::Discrete(a), ActorKind::Categorical) => discrete.extend_from_slice(a),
                 (Actions::Continuous(a), ActorKind::Gaussian) => {
@@ -178,7 +238,14 @@ impl Reinforce {
             ActorKind::Gaussian => Tensor::from_slice(&continuous).view([steps as i64, 2]),
         };
         let adv = normalized_advantages(&Tensor::from_slice(&returns));
-        let loss = -(self.actor.log_prob(&obs, &actions) * adv).mean(Kind::Float);
+        let log_prob = self.actor.log_prob(&obs, &actions);
+        let weights = if self.config.importance_weights {
+            (log_prob.detach() - Tensor::from_slice(&behaviour)).exp()
+        } else {
+            log_prob.ones_like()
+        };
+        let max_weight = weights.max().double_value(&[]);
+        let loss = -(weights * log_prob * adv).mean(Kind::Float);
         let value = loss.double_value(&[]);
         if !value.is_finite() {
             return Err(LearnError::NonFiniteLoss(value));
@@ -190,6 +257,7 @@ impl Reinforce {
             steps,
             mean_return: episodes.iter().map(Episode::total_reward).sum::<f64>()
                 / episodes.len() as f64,
+            max_weight,
         })
     }
 }
@@ -224,8 +292,73 @@ mod tests {
                 ActorKind::Categorical => Actions::Discrete((0..n as i64).map(|i| i % 4).collect()),
                 ActorKind::Gaussian => Actions::Continuous(vec![[0.3, -0.7]; n]),
             },
+            log_probs: vec![0.0; n],
             rewards,
         }
+    }
+
+    /// `ep` as if `learner`'s current policy had acted it, scaled by `shift` in probability.
+    fn acted_by(learner: &Reinforce, mut ep: Episode, shift: f32) -> Episode {
+        let n = ep.len() as i64;
+        let obs = Tensor::from_slice(&ep.observations.concat()).view([n, 8]);
+        let acts = match &ep.actions {
+            Actions::Discrete(a) => Tensor::from_slice(a),
+            Actions::Continuous(a) => Tensor::from_slice(&a.concat()).view([n, 2]),
+        };
+        let lp: Vec<f32> = Vec::try_from(learner.actor.log_prob(&obs, &acts)).unwrap();
+        ep.log_probs = lp.iter().map(|l| l + shift.ln()).collect();
+        ep
+    }
+
+    #[test]
+    fn importance_weights_are_one_on_policy_and_the_probability_ratio_off_it() {
+        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
+            let ep = episode(kind, vec![1.0, 0.0, 3.0]);
+            let fresh = || Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            let plain = {
+                let mut l = fresh();
+                l.config.importance_weights = false;
+                l.update(std::slice::from_ref(&ep)).unwrap()
+            };
+            assert_eq!(plain.max_weight, 1.0);
+            // On-policy: the weights are 1 and the loss is the plain one.
+            let mut l = fresh();
+            let on = l.update(&[acted_by(&l, ep.clone(), 1.0)]).unwrap();
+            assert!((on.max_weight - 1.0).abs() < 1e-5, "{on:?}");
+            assert!((on.loss - plain.loss).abs() < 1e-6, "{on:?} vs {plain:?}");
+            // The acting policy gave every action half today's probability: weights 2.
+            let mut l = fresh();
+            let off = l.update(&[acted_by(&l, ep.clone(), 0.5)]).unwrap();
+            assert!((off.max_weight - 2.0).abs() < 1e-4, "{off:?}");
+            assert!(
+                (off.loss - 2.0 * plain.loss).abs() < 1e-5,
+                "{off:?} vs {plain:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn learning_rate_schedules_by_hand() {
+        let mut c = ReinforceConfig {
+            learning_rate: 0.01,
+            lr_schedule: LrSchedule::Constant,
+            ..Default::default()
+        };
+        assert_eq!(c.learning_rate_at(500, 1000), 0.01);
+        c.lr_schedule = LrSchedule::Linear;
+        assert_eq!(c.learning_rate_at(0, 1000), 0.01);
+        assert!((c.learning_rate_at(250, 1000) - 0.0075).abs() < 1e-12);
+        // Never below 5% of the rate, also past the end (a resumed, extended run).
+        assert!((c.learning_rate_at(990, 1000) - 0.0005).abs() < 1e-12);
+        assert!((c.learning_rate_at(5000, 1000) - 0.0005).abs() < 1e-12);
+    }
+
+    #[test]
+    fn checkpoints_from_before_the_options_read_as_constant_rate_without_weights() {
+        let old = r#"{"gamma":0.99,"learning_rate":0.005,"steps_per_batch":6000}"#;
+        let c: ReinforceConfig = serde_json::from_str(old).unwrap();
+        assert_eq!(c.lr_schedule, LrSchedule::Constant);
+        assert!(!c.importance_weights);
     }
 
     #[test]

@@ -12,16 +12,25 @@ pub enum ActorAction {
     Continuous([f32; 2]),
 }
 
+/// An action as the actor chose it, with the log-probability the acting policy gave it: an
+/// update after the policy has moved on weighs the action by how much likelier it has
+/// become since.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Decision {
+    pub action: ActorAction,
+    pub log_prob: f32,
+}
+
 /// One forward pass for a batch of observations: sampled or greedy actions.
-pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<ActorAction> {
+pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<Decision> {
     let n = observations.len() as i64;
     let obs = Tensor::from_slice(observations.concat().as_slice()).view([n, OBS_DIM]);
-    let out = if sample {
+    let (out, log_probs) = if sample {
         actor.sample(&obs)
     } else {
         actor.greedy(&obs)
     };
-    match actor.kind {
+    let actions: Vec<ActorAction> = match actor.kind {
         ActorKind::Categorical => Vec::<i64>::try_from(out)
             .expect("int64 actions")
             .into_iter()
@@ -32,23 +41,31 @@ pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<ActorA
             .chunks_exact(2)
             .map(|c| ActorAction::Continuous([c[0], c[1]]))
             .collect(),
-    }
+    };
+    let log_probs = Vec::<f32>::try_from(log_probs).expect("float log-probs");
+    actions
+        .into_iter()
+        .zip(log_probs)
+        .map(|(action, log_prob)| Decision { action, log_prob })
+        .collect()
 }
 
-/// Builds one episode from (observation, action) pairs and the rewards that followed.
+/// Builds one episode from (observation, decision) pairs and the rewards that followed.
 #[derive(Clone, Debug, Default)]
 pub struct EpisodeBuilder {
     observations: Vec<[f32; 8]>,
     discrete: Vec<i64>,
     continuous: Vec<[f32; 2]>,
+    log_probs: Vec<f32>,
     rewards: Vec<f32>,
 }
 
 impl EpisodeBuilder {
-    /// The action taken in `observation`; its reward comes with `reward`.
-    pub fn act(&mut self, observation: [f32; 8], action: ActorAction) {
+    /// The decision taken in `observation`; its reward comes with `reward`.
+    pub fn act(&mut self, observation: [f32; 8], decision: Decision) {
         self.observations.push(observation);
-        match action {
+        self.log_probs.push(decision.log_prob);
+        match decision.action {
             ActorAction::Discrete(a) => self.discrete.push(a),
             ActorAction::Continuous(a) => self.continuous.push(a),
         }
@@ -80,6 +97,7 @@ impl EpisodeBuilder {
         Some(Episode {
             observations: self.observations,
             actions,
+            log_probs: self.log_probs,
             rewards: self.rewards,
         })
     }
@@ -92,9 +110,13 @@ mod tests {
     #[test]
     fn builder_pairs_each_action_with_the_reward_after_it() {
         let mut b = EpisodeBuilder::default();
-        b.act([0.0; 8], ActorAction::Discrete(2));
+        let decision = |a, log_prob| Decision {
+            action: ActorAction::Discrete(a),
+            log_prob,
+        };
+        b.act([0.0; 8], decision(2, -1.0));
         b.reward(1.5);
-        b.act([1.0; 8], ActorAction::Discrete(0));
+        b.act([1.0; 8], decision(0, -0.5));
         assert_eq!(
             b.clone().finish(),
             None,
@@ -104,6 +126,7 @@ mod tests {
         let ep = b.finish().unwrap();
         assert_eq!(ep.rewards, vec![1.5, -100.0]);
         assert_eq!(ep.actions, Actions::Discrete(vec![2, 0]));
+        assert_eq!(ep.log_probs, vec![-1.0, -0.5]);
         assert_eq!(ep.observations[1], [1.0; 8]);
     }
 }

@@ -19,7 +19,7 @@ use super::qos::default_qos;
 use crate::learn::checkpoint::{self, CheckpointError, Progress};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::{Episode, LearnError, Reinforce, ReinforceConfig};
-use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
+use crate::learn::rollout::{act, ActorAction, Decision, EpisodeBuilder};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LearnerError {
@@ -91,13 +91,13 @@ impl EpisodeStream {
         self.waiting.as_ref()
     }
 
-    /// Records the action sent for the waiting state; returns that state.
-    pub fn answered(&mut self, action: ActorAction) -> LanderState {
+    /// Records the decision sent for the waiting state; returns that state.
+    pub fn answered(&mut self, decision: Decision) -> LanderState {
         let state = self.waiting.take().expect("answer only a waiting state");
         if self.tracked {
-            self.building.act(state.observation(), action);
+            self.building.act(state.observation(), decision);
         }
-        self.answered = Some((state.clone(), action));
+        self.answered = Some((state.clone(), decision.action));
         state
     }
 
@@ -255,10 +255,10 @@ impl Collector {
                         .observation()
                 })
                 .collect();
-            for (&i, action) in waiting.iter().zip(act(actor, &obs, sample)) {
+            for (&i, decision) in waiting.iter().zip(act(actor, &obs, sample)) {
                 let slot = &mut self.slots[i];
-                let state = slot.stream.answered(action);
-                send(&slot.client, &state, action);
+                let state = slot.stream.answered(decision);
+                send(&slot.client, &state, decision.action);
             }
         }
         Ok(finished)
@@ -420,6 +420,10 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             })
             .await?;
         let episodes: Vec<Episode> = done.into_iter().map(|(e, _)| e).collect();
+        let lr = learner
+            .config
+            .learning_rate_at(progress.env_steps, o.total_steps);
+        learner.set_learning_rate(lr);
         let update = learner.update(&episodes)?;
         progress.env_steps += update.steps as u64;
         progress.updates += 1;
@@ -583,7 +587,10 @@ mod tests {
     fn fly(stream: &mut EpisodeStream, s: LanderState) -> Next {
         let next = stream.receive(s);
         if next == Next::Act {
-            stream.answered(ActorAction::Discrete(2));
+            stream.answered(Decision {
+                action: ActorAction::Discrete(2),
+                log_prob: -1.0,
+            });
         }
         next
     }
