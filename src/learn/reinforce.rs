@@ -16,8 +16,8 @@ use super::policy::{Actor, ActorKind, OBS_DIM};
 /// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process with 16
 /// landers, batch mean return at 800k steps (mean of the last three batches): the defaults
 /// reached ≥ 100 on 23 of 24 seeds (median 128). With a constant rate, 17 of 24; without
-/// the importance weights, 9 of 24; with neither, 3 of 8. lr 7e-3 reached 100 on 11 of 16;
-/// 4000- and 8000-step batches did worse.
+/// the importance weights, 9 of 24; with neither, 3 of 8. lr 4e-3 did no better; 6e-3,
+/// 7e-3 and 5000- or 8000-step batches did worse (the README has the table).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     pub gamma: f64,
