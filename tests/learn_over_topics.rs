@@ -118,6 +118,30 @@ fn corrupt_checkpoint_is_a_clear_error() {
     assert!(err.contains("is not a lander checkpoint sidecar"), "{err}");
 }
 
+/// A discrete learner on continuous landers used to fly no-ops for the whole run, silently.
+#[test]
+fn learner_refuses_landers_of_the_other_action_space() {
+    let dir = std::env::temp_dir().join(format!("lander-space-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let d = dir.display();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --continuous & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             if timeout 60 \"$LANDER\" learn --quiet --total-steps 100000 --policy {d}/p \
+                 --csv {d}/p.csv 2>&1; then echo 'RESULT \"ok\"'; else echo 'RESULT \"failed\"'; fi"
+        ),
+        56,
+    );
+    assert_eq!(result_json(&out), "failed", "{out}");
+    assert!(
+        out.contains(
+            "/lander/sim_status says the lander is continuous, but the policy is Categorical"
+        ),
+        "{out}"
+    );
+}
+
 #[test]
 fn continuous_lander_learns_with_the_gaussian_actor() {
     let dir = std::env::temp_dir().join(format!("lander-gauss-{}", std::process::id()));

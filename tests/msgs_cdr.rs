@@ -77,6 +77,7 @@ fn messages_match_an_independent_cdr_encoder() {
                 episode: 11,
                 step: 13,
                 mode: "lock_step".into(),
+                continuous: true,
                 steps_total: 17,
                 commands_applied: 19,
                 rejected_stale: 23,

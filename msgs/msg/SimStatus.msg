@@ -5,6 +5,8 @@ uint64 episode
 uint32 step
 # "lock_step" or "real_time"
 string mode
+# The action space: true reads ThrustCommand.throttle, false reads ThrustCommand.action.
+bool continuous
 # Physics steps since the node started.
 uint64 steps_total
 uint64 commands_applied

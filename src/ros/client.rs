@@ -8,7 +8,9 @@ use ros2_client::{
     Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping, Subscription,
 };
 
-use super::msgs::{reset_service_type, LanderState, ResetRequest, ResetResponse, ThrustCommand};
+use super::msgs::{
+    reset_service_type, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
+};
 use super::qos::{default_qos, lock_step_qos};
 
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +35,7 @@ pub struct LanderTopics {
     pub state: String,
     pub command: String,
     pub reset: String,
+    pub status: String,
 }
 
 impl LanderTopics {
@@ -43,6 +46,7 @@ impl LanderTopics {
             state: format!("{ns}/state"),
             command: format!("{ns}/thrust"),
             reset: format!("{ns}/reset"),
+            status: format!("{ns}/sim_status"),
         }
     }
 }
@@ -54,6 +58,7 @@ pub struct LanderClient {
     states: Subscription<LanderState>,
     commands: Publisher<ThrustCommand>,
     reset: Client<ResetRequest, ResetResponse>,
+    status: Subscription<SimStatus>,
     /// How long to wait for a state before giving up.
     pub patience: Duration,
 }
@@ -71,6 +76,8 @@ impl LanderClient {
             create(node.create_topic(&name(&topics.state)?, LanderState::type_name(), &qos))?;
         let command_topic =
             create(node.create_topic(&name(&topics.command)?, ThrustCommand::type_name(), &qos))?;
+        let status_topic =
+            create(node.create_topic(&name(&topics.status)?, SimStatus::type_name(), &qos))?;
         let reset = create(node.create_client(
             ServiceMapping::Enhanced,
             &name(&topics.reset)?,
@@ -82,6 +89,7 @@ impl LanderClient {
             states: create(node.create_subscription(&state_topic, Some(lock_step_qos())))?,
             commands: create(node.create_publisher(&command_topic, Some(lock_step_qos())))?,
             reset,
+            status: create(node.create_subscription(&status_topic, Some(lock_step_qos())))?,
             _node: node,
             topics,
             patience: Duration::from_secs(10),
@@ -97,6 +105,19 @@ impl LanderClient {
                 Err(_) => continue,
             }
         }
+    }
+
+    pub fn topics(&self) -> &LanderTopics {
+        &self.topics
+    }
+
+    /// The newest sim status already delivered, if any.
+    pub fn try_status(&self) -> Option<SimStatus> {
+        let mut newest = None;
+        while let Ok(Some((status, _))) = self.status.take() {
+            newest = Some(status);
+        }
+        newest
     }
 
     /// The next state the sim publishes (states with undecodable payloads are skipped).

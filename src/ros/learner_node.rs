@@ -38,6 +38,20 @@ pub enum LearnerError {
     },
     #[error("{0}")]
     Config(String),
+    #[error(
+        "{status_topic} says the lander is {}, but the policy is {actor:?}: {}",
+        if *continuous { "continuous" } else { "discrete" },
+        if *continuous {
+            "learn with --continuous, or serve a policy trained on continuous landers"
+        } else {
+            "learn without --continuous, or serve a policy trained on discrete landers"
+        }
+    )]
+    ActionSpace {
+        status_topic: String,
+        continuous: bool,
+        actor: ActorKind,
+    },
 }
 
 /// The landers to drive: `namespace` for one, `namespace_0 .. namespace_{n-1}` for several
@@ -170,9 +184,30 @@ fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
 struct Slot {
     client: LanderClient,
     stream: EpisodeStream,
+    /// The sim's status has confirmed the lander's action space matches the actor's.
+    action_space_checked: bool,
 }
 
 impl Slot {
+    /// Fails on a status saying the lander reads the other kind of command: the actor's
+    /// answers would otherwise all fly as no-ops.
+    fn check_action_space(&mut self, actor: &Actor) -> Result<(), LearnerError> {
+        if self.action_space_checked {
+            return Ok(());
+        }
+        if let Some(status) = self.client.try_status() {
+            if status.continuous != (actor.kind == ActorKind::Gaussian) {
+                return Err(LearnerError::ActionSpace {
+                    status_topic: self.client.topics().status.clone(),
+                    continuous: status.continuous,
+                    actor: actor.kind,
+                });
+            }
+            self.action_space_checked = true;
+        }
+        Ok(())
+    }
+
     fn receive(&mut self, state: LanderState, finished: &mut Vec<(Episode, LanderState)>) {
         match self.stream.receive(state) {
             Next::Resend(state, action) => send(&self.client, &state, action),
@@ -201,6 +236,7 @@ impl Collector {
                 Ok(Slot {
                     client: LanderClient::new(context, name, t)?,
                     stream: EpisodeStream::default(),
+                    action_space_checked: false,
                 })
             })
             .collect::<Result<Vec<_>, LearnerError>>()?;
@@ -224,6 +260,7 @@ impl Collector {
         while !enough(&finished) {
             // Everything already delivered, without waiting.
             for slot in &mut self.slots {
+                slot.check_action_space(actor)?;
                 while let Some(state) = slot.client.try_next_state()? {
                     slot.receive(state, &mut finished);
                 }

@@ -162,6 +162,7 @@ pub struct SimStatus {
     pub episode: u64,
     pub step: u32,
     pub mode: String,
+    pub continuous: bool,
     pub steps_total: u64,
     pub commands_applied: u64,
     pub rejected_stale: u64,

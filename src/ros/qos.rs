@@ -11,8 +11,8 @@ pub fn default_qos() -> QosProfile {
         .history(History::KeepLast { depth: 10 })
 }
 
-/// The lock-step protocol's own endpoints: the learner's state reader and command writer,
-/// the sim's command reader. Best effort, because a hard-killed RustDDS peer stays in its
+/// The lock-step protocol's own endpoints: the learner's state and status readers and
+/// command writer, the sim's command reader. Best effort, because a hard-killed RustDDS peer stays in its
 /// peers' discovery for its 50 s lease, and a reliable writer's send window waits for the
 /// dead reader's acknowledgements all that time (each write blocks 100 ms). Lock-step needs
 /// no reliability from DDS: the sim re-publishes an unanswered state after 200 ms and the

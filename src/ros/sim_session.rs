@@ -237,6 +237,7 @@ impl SimSession {
             episode: self.current.episode,
             step: self.current.step,
             mode: mode.name().into(),
+            continuous: self.env.config().continuous,
             steps_total: self.steps_total,
             commands_applied: self.counters.applied,
             rejected_stale: self.counters.stale,
