@@ -78,7 +78,9 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let shapes: serde_json::Value = serde_json::from_str(&read("python.json")).unwrap();
     assert_eq!(shapes["actor.l0.weight"], serde_json::json!([64, 8]));
     assert_eq!(shapes["actor.l2.weight"], serde_json::json!([4, 64]));
-    assert_eq!(shapes.as_object().unwrap().len(), 6);
+    assert_eq!(shapes["adam.v.actor.l0.weight"], serde_json::json!([64, 8]));
+    // Six actor tensors, each with Adam's two moments.
+    assert_eq!(shapes.as_object().unwrap().len(), 18);
 
     // rclpy saw the statistics topic.
     let stats = result_json(&read("stats.txt"));

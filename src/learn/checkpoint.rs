@@ -1,13 +1,15 @@
-//! Policy checkpoints: `NAME.safetensors` (the actor's tensors, names in `policy.rs`;
-//! loadable with Python's `safetensors` package) beside `NAME.json` (format, actor kind,
-//! hyperparameters, progress, tensor shapes). Both are written to a temporary file and
-//! renamed, so a crash never leaves a half-written checkpoint.
+//! Policy checkpoints: `NAME.safetensors` (the actor's tensors, names in `policy.rs`, and
+//! Adam's moments of each, `adam.m.NAME` and `adam.v.NAME`; loadable with Python's
+//! `safetensors` package) beside `NAME.json` (format, actor kind, hyperparameters, progress,
+//! tensor shapes). Both are written to a temporary file and renamed, so a crash never leaves
+//! a half-written checkpoint. Checkpoints without moments (older ones) load with fresh ones.
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use tch::Tensor;
 
+use super::adam::moment_names;
 use super::policy::{ActorKind, HIDDEN, OBS_DIM};
 use super::reinforce::{LearnError, Reinforce, ReinforceConfig};
 
@@ -99,6 +101,7 @@ pub fn save(
 ) -> Result<(), CheckpointError> {
     let (tensors_path, sidecar_path) = paths(path);
     let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+    named.extend(learner.optimizer.moments());
     named.sort_by(|a, b| a.0.cmp(&b.0));
     let sidecar = Sidecar {
         format: FORMAT.into(),
@@ -144,26 +147,32 @@ fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
     })
 }
 
-/// Loads a checkpoint into a learner (fresh Adam moments) with the saved hyperparameters.
+/// Loads a checkpoint into a learner with the saved hyperparameters and Adam's moments.
 pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
     let (tensors_path, sidecar_path) = paths(path);
     let sidecar = read_sidecar(&sidecar_path)?;
-    let learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed)?;
+    let mut learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed)?;
     let mismatch = |reason: String| CheckpointError::Mismatch {
         path: tensors_path.clone(),
         reason,
     };
-    let expected: BTreeMap<String, Vec<i64>> = learner
+    let actor: BTreeMap<String, Vec<i64>> = learner
         .vs
         .variables()
         .into_iter()
         .map(|(n, t)| (n, t.size()))
         .collect();
-    if expected != sidecar.tensors {
+    let mut with_moments = actor.clone();
+    for (name, shape) in &actor {
+        for m in moment_names(name) {
+            with_moments.insert(m, shape.clone());
+        }
+    }
+    if sidecar.tensors != actor && sidecar.tensors != with_moments {
         return Err(CheckpointError::Mismatch {
             path: sidecar_path,
             reason: format!(
-                "a {:?} actor has tensors {expected:?}, the sidecar lists {:?}",
+                "a {:?} actor has tensors {actor:?} (and their Adam moments), the sidecar lists {:?}",
                 sidecar.actor, sidecar.tensors
             ),
         });
@@ -174,13 +183,12 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
             path: tensors_path.clone(),
             reason: e.to_string(),
         })?;
-    let mut variables = learner.vs.variables();
-    for (name, shape) in &expected {
+    let read = |name: &str, shape: &[i64]| -> Result<Tensor, CheckpointError> {
         let view = stored
             .tensor(name)
             .map_err(|_| mismatch(format!("tensor {name} is missing")))?;
         let dims: Vec<i64> = view.shape().iter().map(|&d| d as i64).collect();
-        if &dims != shape || view.dtype() != safetensors::Dtype::F32 {
+        if dims != shape || view.dtype() != safetensors::Dtype::F32 {
             return Err(mismatch(format!(
                 "tensor {name} is {:?} {dims:?}, expected F32 {shape:?}",
                 view.dtype()
@@ -196,8 +204,24 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
                 "tensor {name} holds NaN or infinite values"
             )));
         }
+        Ok(Tensor::from_slice(&values).view(shape))
+    };
+    let mut variables = learner.vs.variables();
+    for (name, shape) in &actor {
+        let value = read(name, shape)?;
         let var = variables.get_mut(name).expect("listed above");
-        tch::no_grad(|| var.copy_(&Tensor::from_slice(&values).view(shape.as_slice())));
+        tch::no_grad(|| var.copy_(&value));
+    }
+    if sidecar.tensors == with_moments {
+        let mut moments = BTreeMap::new();
+        for (name, shape) in &with_moments {
+            if !actor.contains_key(name) {
+                moments.insert(name.clone(), read(name, shape)?);
+            }
+        }
+        learner.optimizer.restore(sidecar.progress.updates, |name| {
+            moments.remove(name).expect("read above")
+        });
     }
     Ok((learner, sidecar))
 }
@@ -213,11 +237,30 @@ mod tests {
         d
     }
 
+    /// A learner after `updates` updates on a made-up episode, so its moments are not zero.
+    fn trained(kind: ActorKind, updates: usize) -> Reinforce {
+        use crate::learn::reinforce::{Actions, Episode};
+        let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+        let ep = Episode {
+            observations: vec![[0.1; 8], [0.2; 8], [0.3; 8]],
+            actions: match kind {
+                ActorKind::Categorical => Actions::Discrete(vec![0, 2, 3]),
+                ActorKind::Gaussian => Actions::Continuous(vec![[0.5, -0.5]; 3]),
+            },
+            log_probs: vec![-1.0; 3],
+            rewards: vec![1.0, -2.0, 3.0],
+        };
+        for _ in 0..updates {
+            learner.update(std::slice::from_ref(&ep)).unwrap();
+        }
+        learner
+    }
+
     #[test]
-    fn round_trip_keeps_weights_config_and_progress() {
+    fn round_trip_keeps_weights_moments_config_and_progress() {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
             let dir = tmpdir(&format!("{kind:?}"));
-            let learner = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            let learner = trained(kind, 3);
             let progress = Progress {
                 env_steps: 1234,
                 updates: 3,
@@ -234,6 +277,17 @@ mod tests {
                 .actor
                 .head(&obs)
                 .allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
+            assert_eq!(loaded.optimizer.steps, 3);
+            let saved = learner.optimizer.moments();
+            assert_eq!(saved.len(), 2 * learner.vs.variables().len());
+            for ((name, m), (loaded_name, l)) in saved.iter().zip(loaded.optimizer.moments()) {
+                assert_eq!(name, &loaded_name);
+                assert!(
+                    m.abs().sum(tch::Kind::Float).double_value(&[]) > 0.0,
+                    "{name}"
+                );
+                assert!(m.allclose(&l, 0.0, 0.0, false), "{name}");
+            }
             assert!(!dir.join("p.json.tmp").exists() && !dir.join("p.safetensors.tmp").exists());
         }
     }
@@ -279,19 +333,55 @@ mod tests {
             Err(CheckpointError::Io { .. })
         ));
 
-        // NaN weights.
+        // NaN weights, NaN moments.
         std::fs::write(&sidecar, &good).unwrap();
         let nan = Tensor::from_slice(&[f32::NAN; 64]);
-        let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
-        for (n, t) in named.iter_mut() {
-            if n == "actor.l0.bias" {
-                *t = nan.shallow_clone();
+        for poisoned in ["actor.l0.bias", "adam.v.actor.l0.bias"] {
+            let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+            named.extend(learner.optimizer.moments());
+            for (n, t) in named.iter_mut() {
+                if n == poisoned {
+                    *t = nan.shallow_clone();
+                }
             }
+            Tensor::write_safetensors(&named, &tensors).unwrap();
+            let err = load(&tensors).err().expect("refused");
+            assert!(
+                matches!(err, CheckpointError::Mismatch { .. }),
+                "{poisoned}: {err}"
+            );
         }
-        Tensor::write_safetensors(&named, &tensors).unwrap();
-        assert!(matches!(
-            load(&tensors),
-            Err(CheckpointError::Mismatch { .. })
-        ));
+    }
+
+    #[test]
+    fn checkpoints_without_moments_load_with_fresh_ones() {
+        let dir = tmpdir("old");
+        let learner = trained(ActorKind::Categorical, 2);
+        save(&learner, 7, &Progress::default(), &dir.join("p")).unwrap();
+        let (tensors, sidecar) = paths(&dir.join("p"));
+        // What checkpoints held before the moments were saved: the actor alone.
+        let actor: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+        Tensor::write_safetensors(&actor, &tensors).unwrap();
+        let mut json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+        json["tensors"]
+            .as_object_mut()
+            .unwrap()
+            .retain(|name, _| !name.starts_with("adam."));
+        std::fs::write(&sidecar, json.to_string()).unwrap();
+        let (loaded, _) = load(&tensors).unwrap();
+        assert_eq!(loaded.optimizer.steps, 0);
+        for (name, m) in loaded.optimizer.moments() {
+            assert_eq!(
+                m.abs().sum(tch::Kind::Float).double_value(&[]),
+                0.0,
+                "{name}"
+            );
+        }
+        let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, 8]);
+        assert!(learner
+            .actor
+            .head(&obs)
+            .allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
     }
 }

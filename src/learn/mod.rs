@@ -1,5 +1,6 @@
 //! The learning core: policies, REINFORCE on whole episodes, checkpoints (no ROS).
 
+pub mod adam;
 pub mod checkpoint;
 pub mod policy;
 pub mod reinforce;

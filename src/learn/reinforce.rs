@@ -8,9 +8,10 @@
 //! where an episode in flight when a batch closes finishes under the next policy and its
 //! first steps were acted by an older one.
 use serde::{Deserialize, Serialize};
-use tch::nn::{self, OptimizerConfig};
+use tch::nn;
 use tch::{Device, Kind, Tensor};
 
+use super::adam::Adam;
 use super::policy::{Actor, ActorKind, OBS_DIM};
 
 /// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process with 16
@@ -149,7 +150,7 @@ pub struct Reinforce {
     pub vs: nn::VarStore,
     pub actor: Actor,
     pub config: ReinforceConfig,
-    optimizer: nn::Optimizer,
+    pub optimizer: Adam,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -179,7 +180,7 @@ impl Reinforce {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
         let actor = Actor::new(&(vs.root() / "actor"), kind);
-        let optimizer = nn::Adam::default().build(&vs, config.learning_rate)?;
+        let optimizer = Adam::new(&vs, config.learning_rate);
         Ok(Reinforce {
             vs,
             actor,
@@ -189,7 +190,7 @@ impl Reinforce {
     }
 
     pub fn set_learning_rate(&mut self, lr: f64) {
-        self.optimizer.set_lr(lr);
+        self.optimizer.learning_rate = lr;
     }
 
     /// One policy-gradient step on a batch of complete episodes.
