@@ -58,7 +58,8 @@ pub struct LanderClient {
     states: Subscription<LanderState>,
     commands: Publisher<ThrustCommand>,
     reset: Client<ResetRequest, ResetResponse>,
-    status: Subscription<SimStatus>,
+    /// Until `stop_status`.
+    status: Option<Subscription<SimStatus>>,
     /// How long to wait for a state before giving up.
     pub patience: Duration,
 }
@@ -89,7 +90,9 @@ impl LanderClient {
             states: create(node.create_subscription(&state_topic, Some(lock_step_qos())))?,
             commands: create(node.create_publisher(&command_topic, Some(lock_step_qos())))?,
             reset,
-            status: create(node.create_subscription(&status_topic, Some(lock_step_qos())))?,
+            status: Some(create(
+                node.create_subscription(&status_topic, Some(lock_step_qos())),
+            )?),
             _node: node,
             topics,
             patience: Duration::from_secs(10),
@@ -114,10 +117,16 @@ impl LanderClient {
     /// The newest sim status already delivered, if any.
     pub fn try_status(&self) -> Option<SimStatus> {
         let mut newest = None;
-        while let Ok(Some((status, _))) = self.status.take() {
+        while let Some(Ok(Some((status, _)))) = self.status.as_ref().map(|s| s.take()) {
             newest = Some(status);
         }
         newest
+    }
+
+    /// Drops the status reader: a client that has what it needed from it leaves DDS one
+    /// reader less to feed.
+    pub fn stop_status(&mut self) {
+        self.status = None;
     }
 
     /// The next state the sim publishes (states with undecodable payloads are skipped).

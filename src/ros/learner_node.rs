@@ -204,6 +204,7 @@ impl Slot {
                 });
             }
             self.action_space_checked = true;
+            self.client.stop_status();
         }
         Ok(())
     }
