@@ -16,8 +16,8 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         &format!(
             "\"$LANDER\" sim --landers 2 & sim=$!\n\
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
-             (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 > {d}/stats.txt) & echo_pid=$!\n\
-             sleep 1\n\
+             (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 {d}/echo.ready > {d}/stats.txt) & echo_pid=$!\n\
+             for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
              timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
              cp {d}/p.json {d}/first.json\n\
              timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\

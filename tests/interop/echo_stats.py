@@ -1,4 +1,7 @@
-"""What `ros2 topic echo /lander/learner/stats` shows: wait for learner statistics."""
+"""What `ros2 topic echo /lander/learner/stats` shows: wait for learner statistics.
+Usage: echo_stats.py COUNT [READY_FILE]; READY_FILE is created once the subscription exists,
+so that a test can start the learner only then (a cold rclpy import can take seconds)."""
+import pathlib
 import sys
 
 import rclpy
@@ -12,6 +15,8 @@ rclpy.init()
 node = Node("echo_stats")
 got = []
 node.create_subscription(LearnerStats, "/lander/learner/stats", got.append, 10)
+if len(sys.argv) > 2:
+    pathlib.Path(sys.argv[2]).touch()
 spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
 report([{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
          "mean_return": m.mean_return} for m in got])
