@@ -315,7 +315,14 @@ mod tests {
     fn importance_weights_are_one_on_policy_and_the_probability_ratio_off_it() {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
             let ep = episode(kind, vec![1.0, 0.0, 3.0]);
-            let fresh = || Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            // Copies of one set of weights: torch's global seed is shared with tests running
+            // in parallel, so two learners seeded alike need not start alike.
+            let base = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            let fresh = || {
+                let mut l = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+                l.vs.copy(&base.vs).unwrap();
+                l
+            };
             let plain = {
                 let mut l = fresh();
                 l.config.importance_weights = false;
