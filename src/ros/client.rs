@@ -114,7 +114,7 @@ impl LanderClient {
         &self.topics
     }
 
-    /// The newest sim status already delivered, if any.
+    /// The newest sim status already delivered, if any (none after `stop_status`).
     pub fn try_status(&self) -> Option<SimStatus> {
         let mut newest = None;
         while let Some(Ok(Some((status, _)))) = self.status.as_ref().map(|s| s.take()) {

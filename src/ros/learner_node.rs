@@ -184,17 +184,13 @@ fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
 struct Slot {
     client: LanderClient,
     stream: EpisodeStream,
-    /// The sim's status has confirmed the lander's action space matches the actor's.
-    action_space_checked: bool,
 }
 
 impl Slot {
     /// Fails on a status saying the lander reads the other kind of command: the actor's
-    /// answers would otherwise all fly as no-ops.
+    /// answers would otherwise all fly as no-ops. The first status that agrees ends the
+    /// checking (the status reader is dropped).
     fn check_action_space(&mut self, actor: &Actor) -> Result<(), LearnerError> {
-        if self.action_space_checked {
-            return Ok(());
-        }
         if let Some(status) = self.client.try_status() {
             if status.continuous != (actor.kind == ActorKind::Gaussian) {
                 return Err(LearnerError::ActionSpace {
@@ -203,7 +199,6 @@ impl Slot {
                     actor: actor.kind,
                 });
             }
-            self.action_space_checked = true;
             self.client.stop_status();
         }
         Ok(())
@@ -237,7 +232,6 @@ impl Collector {
                 Ok(Slot {
                     client: LanderClient::new(context, name, t)?,
                     stream: EpisodeStream::default(),
-                    action_space_checked: false,
                 })
             })
             .collect::<Result<Vec<_>, LearnerError>>()?;
