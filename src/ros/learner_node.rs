@@ -490,19 +490,25 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             let filled = ((progress.env_steps.min(o.total_steps) as f64 / o.total_steps as f64)
                 * width as f64) as usize;
             eprint!(
-                "\r[{}{}] {:>8}/{} steps  {:>6.0} steps/s  mean return {:>7.1}  episodes {:>6}",
+                "\r[{}{}] {:>8}/{} steps  {:>6.0} steps/s  mean return {:>7.1}  episodes {:>6}  max w {:>4.1}",
                 "#".repeat(filled),
                 " ".repeat(width - filled),
                 progress.env_steps,
                 o.total_steps,
                 rate,
                 update.mean_return,
-                progress.episodes
+                progress.episodes,
+                update.max_weight
             );
         } else if o.progress_bar && progress.updates % 10 == 0 {
             eprintln!(
-                "{}/{} steps, {:.0} steps/s, mean return {:.1}, episodes {}",
-                progress.env_steps, o.total_steps, rate, update.mean_return, progress.episodes
+                "{}/{} steps, {:.0} steps/s, mean return {:.1}, episodes {}, max w {:.1}",
+                progress.env_steps,
+                o.total_steps,
+                rate,
+                update.mean_return,
+                progress.episodes,
+                update.max_weight
             );
         }
         if progress.updates % o.checkpoint_every == 0 {
