@@ -11,7 +11,7 @@ use tch::Tensor;
 
 use super::adam::moment_names;
 use super::policy::{ActorKind, HIDDEN, OBS_DIM};
-use super::reinforce::{LearnError, Reinforce, ReinforceConfig};
+use super::reinforce::{Reinforce, ReinforceConfig};
 
 pub const FORMAT: &str = "lander-policy/1";
 
@@ -54,8 +54,6 @@ pub enum CheckpointError {
     Mismatch { path: PathBuf, reason: String },
     #[error("{path} is not a readable safetensors file (truncated or corrupt?): {reason}")]
     Corrupt { path: PathBuf, reason: String },
-    #[error(transparent)]
-    Learn(#[from] LearnError),
 }
 
 /// `dir/name.safetensors` and `dir/name.json` for a path given with either extension or none.
@@ -151,7 +149,7 @@ fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
 pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
     let (tensors_path, sidecar_path) = paths(path);
     let sidecar = read_sidecar(&sidecar_path)?;
-    let mut learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed)?;
+    let mut learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed);
     let mismatch = |reason: String| CheckpointError::Mismatch {
         path: tensors_path.clone(),
         reason,
@@ -240,7 +238,7 @@ mod tests {
     /// A learner after `updates` updates on a made-up episode, so its moments are not zero.
     fn trained(kind: ActorKind, updates: usize) -> Reinforce {
         use crate::learn::reinforce::{Actions, Episode};
-        let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+        let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7);
         let ep = Episode {
             observations: vec![[0.1; 8], [0.2; 8], [0.3; 8]],
             actions: match kind {
@@ -295,8 +293,7 @@ mod tests {
     #[test]
     fn bad_files_are_clear_errors() {
         let dir = tmpdir("bad");
-        let learner =
-            Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1).unwrap();
+        let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1);
         save(&learner, 1, &Progress::default(), &dir.join("p")).unwrap();
         let (tensors, sidecar) = paths(&dir.join("p"));
 

@@ -171,22 +171,20 @@ pub enum LearnError {
     WrongActions(usize, &'static str, ActorKind),
     #[error("the loss is not finite ({0}); the update was not applied")]
     NonFiniteLoss(f64),
-    #[error(transparent)]
-    Torch(#[from] tch::TchError),
 }
 
 impl Reinforce {
-    pub fn new(kind: ActorKind, config: ReinforceConfig, seed: i64) -> Result<Self, LearnError> {
+    pub fn new(kind: ActorKind, config: ReinforceConfig, seed: i64) -> Self {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
         let actor = Actor::new(&(vs.root() / "actor"), kind);
         let optimizer = Adam::new(&vs, config.learning_rate);
-        Ok(Reinforce {
+        Reinforce {
             vs,
             actor,
             config,
             optimizer,
-        })
+        }
     }
 
     pub fn set_learning_rate(&mut self, lr: f64) {
@@ -317,9 +315,9 @@ mod tests {
             let ep = episode(kind, vec![1.0, 0.0, 3.0]);
             // Copies of one set of weights: torch's global seed is shared with tests running
             // in parallel, so two learners seeded alike need not start alike.
-            let base = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+            let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
             let fresh = || {
-                let mut l = Reinforce::new(kind, ReinforceConfig::default(), 7).unwrap();
+                let mut l = Reinforce::new(kind, ReinforceConfig::default(), 7);
                 l.vs.copy(&base.vs).unwrap();
                 l
             };
@@ -372,7 +370,7 @@ mod tests {
     #[test]
     fn update_raises_the_probability_of_better_actions() {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 0).unwrap();
+            let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 0);
             // Reward only for the actions of the first half: their log-prob must go up.
             let ep = episode(kind, vec![5.0, 5.0, 0.0, 0.0]);
             let obs = Tensor::from_slice(&ep.observations.concat()).view([4, 8]);
@@ -392,8 +390,7 @@ mod tests {
 
     #[test]
     fn malformed_batches_are_errors() {
-        let mut learner =
-            Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 0).unwrap();
+        let mut learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 0);
         assert!(matches!(learner.update(&[]), Err(LearnError::EmptyBatch)));
         let mut ragged = episode(ActorKind::Categorical, vec![1.0, 2.0]);
         ragged.observations.pop();

@@ -431,7 +431,7 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
         (l, sidecar.progress)
     } else {
         (
-            Reinforce::new(kind, o.reinforce.clone(), o.seed)?,
+            Reinforce::new(kind, o.reinforce.clone(), o.seed),
             Progress::default(),
         )
     };
@@ -485,31 +485,26 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             loss: update.loss,
             steps_per_s: rate,
         });
+        let summary = format!(
+            "{:>8}/{} steps, {:>6.0} steps/s, mean return {:>7.1}, episodes {:>6}, max w {:.1}",
+            progress.env_steps,
+            o.total_steps,
+            rate,
+            update.mean_return,
+            progress.episodes,
+            update.max_weight
+        );
         if o.progress_bar && std::io::stderr().is_terminal() {
             let width = 30;
             let filled = ((progress.env_steps.min(o.total_steps) as f64 / o.total_steps as f64)
                 * width as f64) as usize;
             eprint!(
-                "\r[{}{}] {:>8}/{} steps  {:>6.0} steps/s  mean return {:>7.1}  episodes {:>6}  max w {:>4.1}",
+                "\r[{}{}] {summary}",
                 "#".repeat(filled),
-                " ".repeat(width - filled),
-                progress.env_steps,
-                o.total_steps,
-                rate,
-                update.mean_return,
-                progress.episodes,
-                update.max_weight
+                " ".repeat(width - filled)
             );
         } else if o.progress_bar && progress.updates % 10 == 0 {
-            eprintln!(
-                "{}/{} steps, {:.0} steps/s, mean return {:.1}, episodes {}, max w {:.1}",
-                progress.env_steps,
-                o.total_steps,
-                rate,
-                update.mean_return,
-                progress.episodes,
-                update.max_weight
-            );
+            eprintln!("{summary}");
         }
         if progress.updates % o.checkpoint_every == 0 {
             checkpoint::save(&learner, o.seed, &progress, &o.policy)?;
