@@ -3,17 +3,37 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
-use lander::learn::reinforce::{LrSchedule, ReinforceConfig};
+use lander::learn::reinforce::{LrSchedule, ReinforceConfig, GAMMA, LEARNING_RATE};
 use lander::ros::context::RosEnv;
 use lander::ros::learner_node::{self, EvalReport, LearnOptions};
-use lander::ros::sim_node::{self, SimNodeOptions};
+use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, RATE};
 use lander::ros::sim_session::Mode;
+use lander::ros::training_log::Display;
+use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use lander::sim::fidelity::{self, VARIANTS};
 use lander::sim::rng::NumpyRng;
 use lander::sim::scenario::RecordedEpisode;
 use lander::sim::{Action, LanderConfig, LunarLander, PhysicsProfile};
+use lander::spec::{Choice, FloatSpec};
+
+/// A flag that takes a number in `spec`'s range.
+fn float(spec: &'static FloatSpec) -> impl TypedValueParser<Value = f64> {
+    move |s: &str| spec.parse(s)
+}
+
+/// A flag that takes one of `T`'s names.
+fn choice<T: Choice + Clone + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(T::ALL.iter().map(|c| c.flag_name()))
+        .try_map(|s| T::from_name(&s).ok_or("not one of the possible values"))
+}
+
+/// A count of at least one.
+fn count<T: TryFrom<u64> + Clone + Send + Sync + 'static>() -> RangedU64ValueParser<T> {
+    RangedU64ValueParser::new().range(1..)
+}
 
 #[derive(Parser)]
 #[command(
@@ -33,14 +53,14 @@ enum Command {
         /// JSONL files, one recorded episode per line.
         #[arg(required = true)]
         files: Vec<PathBuf>,
-        #[arg(long, value_enum, default_value_t = PhysicsProfile::Default)]
+        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
         profile: PhysicsProfile,
     },
     /// Run Gymnasium's heuristic and a random policy on seeds 0..N beside Gymnasium's figures.
     Fidelity {
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = 100, value_parser = count::<u64>())]
         episodes: u64,
-        #[arg(long, value_enum, default_value_t = PhysicsProfile::Default)]
+        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
         profile: PhysicsProfile,
     },
     /// Run the simulator as a ROS 2 node (default: /lander/sim, lock-step).
@@ -54,14 +74,14 @@ enum Command {
         #[command(flatten)]
         landers: LandersArgs,
         /// Stop after this many episodes (default: until Ctrl-C).
-        #[arg(long)]
+        #[arg(long, value_parser = count::<u64>())]
         episodes: Option<u64>,
     },
     /// Run seeded episodes through a sim node with a saved policy and report the outcomes.
     Eval {
         #[arg(long)]
         policy: PathBuf,
-        #[arg(long, default_value_t = 100)]
+        #[arg(long, default_value_t = 100, value_parser = count::<u64>())]
         episodes: u64,
         /// Episodes use seeds SEED, SEED+1, ... (Gymnasium's reset(seed)).
         #[arg(long, default_value_t = 10_000)]
@@ -85,16 +105,20 @@ struct LanderArgs {
     /// Two continuous throttles instead of four discrete actions.
     #[arg(long)]
     continuous: bool,
-    /// Gravity in m/s², -12 < g < 0.
-    #[arg(long, default_value_t = -10.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = GRAVITY.default, allow_negative_numbers = true,
+          value_parser = float(&GRAVITY), help = GRAVITY.to_string())]
     gravity: f64,
+    /// Wind and turbulence, as Gymnasium's enable_wind.
     #[arg(long)]
     enable_wind: bool,
-    #[arg(long, default_value_t = 15.0)]
+    #[arg(long, default_value_t = WIND_POWER.default, value_parser = float(&WIND_POWER),
+          help = WIND_POWER.to_string())]
     wind_power: f64,
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = TURBULENCE_POWER.default,
+          value_parser = float(&TURBULENCE_POWER), help = TURBULENCE_POWER.to_string())]
     turbulence_power: f64,
-    #[arg(long, value_enum, default_value_t = PhysicsProfile::Default)]
+    /// How rapier solves each step: default, or exact (Box2D's own solve in free flight).
+    #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
     profile: PhysicsProfile,
 }
 
@@ -118,7 +142,7 @@ struct LandersArgs {
     #[arg(long, default_value = "/lander")]
     namespace: String,
     /// How many landers to drive at once (one batched forward pass per step).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
     landers: usize,
 }
 
@@ -130,22 +154,25 @@ struct LearnArgs {
     #[arg(long)]
     continuous: bool,
     /// Environment steps to learn from.
-    #[arg(long, default_value_t = 800_000)]
+    #[arg(long, default_value_t = 800_000, value_parser = count::<u64>())]
     total_steps: u64,
     /// Whole episodes are collected until a batch holds at least this many steps.
-    #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch)]
+    #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
+          value_parser = count::<usize>())]
     steps_per_batch: usize,
-    /// Adam's learning rate (at the start, with --lr-schedule linear).
-    #[arg(long, default_value_t = ReinforceConfig::default().learning_rate)]
+    #[arg(long, default_value_t = ReinforceConfig::default().learning_rate,
+          value_parser = float(&LEARNING_RATE), help = LEARNING_RATE.to_string())]
     lr: f64,
-    #[arg(long, value_enum, default_value_t = ReinforceConfig::default().lr_schedule)]
+    /// linear: down to 5% of --lr at --total-steps; constant: --lr throughout.
+    #[arg(long, value_parser = choice::<LrSchedule>(),
+          default_value = ReinforceConfig::default().lr_schedule.flag_name())]
     lr_schedule: LrSchedule,
     /// Weigh each action by π_θ/π_b, the current policy's probability of it over the acting
     /// policy's (1 when on-policy); false gives the plain REINFORCE loss.
     #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().importance_weights)]
     importance_weights: bool,
-    /// Discount of the reward-to-go.
-    #[arg(long, default_value_t = ReinforceConfig::default().gamma)]
+    #[arg(long, default_value_t = ReinforceConfig::default().gamma,
+          value_parser = float(&GAMMA), help = GAMMA.to_string())]
     gamma: f64,
     /// Seeds the network's initial weights and the action sampling.
     #[arg(long, default_value_t = 0)]
@@ -157,19 +184,20 @@ struct LearnArgs {
     #[arg(long)]
     resume: bool,
     /// Write a checkpoint every this many updates (and at the end).
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
     checkpoint_every: u64,
-    /// CSV log: env_steps, wall_seconds, mean_return, episodes, loss.
+    /// CSV log: env_steps, wall_seconds, mean_return, episodes, loss, learning_rate,
+    /// max_weight.
     #[arg(long, default_value = "runs/progress.csv")]
     csv: PathBuf,
     #[arg(long, default_value = "/lander/learner/stats")]
     stats_topic: String,
     /// After training, serve the greedy policy for this many episodes, print the result
     /// and exit (default: serve until Ctrl-C).
-    #[arg(long)]
+    #[arg(long, value_parser = count::<u64>())]
     serve_episodes: Option<u64>,
     /// Intra-op threads of libtorch (1 avoids libgomp's spin-waiting).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(i32).range(1..))]
     torch_threads: i32,
     /// No progress bar.
     #[arg(long)]
@@ -180,7 +208,9 @@ struct LearnArgs {
 struct SimArgs {
     #[command(flatten)]
     lander: LanderArgs,
-    #[arg(long, value_enum, default_value_t = Mode::LockStep)]
+    /// lock-step: steps when the command answering the last state arrives; real-time:
+    /// steps at --rate with the newest command.
+    #[arg(long, value_parser = choice::<Mode>(), default_value = Mode::LockStep.flag_name())]
     mode: Mode,
     /// Seed of the first episode (Gymnasium's reset(seed)).
     #[arg(long, default_value_t = 0)]
@@ -198,14 +228,13 @@ struct SimArgs {
     status_topic: String,
     #[arg(long, default_value = "reset")]
     reset_service: String,
-    /// Real-time steps per second.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = RATE.default, value_parser = float(&RATE), help = RATE.to_string())]
     rate: f64,
-    /// Real-time: seconds a command is held before falling back to no-op.
-    #[arg(long, default_value_t = 0.5)]
+    #[arg(long, default_value_t = COMMAND_TIMEOUT.default, value_parser = float(&COMMAND_TIMEOUT),
+          help = COMMAND_TIMEOUT.to_string())]
     command_timeout: f64,
     /// Host this many landers, in NAMESPACE_0 .. NAMESPACE_{N-1} (seeds SEED, SEED+1, ...).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
     landers: usize,
 }
 
@@ -214,13 +243,13 @@ enum Bench {
     /// In-process steps/s of the simulator core on one thread (random actions, auto reset).
     Sim {
         /// Steps per profile.
-        #[arg(long, default_value_t = 200_000)]
+        #[arg(long, default_value_t = 200_000, value_parser = count::<u64>())]
         steps: u64,
     },
     /// Lock-step steps/s over DDS (sim node and a Rust client in this process, loopback
     /// only) beside the in-process figure of the same policy.
     Topics {
-        #[arg(long, default_value_t = 20_000)]
+        #[arg(long, default_value_t = 20_000, value_parser = count::<u64>())]
         steps: u64,
     },
 }
@@ -321,15 +350,6 @@ fn bench_sim(steps: u64) -> Result<()> {
 }
 
 fn sim(args: SimArgs) -> Result<()> {
-    anyhow::ensure!(
-        args.rate.is_finite() && args.rate > 0.0,
-        "--rate must be a positive number of steps per second"
-    );
-    anyhow::ensure!(
-        args.command_timeout.is_finite() && args.command_timeout > 0.0,
-        "--command-timeout must be a positive number of seconds"
-    );
-    anyhow::ensure!(args.landers >= 1, "--landers must be at least 1");
     let options = |i: usize| SimNodeOptions {
         namespace: if args.landers == 1 {
             args.namespace.clone()
@@ -350,7 +370,7 @@ fn sim(args: SimArgs) -> Result<()> {
         publish_clock: i == 0,
     };
     // Bad options are refused before DDS starts.
-    args.lander.config().validate()?;
+    options(0).validate()?;
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
@@ -408,21 +428,6 @@ fn ros_runtime() -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
 }
 
 fn learn(a: LearnArgs) -> Result<()> {
-    anyhow::ensure!(a.landers.landers >= 1, "--landers must be at least 1");
-    anyhow::ensure!(
-        a.steps_per_batch >= 1,
-        "--steps-per-batch must be at least 1"
-    );
-    anyhow::ensure!(
-        a.lr.is_finite() && a.lr > 0.0,
-        "--lr must be a positive number"
-    );
-    anyhow::ensure!((0.0..=1.0).contains(&a.gamma), "--gamma must be in [0, 1]");
-    anyhow::ensure!(
-        a.checkpoint_every >= 1,
-        "--checkpoint-every must be at least 1"
-    );
-    anyhow::ensure!(a.torch_threads >= 1, "--torch-threads must be at least 1");
     let options = LearnOptions {
         reinforce: ReinforceConfig {
             gamma: a.gamma,
@@ -442,8 +447,14 @@ fn learn(a: LearnArgs) -> Result<()> {
         csv: Some(a.csv),
         stats_topic: a.stats_topic,
         serve_episodes: a.serve_episodes,
-        progress_bar: !a.quiet,
+        display: if a.quiet {
+            Display::Quiet
+        } else {
+            Display::Progress
+        },
     };
+    // Bad options are refused before DDS starts.
+    options.validate()?;
     let (runtime, context) = ros_runtime()?;
     let report = runtime.block_on(async {
         tch::set_num_threads(a.torch_threads);
@@ -480,7 +491,6 @@ fn main() -> Result<()> {
             sample,
             namespace,
         } => {
-            anyhow::ensure!(episodes >= 1, "--episodes must be at least 1");
             tch::set_num_threads(1);
             let (learner, _) = lander::learn::checkpoint::load(&policy)?;
             let (runtime, context) = ros_runtime()?;

@@ -119,9 +119,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
             )
         })
         .collect();
-    let dir = std::env::temp_dir().join(format!("lander-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let out = common::run_isolated(&format!("cd {}\n{script}", dir.display()), 54);
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::run_isolated(&format!("cd {}\n{script}", dir.path().display()), 54);
     for line in out.lines() {
         let [case, status, panics]: [&str; 3] =
             line.split('\t').collect::<Vec<_>>().try_into().unwrap();

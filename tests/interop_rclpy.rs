@@ -127,6 +127,45 @@ fn c_graph_parameters_and_types() {
     assert!(g["set_bad_reason"].as_str().unwrap().contains("gravity"));
     assert_eq!(g["set_bad_mode"], false);
     assert_eq!(g["gravity_after"], -5.0);
+
+    // `ros2 param describe`: descriptions and ranges from the node's parameter table.
+    let d = &g["described"];
+    assert_eq!(
+        d["gravity"]["floating_point_range"],
+        serde_json::json!([[-12.0, 0.0]])
+    );
+    assert_eq!(
+        d["gravity"]["additional_constraints"],
+        "gravity must satisfy -12 < gravity < 0"
+    );
+    assert!(d["gravity"]["description"]
+        .as_str()
+        .unwrap()
+        .contains("m/s²"));
+    assert_eq!(
+        d["seed"]["integer_range"],
+        serde_json::json!([[0, i64::MAX, 1]])
+    );
+    assert_eq!(
+        d["mode"]["additional_constraints"],
+        "one of lock_step, real_time"
+    );
+    for p in ["gravity", "seed", "mode", "continuous"] {
+        assert!(
+            !d[p]["description"].as_str().unwrap().contains("missing"),
+            "{p}: {d}"
+        );
+    }
+
+    // The seed parameter seeds the next reset (it used to be accepted and ignored). The
+    // gravity set above applies to that episode too.
+    assert_eq!(g["set_seed"], true);
+    let config = LanderConfig {
+        gravity: -5.0,
+        ..Default::default()
+    };
+    let seeded = LunarLander::new(config, 5).unwrap();
+    assert_eq!(obs(&g["seeded_obs"]), seeded.observation().to_vec());
 }
 
 #[test]

@@ -7,9 +7,8 @@ use lander::learn::checkpoint;
 
 #[test]
 fn short_training_run_checkpoints_resumes_and_serves() {
-    let dir = std::env::temp_dir().join(format!("lander-learn-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let d = dir.display();
     let learn = "\"$LANDER\" learn --landers 2 --steps-per-batch 1000 --quiet";
     let out = run_isolated(
@@ -46,7 +45,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .collect();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "env_steps,wall_seconds,mean_return,episodes,loss"
+        "env_steps,wall_seconds,mean_return,episodes,loss,learning_rate,max_weight"
     );
     assert!(rows.len() >= 6, "{csv}");
     assert!(rows.iter().all(|r| r[4].is_finite()), "{csv}");
@@ -83,12 +82,21 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     assert_eq!(shapes.as_object().unwrap().len(), 18);
 
     // rclpy saw the statistics topic.
-    let stats = result_json(&read("stats.txt"));
-    let stats = stats.as_array().unwrap();
+    let echoed = result_json(&read("stats.txt"));
+    let stats = echoed["stats"].as_array().unwrap();
     assert!(stats.len() >= 4);
     assert!(stats
         .iter()
         .any(|s| s["phase"] == "training" && s["loss"].as_f64().unwrap().is_finite()));
+    // `ros2 node list`: one learner node for both landers (it used to be one per lander,
+    // plus one for the statistics).
+    let learners: Vec<&str> = echoed["nodes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|n| n.as_str().filter(|n| n.contains("learner")))
+        .collect();
+    assert_eq!(learners, ["/lander/learner"], "{}", echoed["nodes"]);
 }
 
 /// The last JSON line a `lander` command printed.
@@ -98,8 +106,8 @@ fn result_line(out: &str) -> serde_json::Value {
 
 #[test]
 fn corrupt_checkpoint_is_a_clear_error() {
-    let dir = std::env::temp_dir().join(format!("lander-corrupt-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     std::fs::write(
         dir.join("p.json"),
         "{ \"format\": \"lander-policy/1\", \"actor\": 3 }",
@@ -123,8 +131,8 @@ fn corrupt_checkpoint_is_a_clear_error() {
 /// A discrete learner on continuous landers used to fly no-ops for the whole run, silently.
 #[test]
 fn learner_refuses_landers_of_the_other_action_space() {
-    let dir = std::env::temp_dir().join(format!("lander-space-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let d = dir.display();
     let out = run_isolated(
         &format!(
@@ -146,9 +154,8 @@ fn learner_refuses_landers_of_the_other_action_space() {
 
 #[test]
 fn continuous_lander_learns_with_the_gaussian_actor() {
-    let dir = std::env::temp_dir().join(format!("lander-gauss-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let d = dir.display();
     let out = run_isolated(
         &format!(
@@ -170,9 +177,8 @@ fn continuous_lander_learns_with_the_gaussian_actor() {
 /// episodes, and finishes the run.
 #[test]
 fn learner_survives_a_sim_restart() {
-    let dir = std::env::temp_dir().join(format!("lander-restart-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
     let d = dir.display();
     let out = run_isolated(
         &format!(

@@ -11,7 +11,7 @@ use tch::Tensor;
 
 use super::adam::moment_names;
 use super::policy::{ActorKind, HIDDEN, OBS_DIM};
-use super::reinforce::{Reinforce, ReinforceConfig};
+use super::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
 
 pub const FORMAT: &str = "lander-policy/1";
 
@@ -24,6 +24,17 @@ pub struct Progress {
     pub wall_seconds: f64,
     /// Mean return of the last batch.
     pub mean_return: f64,
+}
+
+impl Progress {
+    /// Counts an update in; `wall_seconds` is the run's time so far.
+    pub fn record(&mut self, update: &UpdateStats, wall_seconds: f64) {
+        self.env_steps += update.steps as u64;
+        self.updates += 1;
+        self.episodes += update.episodes as u64;
+        self.mean_return = update.mean_return;
+        self.wall_seconds = wall_seconds;
+    }
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -228,13 +239,6 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
 mod tests {
     use super::*;
 
-    fn tmpdir(name: &str) -> PathBuf {
-        let d = std::env::temp_dir().join(format!("lander-ckpt-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&d);
-        std::fs::create_dir_all(&d).unwrap();
-        d
-    }
-
     /// A learner after `updates` updates on a made-up episode, so its moments are not zero.
     fn trained(kind: ActorKind, updates: usize) -> Reinforce {
         use crate::learn::reinforce::{Actions, Episode};
@@ -257,7 +261,8 @@ mod tests {
     #[test]
     fn round_trip_keeps_weights_moments_config_and_progress() {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let dir = tmpdir(&format!("{kind:?}"));
+            let tmp = tempfile::tempdir().unwrap();
+            let dir = tmp.path();
             let learner = trained(kind, 3);
             let progress = Progress {
                 env_steps: 1234,
@@ -292,7 +297,8 @@ mod tests {
 
     #[test]
     fn bad_files_are_clear_errors() {
-        let dir = tmpdir("bad");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1);
         save(&learner, 1, &Progress::default(), &dir.join("p")).unwrap();
         let (tensors, sidecar) = paths(&dir.join("p"));
@@ -352,7 +358,8 @@ mod tests {
 
     #[test]
     fn checkpoints_without_moments_load_with_fresh_ones() {
-        let dir = tmpdir("old");
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
         let learner = trained(ActorKind::Categorical, 2);
         save(&learner, 7, &Progress::default(), &dir.join("p")).unwrap();
         let (tensors, sidecar) = paths(&dir.join("p"));

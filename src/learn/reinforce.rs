@@ -13,33 +13,53 @@ use tch::{Device, Kind, Tensor};
 
 use super::adam::Adam;
 use super::policy::{Actor, ActorKind, OBS_DIM};
+use crate::spec::{Choice, FloatSpec, OutOfRange, Range};
 
-/// Hyperparameters; the defaults are what `lander learn` uses. Measured in-process with 16
-/// landers, batch mean return at 800k steps (mean of the last three batches): the defaults
-/// reached ≥ 100 on 23 of 24 seeds (median 128). With a constant rate, 17 of 24; without
-/// the importance weights, 9 of 24; with neither, 3 of 8. lr 4e-3 did no better; 6e-3,
-/// 7e-3 and 5000- or 8000-step batches did worse (the README has the table).
+pub const LEARNING_RATE: FloatSpec = FloatSpec {
+    name: "lr",
+    description: "Adam's learning rate (at the start, with --lr-schedule linear)",
+    default: 5e-3,
+    range: Range::Above(0.0),
+};
+pub const GAMMA: FloatSpec = FloatSpec {
+    name: "gamma",
+    description: "Discount of the reward-to-go",
+    default: 0.99,
+    range: Range::Within(0.0, 1.0),
+};
+
+/// Hyperparameters; the defaults are what `lander learn` uses (docs/benchmarks.md has the
+/// measurements behind them).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ReinforceConfig {
     pub gamma: f64,
     /// Adam's learning rate at the start of the run.
     pub learning_rate: f64,
-    /// Missing in checkpoints older than the option: they used a constant rate and no
-    /// weights.
-    #[serde(default)]
+    #[serde(default = "before_options::lr_schedule")]
     pub lr_schedule: LrSchedule,
     /// Whole episodes are collected until the batch holds at least this many steps.
     pub steps_per_batch: usize,
     /// Weigh actions an older policy took by π_θ / π_b (off when false: the plain loss).
-    #[serde(default)]
+    #[serde(default = "before_options::importance_weights")]
     pub importance_weights: bool,
+}
+
+/// What checkpoints saved before an option existed were trained with.
+mod before_options {
+    pub fn lr_schedule() -> super::LrSchedule {
+        super::LrSchedule::Constant
+    }
+
+    pub fn importance_weights() -> bool {
+        false
+    }
 }
 
 impl Default for ReinforceConfig {
     fn default() -> Self {
         ReinforceConfig {
-            gamma: 0.99,
-            learning_rate: 5e-3,
+            gamma: GAMMA.default,
+            learning_rate: LEARNING_RATE.default,
             lr_schedule: LrSchedule::Linear,
             steps_per_batch: 6000,
             importance_weights: true,
@@ -48,20 +68,39 @@ impl Default for ReinforceConfig {
 }
 
 /// How the learning rate moves over a run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LrSchedule {
     /// The same rate throughout.
-    #[default]
     Constant,
     /// Falls linearly from the rate to 5% of it at the run's last step.
     Linear,
+}
+
+impl Choice for LrSchedule {
+    const ALL: &'static [Self] = &[LrSchedule::Linear, LrSchedule::Constant];
+
+    fn name(self) -> &'static str {
+        match self {
+            LrSchedule::Constant => "constant",
+            LrSchedule::Linear => "linear",
+        }
+    }
 }
 
 /// The linear schedule's floor, as a fraction of the initial rate.
 const LINEAR_FLOOR: f64 = 0.05;
 
 impl ReinforceConfig {
+    pub fn validate(&self) -> Result<(), LearnError> {
+        LEARNING_RATE.check(self.learning_rate)?;
+        GAMMA.check(self.gamma)?;
+        if self.steps_per_batch == 0 {
+            return Err(LearnError::NoBatchSize);
+        }
+        Ok(())
+    }
+
     /// The learning rate for the update after `done` of `total` env steps.
     pub fn learning_rate_at(&self, done: u64, total: u64) -> f64 {
         match self.lr_schedule {
@@ -171,6 +210,10 @@ pub enum LearnError {
     WrongActions(usize, &'static str, ActorKind),
     #[error("the loss is not finite ({0}); the update was not applied")]
     NonFiniteLoss(f64),
+    #[error(transparent)]
+    Option(#[from] OutOfRange),
+    #[error("steps_per_batch must be at least 1")]
+    NoBatchSize,
 }
 
 impl Reinforce {

@@ -1,11 +1,12 @@
 //! `lander bench topics`: lock-step over DDS against the same policy in-process.
 use std::time::{Duration, Instant};
 
-use ros2_client::NodeName;
+use ros2_client::NodeOptions;
 use serde::Serialize;
 
 use super::client::{ClientError, LanderClient, LanderTopics};
 use super::context::{DiscoveryRange, EnvError, RosEnv};
+use super::setup::{new_node, SetupError};
 use super::sim_node::{self, SimNodeError, SimNodeOptions};
 use super::sim_session::Mode;
 use crate::sim::heuristic::heuristic;
@@ -19,8 +20,14 @@ pub enum BenchError {
     Client(#[from] ClientError),
     #[error(transparent)]
     Sim(#[from] SimNodeError),
-    #[error("the sim node thread failed: {0}")]
-    Thread(String),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error("cannot start a runtime")]
+    Runtime(#[source] std::io::Error),
+    #[error("the sim node thread panicked")]
+    Panicked,
+    #[error("steps must be at least 1")]
+    NoSteps,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -52,6 +59,9 @@ fn in_process(steps: u64) -> f64 {
 /// Runs `steps` lock-step steps of Gymnasium's heuristic against a sim node over DDS. The
 /// participant is loopback-only whatever the environment says; `ROS_DOMAIN_ID` is honoured.
 pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
+    if steps == 0 {
+        return Err(BenchError::NoSteps);
+    }
     let env = RosEnv {
         range: DiscoveryRange::Localhost,
         ..RosEnv::from_env()?
@@ -79,7 +89,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         let rt = tokio::runtime::Builder::new_current_thread()
             .enable_all()
             .build()
-            .map_err(|e| BenchError::Thread(e.to_string()))?;
+            .map_err(BenchError::Runtime)?;
         rt.block_on(sim_node::run_in(sim_context, options, async {
             let _ = stopped.await;
         }))
@@ -88,13 +98,15 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
-        .map_err(|e| BenchError::Thread(e.to_string()))?;
+        .map_err(BenchError::Runtime)?;
     let figures = rt.block_on(async {
-        let client = LanderClient::new(
+        let mut node = new_node(
             &context,
-            NodeName::new("/lander_bench", "bench_client").expect("valid name"),
-            LanderTopics::in_namespace("/lander_bench"),
+            "/lander_bench",
+            "bench_client",
+            NodeOptions::new(),
         )?;
+        let client = LanderClient::new(&mut node, LanderTopics::in_namespace("/lander_bench"))?;
         let warm_up = (steps / 10).max(100);
         let mut round_trips = Vec::with_capacity(steps as usize);
         let (mut answered, mut start) = (0u64, Instant::now());
@@ -127,8 +139,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         Ok::<_, BenchError>((rate, pct(0.5), pct(0.99)))
     });
     let _ = stop.send(());
-    sim.join()
-        .map_err(|_| BenchError::Thread("panicked".into()))??;
+    sim.join().map_err(|_| BenchError::Panicked)??;
     let (steps_per_s, median, p99) = figures?;
     let in_process_steps_per_s = in_process(steps);
     Ok(TopicsFigures {

@@ -4,29 +4,24 @@ use std::time::Duration;
 
 use futures::StreamExt;
 use ros2_client::service::Client;
-use ros2_client::{
-    Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping, Subscription,
-};
+use ros2_client::{MessageTypeName, Node, Publisher, ServiceMapping, Subscription};
 
 use super::msgs::{
     reset_service_type, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
 };
 use super::qos::{default_qos, lock_step_qos};
+use super::setup::{endpoint, name, SetupError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {
-    #[error("cannot create the client: {0}")]
-    Create(String),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
     #[error("no state from the sim node on {topic} for {seconds} s: is `lander sim` running on this domain?")]
     Silent { topic: String, seconds: f64 },
     #[error("the state stream ended")]
     Closed,
     #[error("no answer from the reset service {service} for {seconds} s")]
     ResetUnanswered { service: String, seconds: f64 },
-}
-
-fn create<T>(r: Result<T, impl std::fmt::Debug>) -> Result<T, ClientError> {
-    r.map_err(|e| ClientError::Create(format!("{e:?}")))
 }
 
 /// Names of one lander's topics.
@@ -51,9 +46,9 @@ impl LanderTopics {
     }
 }
 
+/// One lander's endpoints, on a node that may serve several landers (the node must outlive
+/// them).
 pub struct LanderClient {
-    // The node must outlive its endpoints.
-    _node: Node,
     topics: LanderTopics,
     states: Subscription<LanderState>,
     commands: Publisher<ThrustCommand>,
@@ -65,35 +60,45 @@ pub struct LanderClient {
 }
 
 impl LanderClient {
-    pub fn new(
-        context: &Context,
-        node_name: NodeName,
-        topics: LanderTopics,
-    ) -> Result<Self, ClientError> {
-        let mut node = create(context.new_node(node_name, NodeOptions::new().enable_rosout(true)))?;
+    /// The endpoints for `topics`, created on `node`.
+    pub fn new(node: &mut Node, topics: LanderTopics) -> Result<Self, ClientError> {
         let qos = default_qos();
-        let name = |s: &str| create(Name::parse(s));
-        let state_topic =
-            create(node.create_topic(&name(&topics.state)?, LanderState::type_name(), &qos))?;
-        let command_topic =
-            create(node.create_topic(&name(&topics.command)?, ThrustCommand::type_name(), &qos))?;
-        let status_topic =
-            create(node.create_topic(&name(&topics.status)?, SimStatus::type_name(), &qos))?;
-        let reset = create(node.create_client(
-            ServiceMapping::Enhanced,
-            &name(&topics.reset)?,
-            &reset_service_type(),
-            qos.clone(),
-            qos.clone(),
-        ))?;
+        let topic = |node: &Node, t: &str, type_name: MessageTypeName| {
+            endpoint(
+                || format!("the topic {t}"),
+                node.create_topic(&name(t)?, type_name, &qos),
+            )
+        };
+        let state_topic = topic(node, &topics.state, LanderState::type_name())?;
+        let command_topic = topic(node, &topics.command, ThrustCommand::type_name())?;
+        let status_topic = topic(node, &topics.status, SimStatus::type_name())?;
+        let reset = endpoint(
+            || format!("a client of {}", topics.reset),
+            node.create_client(
+                ServiceMapping::Enhanced,
+                &name(&topics.reset)?,
+                &reset_service_type(),
+                qos.clone(),
+                qos.clone(),
+            ),
+        )?;
+        let states = endpoint(
+            || format!("a reader of {}", topics.state),
+            node.create_subscription(&state_topic, Some(lock_step_qos())),
+        )?;
+        let commands = endpoint(
+            || format!("a writer of {}", topics.command),
+            node.create_publisher(&command_topic, Some(lock_step_qos())),
+        )?;
+        let status = endpoint(
+            || format!("a reader of {}", topics.status),
+            node.create_subscription(&status_topic, Some(lock_step_qos())),
+        )?;
         Ok(LanderClient {
-            states: create(node.create_subscription(&state_topic, Some(lock_step_qos())))?,
-            commands: create(node.create_publisher(&command_topic, Some(lock_step_qos())))?,
+            states,
+            commands,
             reset,
-            status: Some(create(
-                node.create_subscription(&status_topic, Some(lock_step_qos())),
-            )?),
-            _node: node,
+            status: Some(status),
             topics,
             patience: Duration::from_secs(10),
         })

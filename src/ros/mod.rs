@@ -2,10 +2,14 @@
 
 pub mod bench;
 pub mod client;
+pub mod collector;
 pub mod context;
+pub mod episode_stream;
 pub mod learner_node;
 pub mod msgs;
 pub mod parameters;
 pub mod qos;
+pub mod setup;
 pub mod sim_node;
 pub mod sim_session;
+pub mod training_log;

@@ -2,17 +2,134 @@
 //! ros2-client spinner. The spinner would serve these, but it also subscribes `/clock` as
 //! `builtin_interfaces/msg/Time`, which clashes with the `rosgraph_msgs/msg/Clock` the sim
 //! node publishes there. Values live in the node (ros2-client's `Node` parameter API, which
-//! runs the node's validator and publishes `/parameter_events`).
-use ros2_client::parameters::{raw, ParameterDescriptor};
+//! runs the node's validator and publishes `/parameter_events`). What each parameter
+//! accepts is a [`ParamSpec`]: the same table declares, checks and describes it.
+use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor};
 use ros2_client::rcl_interfaces::*;
 use ros2_client::service::Server;
 use ros2_client::{
-    Message, Name, Node, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
+    Message, Node, NodeOptions, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
 };
 
 use super::qos::default_qos;
+use super::setup::{endpoint, name, SetupError};
+use crate::spec::FloatSpec;
+
+/// What a parameter accepts.
+#[derive(Clone, Copy, Debug)]
+pub enum ParamKind {
+    Bool,
+    Float(FloatSpec),
+    /// An integer in `min..=max`.
+    Integer {
+        min: i64,
+        max: i64,
+    },
+    /// One of the names this gives.
+    Choice(fn() -> Vec<&'static str>),
+}
+
+/// One parameter of a node.
+#[derive(Clone, Copy, Debug)]
+pub struct ParamSpec {
+    pub name: &'static str,
+    pub description: &'static str,
+    pub kind: ParamKind,
+}
+
+impl ParamSpec {
+    pub fn check(&self, value: &ParameterValue) -> Result<(), String> {
+        let n = self.name;
+        match (self.kind, value) {
+            (ParamKind::Bool, ParameterValue::Boolean(_)) => Ok(()),
+            (ParamKind::Float(spec), ParameterValue::Double(x)) => {
+                spec.check(*x).map(|_| ()).map_err(|e| e.to_string())
+            }
+            (ParamKind::Integer { min, max }, ParameterValue::Integer(i)) => {
+                if (min..=max).contains(i) {
+                    Ok(())
+                } else {
+                    Err(format!("{n} must be in {min}..={max}, got {i}"))
+                }
+            }
+            (ParamKind::Choice(names), ParameterValue::String(s)) => {
+                let names = names();
+                if names.contains(&s.as_str()) {
+                    Ok(())
+                } else {
+                    Err(format!(
+                        "{n} must be one of {}, got {s:?}",
+                        names.join(", ")
+                    ))
+                }
+            }
+            _ => Err(format!("{n} cannot be set to {value:?}")),
+        }
+    }
+
+    /// What `ros2 param describe` shows: the description, the range, and in words what a
+    /// range cannot say (open ends, the names of a choice).
+    fn descriptor(&self, value: &ParameterValue) -> ParameterDescriptor {
+        let (range, constraints) = match self.kind {
+            ParamKind::Bool => (NumericRange::NotSpecified, String::new()),
+            ParamKind::Float(spec) => {
+                let (from_value, to_value) = spec.range.closure();
+                let range = NumericRange::FloatingPointRange {
+                    from_value,
+                    to_value,
+                    step: 0.0,
+                };
+                (range, spec.requirement())
+            }
+            ParamKind::Integer { min, max } => (
+                NumericRange::IntegerRange {
+                    from_value: min,
+                    to_value: max,
+                    step: 1,
+                },
+                String::new(),
+            ),
+            ParamKind::Choice(names) => (
+                NumericRange::NotSpecified,
+                format!("one of {}", names().join(", ")),
+            ),
+        };
+        ParameterDescriptor {
+            description: self.description.to_string(),
+            additional_constraints: constraints,
+            range,
+            ..ParameterDescriptor::from_value(self.name, value)
+        }
+    }
+}
+
+/// Node options declaring every parameter of `specs` with the value `initial` gives it, and
+/// a validator that holds each to its spec.
+pub fn declare(
+    specs: &'static [ParamSpec],
+    initial: impl Fn(&ParamSpec) -> ParameterValue,
+) -> NodeOptions {
+    let options = specs
+        .iter()
+        .fold(NodeOptions::new(), |o, spec| {
+            o.declare_parameter(spec.name, initial(spec))
+        })
+        .parameter_validator(Box::new(move |name, value| {
+            match specs.iter().find(|s| s.name == name) {
+                Some(spec) => spec.check(value),
+                // Declared by ros2-client itself.
+                None if name == "use_sim_time" => match value {
+                    ParameterValue::Boolean(_) => Ok(()),
+                    _ => Err("use_sim_time must be a boolean".into()),
+                },
+                None => Err(format!("{name} is not a parameter of this node")),
+            }
+        }));
+    options
+}
 
 pub struct ParameterServices {
+    specs: &'static [ParamSpec],
     get: Server<GetParametersRequest, GetParametersResponse>,
     get_types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
     set: Server<SetParametersRequest, SetParametersResponse>,
@@ -21,22 +138,21 @@ pub struct ParameterServices {
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
 }
 
-fn server<Req, Resp>(
-    node: &mut Node,
-    name: &str,
-    ty: &str,
-) -> Result<Server<Req, Resp>, ros2_client::CreateError>
+fn server<Req, Resp>(node: &mut Node, base: &str, ty: &str) -> Result<Server<Req, Resp>, SetupError>
 where
     Req: Message + Clone + 'static,
     Resp: Message + 'static,
 {
-    let fqn = node.fully_qualified_name();
-    node.create_server(
-        ServiceMapping::Enhanced,
-        &Name::new(&fqn, name).expect("parameter service names are valid"),
-        &ServiceTypeName::new("rcl_interfaces", ty),
-        default_qos(),
-        default_qos(),
+    let service = format!("{}/{base}", node.fully_qualified_name());
+    endpoint(
+        || format!("the parameter service {service}"),
+        node.create_server(
+            ServiceMapping::Enhanced,
+            &name(&service)?,
+            &ServiceTypeName::new("rcl_interfaces", ty),
+            default_qos(),
+            default_qos(),
+        ),
     )
 }
 
@@ -53,8 +169,10 @@ where
 }
 
 impl ParameterServices {
-    pub fn new(node: &mut Node) -> Result<Self, ros2_client::CreateError> {
+    /// The services of `node`, whose parameters were declared with [`declare`]`(specs, ..)`.
+    pub fn new(node: &mut Node, specs: &'static [ParamSpec]) -> Result<Self, SetupError> {
         Ok(ParameterServices {
+            specs,
             get: server(node, "get_parameters", "GetParameters")?,
             get_types: server(node, "get_parameter_types", "GetParameterTypes")?,
             set: server(node, "set_parameters", "SetParameters")?,
@@ -64,8 +182,10 @@ impl ParameterServices {
         })
     }
 
-    /// Serves what has arrived; cheap when nothing has.
-    pub fn serve(&self, node: &Node) {
+    /// Serves what has arrived; cheap when nothing has. Returns the names of the parameters
+    /// set.
+    pub fn serve(&self, node: &Node) -> Vec<String> {
+        let set_names = std::cell::RefCell::new(Vec::new());
         let value = |name: &str| node.get_parameter(name).unwrap_or(ParameterValue::NotSet);
         answer(&self.get, |r| GetParametersResponse {
             values: r.names.iter().map(|n| value(n).into()).collect(),
@@ -79,7 +199,11 @@ impl ParameterServices {
         });
         let set_one = |p: raw::Parameter| {
             let Parameter { name, value } = Parameter::from(p);
-            node.set_parameter(&name, value)
+            let result = node.set_parameter(&name, value);
+            if result.is_ok() {
+                set_names.borrow_mut().push(name);
+            }
+            result
         };
         answer(&self.set, |r| SetParametersResponse {
             results: r.parameter.into_iter().map(|p| set_one(p).into()).collect(),
@@ -90,9 +214,11 @@ impl ParameterServices {
             let unknown = params.iter().find(|p| !node.has_parameter(&p.name));
             let result = match unknown {
                 Some(p) => Err(format!("parameter {} is not declared", p.name)),
-                None => params
-                    .into_iter()
-                    .try_for_each(|p| node.set_parameter(&p.name, p.value)),
+                None => params.into_iter().try_for_each(|p| {
+                    node.set_parameter(&p.name, p.value)?;
+                    set_names.borrow_mut().push(p.name);
+                    Ok(())
+                }),
             };
             SetParametersAtomicallyResponse {
                 result: result.into(),
@@ -115,8 +241,16 @@ impl ParameterServices {
             values: r
                 .names
                 .iter()
-                .map(|n| ParameterDescriptor::from_value(n, &value(n)).into())
+                .map(|n| {
+                    let v = value(n);
+                    match self.specs.iter().find(|s| s.name == n) {
+                        Some(spec) => spec.descriptor(&v),
+                        None => ParameterDescriptor::from_value(n, &v),
+                    }
+                    .into()
+                })
                 .collect(),
         });
+        set_names.into_inner()
     }
 }

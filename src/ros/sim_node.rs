@@ -9,17 +9,21 @@ use std::time::{Duration, Instant};
 use futures::StreamExt;
 use ros2_client::ros2::LogLevel;
 use ros2_client::{
-    rosout, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, ServiceMapping,
+    rosout, MessageTypeName, Node, NodeOptions, ParameterValue, Publisher, QosProfile,
+    ServiceMapping,
 };
 
 use super::context::RosEnv;
 use super::msgs::{
     reset_service_type, Clock, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
 };
-use super::parameters::ParameterServices;
+use super::parameters::{self, ParamKind, ParamSpec, ParameterServices};
 use super::qos::{clock_qos, default_qos, lock_step_qos};
+use super::setup::{endpoint, name, new_node, SetupError};
 use super::sim_session::{Mode, Rejection, SimSession};
+use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
+use crate::spec::{names, Choice, FloatSpec, OutOfRange, Range};
 
 #[derive(Clone, Debug)]
 pub struct SimNodeOptions {
@@ -44,69 +48,110 @@ pub struct SimNodeOptions {
     pub publish_clock: bool,
 }
 
+/// Real-time steps per second.
+pub const RATE: FloatSpec = FloatSpec {
+    name: "rate",
+    description: "Real-time steps per second",
+    default: FPS,
+    range: Range::Above(0.0),
+};
+/// Real-time: how long a command is held before the lander falls back to no-op.
+pub const COMMAND_TIMEOUT: FloatSpec = FloatSpec {
+    name: "command_timeout",
+    description: "Real-time: seconds a command is held before falling back to no-op",
+    default: 0.5,
+    range: Range::Above(0.0),
+};
+
+impl SimNodeOptions {
+    /// Refuses what would panic or never step, before DDS starts.
+    pub fn validate(&self) -> Result<(), SimNodeError> {
+        self.lander.validate()?;
+        RATE.check(self.rate_hz)?;
+        COMMAND_TIMEOUT.check(self.command_timeout.as_secs_f64())?;
+        if self.resend_after.is_zero() {
+            return Err(SimNodeError::ResendAfter);
+        }
+        Ok(())
+    }
+}
+
 #[derive(Debug, thiserror::Error)]
 pub enum SimNodeError {
     #[error(transparent)]
     Env(#[from] super::context::EnvError),
-    #[error("invalid name: {0}")]
-    Name(String),
-    #[error("cannot create the node: {0}")]
-    Create(String),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),
+    #[error(transparent)]
+    Option(#[from] OutOfRange),
+    #[error("resend_after must be longer than zero")]
+    ResendAfter,
 }
 
-fn name(s: &str) -> Result<Name, SimNodeError> {
-    Name::parse(s).map_err(|e| SimNodeError::Name(format!("{s}: {e:?}")))
-}
+/// The sim node's parameters (`ros2 param describe /lander/sim NAME` shows these).
+pub static PARAMETERS: [ParamSpec; 8] = [
+    ParamSpec {
+        name: "continuous",
+        description: "Two continuous throttles instead of four discrete actions (from the next episode)",
+        kind: ParamKind::Bool,
+    },
+    ParamSpec {
+        name: GRAVITY.name,
+        description: "Gravity in m/s² (from the next episode)",
+        kind: ParamKind::Float(GRAVITY),
+    },
+    ParamSpec {
+        name: "enable_wind",
+        description: "Wind and turbulence (from the next episode)",
+        kind: ParamKind::Bool,
+    },
+    ParamSpec {
+        name: WIND_POWER.name,
+        description: "Largest wind force with enable_wind (from the next episode)",
+        kind: ParamKind::Float(WIND_POWER),
+    },
+    ParamSpec {
+        name: TURBULENCE_POWER.name,
+        description: "Largest turbulence torque with enable_wind (from the next episode)",
+        kind: ParamKind::Float(TURBULENCE_POWER),
+    },
+    ParamSpec {
+        name: "physics_profile",
+        description: "How rapier solves each step: default, or exact (Box2D's own solve in free flight); from the next episode",
+        kind: ParamKind::Choice(names::<PhysicsProfile>),
+    },
+    ParamSpec {
+        name: "mode",
+        description: "lock_step (steps when the command answering the last state arrives) or real_time (steps at --rate); applies at once",
+        kind: ParamKind::Choice(names::<Mode>),
+    },
+    ParamSpec {
+        name: "seed",
+        description: "Seeds the next episode that starts without a seed of its own (Gymnasium's reset(seed)); the stream continues from it",
+        kind: ParamKind::Integer {
+            min: 0,
+            max: i64::MAX,
+        },
+    },
+];
 
-fn create<T>(r: Result<T, impl std::fmt::Debug>) -> Result<T, SimNodeError> {
-    r.map_err(|e| SimNodeError::Create(format!("{e:?}")))
-}
-
-/// The node's parameters: every lander option, the mode and the seed.
+/// The node's parameters, declared with the values the options give.
 fn declare_parameters(o: &SimNodeOptions) -> NodeOptions {
     let l = &o.lander;
-    NodeOptions::new()
-        .enable_rosout(true)
-        .declare_parameter("continuous", ParameterValue::Boolean(l.continuous))
-        .declare_parameter("gravity", ParameterValue::Double(l.gravity))
-        .declare_parameter("enable_wind", ParameterValue::Boolean(l.enable_wind))
-        .declare_parameter("wind_power", ParameterValue::Double(l.wind_power))
-        .declare_parameter(
-            "turbulence_power",
-            ParameterValue::Double(l.turbulence_power),
-        )
-        .declare_parameter(
-            "physics_profile",
-            ParameterValue::String(l.profile.name().into()),
-        )
-        .declare_parameter("mode", ParameterValue::String(o.mode.name().into()))
-        .declare_parameter("seed", ParameterValue::Integer(o.seed as i64))
-        .parameter_validator(Box::new(validate_parameter))
-}
-
-fn validate_parameter(name: &str, value: &ParameterValue) -> Result<(), String> {
-    use ParameterValue::*;
-    match (name, value) {
-        ("continuous" | "enable_wind", Boolean(_)) => Ok(()),
-        ("gravity", Double(g)) if *g > -12.0 && *g < 0.0 => Ok(()),
-        ("gravity", Double(g)) => Err(format!("gravity must satisfy -12 < gravity < 0, got {g}")),
-        ("wind_power" | "turbulence_power", Double(p)) if p.is_finite() && *p >= 0.0 => Ok(()),
-        ("wind_power" | "turbulence_power", Double(p)) => {
-            Err(format!("{name} must be finite and >= 0, got {p}"))
-        }
-        ("physics_profile", String(s)) if s == "default" || s == "exact" => Ok(()),
-        ("mode", String(s)) if Mode::parse(s).is_some() => Ok(()),
-        ("seed", Integer(s)) if *s >= 0 => Ok(()),
-        ("use_sim_time", Boolean(_)) => Ok(()),
-        (
-            "continuous" | "enable_wind" | "gravity" | "wind_power" | "turbulence_power"
-            | "physics_profile" | "mode" | "seed",
-            _,
-        ) => Err(format!("{name} cannot be set to {value:?}")),
-        _ => Err(format!("{name} is not a parameter of this node")),
-    }
+    parameters::declare(&PARAMETERS, |spec| match spec.name {
+        "continuous" => ParameterValue::Boolean(l.continuous),
+        "gravity" => ParameterValue::Double(l.gravity),
+        "enable_wind" => ParameterValue::Boolean(l.enable_wind),
+        "wind_power" => ParameterValue::Double(l.wind_power),
+        "turbulence_power" => ParameterValue::Double(l.turbulence_power),
+        "physics_profile" => ParameterValue::String(l.profile.name().into()),
+        "mode" => ParameterValue::String(o.mode.name().into()),
+        "seed" => ParameterValue::Integer(o.seed as i64),
+        other => unreachable!("{other} is in PARAMETERS but has no value"),
+    })
+    .enable_rosout(true)
 }
 
 /// The lander options as the parameters say now (they apply from the next episode on).
@@ -116,24 +161,20 @@ fn lander_config(node: &Node) -> LanderConfig {
         Some(ParameterValue::Double(x)) => x,
         _ => default,
     };
-    let defaults = LanderConfig::default();
     LanderConfig {
         continuous: b("continuous"),
-        gravity: d("gravity", defaults.gravity),
+        gravity: d(GRAVITY.name, GRAVITY.default),
         enable_wind: b("enable_wind"),
-        wind_power: d("wind_power", defaults.wind_power),
-        turbulence_power: d("turbulence_power", defaults.turbulence_power),
-        profile: match node.get_parameter("physics_profile") {
-            Some(ParameterValue::String(s)) if s == "exact" => PhysicsProfile::Exact,
-            _ => PhysicsProfile::Default,
-        },
+        wind_power: d(WIND_POWER.name, WIND_POWER.default),
+        turbulence_power: d(TURBULENCE_POWER.name, TURBULENCE_POWER.default),
+        profile: choice(node, "physics_profile"),
     }
 }
 
-fn mode(node: &Node) -> Mode {
-    match node.get_parameter("mode") {
-        Some(ParameterValue::String(s)) => Mode::parse(&s).unwrap_or_default(),
-        _ => Mode::default(),
+fn choice<T: Choice + Default>(node: &Node, name: &str) -> T {
+    match node.get_parameter(name) {
+        Some(ParameterValue::String(s)) => T::from_name(&s).unwrap_or_default(),
+        _ => T::default(),
     }
 }
 
@@ -195,44 +236,66 @@ pub async fn run_in(
     options: SimNodeOptions,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), SimNodeError> {
-    options.lander.validate()?;
-    let node_name = NodeName::new(&options.namespace, &options.node_name)
-        .map_err(|e| SimNodeError::Name(format!("{e:?}")))?;
-    let mut node = create(context.new_node(node_name, declare_parameters(&options)))?;
+    options.validate()?;
+    let mut node = new_node(
+        &context,
+        &options.namespace,
+        &options.node_name,
+        declare_parameters(&options),
+    )?;
     let qos = default_qos();
-    let state_topic =
-        create(node.create_topic(&name(&options.state_topic)?, LanderState::type_name(), &qos))?;
-    let command_topic = create(node.create_topic(
-        &name(&options.command_topic)?,
+    let topic = |node: &Node, t: &str, type_name: MessageTypeName, qos: &QosProfile| {
+        endpoint(
+            || format!("the topic {t}"),
+            node.create_topic(&name(t)?, type_name, qos),
+        )
+    };
+    let state_topic = topic(&node, &options.state_topic, LanderState::type_name(), &qos)?;
+    let command_topic = topic(
+        &node,
+        &options.command_topic,
         ThrustCommand::type_name(),
         &qos,
-    ))?;
-    let status_topic =
-        create(node.create_topic(&name(&options.status_topic)?, SimStatus::type_name(), &qos))?;
+    )?;
+    let status_topic = topic(&node, &options.status_topic, SimStatus::type_name(), &qos)?;
     let clock = if options.publish_clock {
-        let topic = create(node.create_topic(&name("/clock")?, Clock::type_name(), &clock_qos()))?;
-        Some(create(node.create_publisher::<Clock>(&topic, None))?)
+        let clock_topic = topic(&node, "/clock", Clock::type_name(), &clock_qos())?;
+        Some(endpoint(
+            || "a writer of /clock".into(),
+            node.create_publisher::<Clock>(&clock_topic, None),
+        )?)
     } else {
         None
     };
     let outputs = Outputs {
-        state: create(node.create_publisher::<LanderState>(&state_topic, None))?,
+        state: endpoint(
+            || format!("a writer of {}", options.state_topic),
+            node.create_publisher::<LanderState>(&state_topic, None),
+        )?,
         clock,
     };
-    let status = create(node.create_publisher::<SimStatus>(&status_topic, None))?;
-    let commands =
-        create(node.create_subscription::<ThrustCommand>(&command_topic, Some(lock_step_qos())))?;
-    let reset = create(node.create_server::<ResetRequest, ResetResponse>(
-        ServiceMapping::Enhanced,
-        &name(&options.reset_service)?,
-        &reset_service_type(),
-        qos.clone(),
-        qos.clone(),
-    ))?;
-    let parameters = create(ParameterServices::new(&mut node))?;
+    let status = endpoint(
+        || format!("a writer of {}", options.status_topic),
+        node.create_publisher::<SimStatus>(&status_topic, None),
+    )?;
+    let commands = endpoint(
+        || format!("a reader of {}", options.command_topic),
+        node.create_subscription::<ThrustCommand>(&command_topic, Some(lock_step_qos())),
+    )?;
+    let reset = endpoint(
+        || format!("the service {}", options.reset_service),
+        node.create_server::<ResetRequest, ResetResponse>(
+            ServiceMapping::Enhanced,
+            &name(&options.reset_service)?,
+            &reset_service_type(),
+            qos.clone(),
+            qos.clone(),
+        ),
+    )?;
+    let parameters = ParameterServices::new(&mut node, &PARAMETERS)?;
 
     let mut session = SimSession::new(options.lander, options.seed)?;
-    let mut mode = mode(&node);
+    let mut mode: Mode = choice(&node, "mode");
     rosout!(
         node,
         LogLevel::Info,
@@ -305,10 +368,19 @@ pub async fn run_in(
                 outputs.publish(&node, &states);
             }
             _ = housekeeping.tick() => {
-                parameters.serve(&node);
-                mode = self::mode(&node);
-                // The validator keeps each parameter in range, so the set is valid.
-                let _ = session.set_next_config(lander_config(&node));
+                let set = parameters.serve(&node);
+                if !set.is_empty() {
+                    mode = choice(&node, "mode");
+                    if let Err(e) = session.set_next_config(lander_config(&node)) {
+                        // The validator keeps each parameter in range: not expected.
+                        rosout!(node, LogLevel::Error, "parameters not applied: {e}");
+                    }
+                    if set.iter().any(|n| n == "seed") {
+                        if let Some(ParameterValue::Integer(seed)) = node.get_parameter("seed") {
+                            session.seed_next_reset(seed as u64);
+                        }
+                    }
+                }
                 while let Ok(Some((id, req))) = reset.receive_request() {
                     let state = session.reset(req.use_seed.then_some(req.seed)).clone();
                     outputs.publish(&node, std::slice::from_ref(&state));

@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 
 use super::msgs::{LanderState, SimStatus, ThrustCommand, Time};
 use crate::sim::{Action, LanderConfig, LunarLander, SimError, Step, FPS};
+use crate::spec::Choice;
 
 /// How the simulation advances.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Mode {
     /// Steps only when the command answering the current state arrives (training).
@@ -18,19 +19,20 @@ pub enum Mode {
     RealTime,
 }
 
-impl Mode {
-    pub fn name(self) -> &'static str {
+impl Choice for Mode {
+    const ALL: &'static [Self] = &[Mode::LockStep, Mode::RealTime];
+
+    fn name(self) -> &'static str {
         match self {
             Mode::LockStep => "lock_step",
             Mode::RealTime => "real_time",
         }
     }
 
-    pub fn parse(s: &str) -> Option<Mode> {
-        match s {
-            "lock_step" => Some(Mode::LockStep),
-            "real_time" => Some(Mode::RealTime),
-            _ => None,
+    fn flag_name(self) -> &'static str {
+        match self {
+            Mode::LockStep => "lock-step",
+            Mode::RealTime => "real-time",
         }
     }
 }
@@ -68,6 +70,8 @@ pub struct SimSession {
     env: LunarLander,
     /// Options for the next episode (the node's parameters may change them).
     next_config: LanderConfig,
+    /// Seeds the next reset that comes without a seed (the node's `seed` parameter).
+    next_seed: Option<u64>,
     episode: u64,
     steps_total: u64,
     /// The state published last: the one a lock-step command must answer.
@@ -84,6 +88,7 @@ impl SimSession {
         let mut s = SimSession {
             env,
             next_config: config,
+            next_seed: None,
             episode: 1,
             steps_total: 0,
             current: LanderState::default(),
@@ -125,10 +130,17 @@ impl SimSession {
         Ok(())
     }
 
-    /// Starts the next episode (Gymnasium's `reset(seed)`; `None` continues the random
-    /// stream, unless the options changed, which starts a stream seeded by the episode id).
-    /// Returns the new first state.
+    /// The next episode starts from `seed`, unless its reset brings a seed of its own.
+    pub fn seed_next_reset(&mut self, seed: u64) {
+        self.next_seed = Some(seed);
+    }
+
+    /// Starts the next episode (Gymnasium's `reset(seed)`; `None` takes the seed set by
+    /// [`Self::seed_next_reset`] if one is pending, else continues the random stream, unless the options
+    /// changed, which starts a stream seeded by the episode id). Returns the new first state.
     pub fn reset(&mut self, seed: Option<u64>) -> &LanderState {
+        let pending = self.next_seed.take();
+        let seed = seed.or(pending);
         if self.next_config != *self.env.config() {
             let seed = seed.unwrap_or(self.episode + 1);
             self.env = LunarLander::new(self.next_config, seed).expect("validated when set");
@@ -350,6 +362,22 @@ mod tests {
         };
         assert!(s.set_next_config(bad).is_err());
         assert_eq!(s.reset(None).episode, 3);
+    }
+
+    /// `ros2 param set /lander/sim seed 5` used to succeed and change nothing.
+    #[test]
+    fn regression_the_seed_parameter_seeds_the_next_reset_only() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        s.seed_next_reset(5);
+        let mut env = LunarLander::new(LanderConfig::default(), 5).unwrap();
+        assert_eq!(s.reset(None).observation(), env.observation());
+        // The stream then continues from it, as Gymnasium's reset() after reset(seed=5).
+        env.reset(None);
+        assert_eq!(s.reset(None).observation(), env.observation());
+        // An explicit seed wins over a pending one.
+        s.seed_next_reset(6);
+        let seven = LunarLander::new(LanderConfig::default(), 7).unwrap();
+        assert_eq!(s.reset(Some(7)).observation(), seven.observation());
     }
 
     #[test]

@@ -2,9 +2,32 @@
 use serde::{Deserialize, Serialize};
 
 use super::SimError;
+use crate::spec::{Choice, FloatSpec, Range};
+
+/// Gymnasium asserts −12 < gravity < 0.
+pub const GRAVITY: FloatSpec = FloatSpec {
+    name: "gravity",
+    description: "Gravity in m/s²",
+    default: -10.0,
+    range: Range::Between(-12.0, 0.0),
+};
+/// Gymnasium only warns outside [0, 20]: only non-finite or negative powers are refused.
+pub const WIND_POWER: FloatSpec = FloatSpec {
+    name: "wind_power",
+    description: "Largest wind force with --enable-wind (Gymnasium recommends 0 to 20)",
+    default: 15.0,
+    range: Range::AtLeast(0.0),
+};
+/// Gymnasium only warns outside [0, 2].
+pub const TURBULENCE_POWER: FloatSpec = FloatSpec {
+    name: "turbulence_power",
+    description: "Largest turbulence torque with --enable-wind (Gymnasium recommends 0 to 2)",
+    default: 1.5,
+    range: Range::AtLeast(0.0),
+};
 
 /// How rapier is asked to solve each step (see `physics.rs` for the choices both share).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PhysicsProfile {
     /// What the nodes and training use: rapier from the third agent step on.
@@ -19,8 +42,12 @@ impl PhysicsProfile {
     pub fn box2d_free_flight(self) -> bool {
         self == PhysicsProfile::Exact
     }
+}
 
-    pub fn name(self) -> &'static str {
+impl Choice for PhysicsProfile {
+    const ALL: &'static [Self] = &[PhysicsProfile::Default, PhysicsProfile::Exact];
+
+    fn name(self) -> &'static str {
         match self {
             PhysicsProfile::Default => "default",
             PhysicsProfile::Exact => "exact",
@@ -42,29 +69,25 @@ impl Default for LanderConfig {
     fn default() -> Self {
         LanderConfig {
             continuous: false,
-            gravity: -10.0,
+            gravity: GRAVITY.default,
             enable_wind: false,
-            wind_power: 15.0,
-            turbulence_power: 1.5,
+            wind_power: WIND_POWER.default,
+            turbulence_power: TURBULENCE_POWER.default,
             profile: PhysicsProfile::Default,
         }
     }
 }
 
 impl LanderConfig {
-    /// Gymnasium asserts −12 < gravity < 0; wind and turbulence outside [0, 20] and [0, 2]
-    /// only warn there, so only non-finite or negative powers are refused here.
     pub fn validate(&self) -> Result<(), SimError> {
-        if !(self.gravity > -12.0 && self.gravity < 0.0) {
-            return Err(SimError::GravityOutOfRange(self.gravity));
-        }
-        for (name, value) in [
-            ("wind_power", self.wind_power),
-            ("turbulence_power", self.turbulence_power),
+        GRAVITY
+            .check(self.gravity)
+            .map_err(SimError::GravityOutOfRange)?;
+        for (spec, value) in [
+            (WIND_POWER, self.wind_power),
+            (TURBULENCE_POWER, self.turbulence_power),
         ] {
-            if !value.is_finite() || value < 0.0 {
-                return Err(SimError::InvalidPower { name, value });
-            }
+            spec.check(value).map_err(SimError::InvalidPower)?;
         }
         Ok(())
     }

@@ -1,5 +1,6 @@
 //! How closely the simulator behaves like Gymnasium: replays of recorded episodes, and
 //! policy statistics over seeds beside Gymnasium's own figures.
+use crate::spec::Choice;
 use serde::Serialize;
 
 use super::action::Action;

@@ -55,10 +55,10 @@ pub const MAX_EPISODE_STEPS: u32 = 1000;
 /// Errors of the simulator core: every bad input is one of these, never a panic.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum SimError {
-    #[error("gravity must satisfy -12 < gravity < 0, got {0}")]
-    GravityOutOfRange(f64),
-    #[error("{name} must be finite and >= 0, got {value}")]
-    InvalidPower { name: &'static str, value: f64 },
+    #[error(transparent)]
+    GravityOutOfRange(crate::spec::OutOfRange),
+    #[error(transparent)]
+    InvalidPower(crate::spec::OutOfRange),
     #[error("discrete action must be 0 (noop), 1 (left), 2 (main) or 3 (right), got {0}")]
     DiscreteActionOutOfRange(i64),
     #[error("throttle {index} must be a finite number, got {value}")]

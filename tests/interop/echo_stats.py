@@ -18,6 +18,9 @@ node.create_subscription(LearnerStats, "/lander/learner/stats", got.append, 10)
 if len(sys.argv) > 2:
     pathlib.Path(sys.argv[2]).touch()
 spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
-report([{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
-         "mean_return": m.mean_return} for m in got])
+# What `ros2 node list` shows while the learner runs.
+nodes = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+report({"stats": [{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
+                   "mean_return": m.mean_return} for m in got],
+        "nodes": nodes})
 rclpy.shutdown()

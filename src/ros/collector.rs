@@ -1,0 +1,202 @@
+//! Drives several landers in lock-step from one node: one batched forward pass for every
+//! lander with a state waiting, whole episodes out. What pairs states with actions is
+//! `episode_stream.rs`; this module only moves messages.
+use futures::future::select_all;
+use indicatif::ProgressBar;
+use ros2_client::{Context, Node, NodeOptions};
+
+use super::client::{ClientError, LanderClient, LanderTopics};
+use super::episode_stream::{EpisodeStream, Next};
+use super::msgs::LanderState;
+use super::setup::{new_node, SetupError};
+use crate::learn::policy::{Actor, ActorKind};
+use crate::learn::reinforce::Episode;
+use crate::learn::rollout::{act, ActorAction};
+
+#[derive(Debug, thiserror::Error)]
+pub enum CollectError {
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error(
+        "{status_topic} says the lander is {}, but the policy is {actor:?}: {}",
+        if *continuous { "continuous" } else { "discrete" },
+        if *continuous {
+            "learn with --continuous, or serve a policy trained on continuous landers"
+        } else {
+            "learn without --continuous, or serve a policy trained on discrete landers"
+        }
+    )]
+    ActionSpace {
+        status_topic: String,
+        continuous: bool,
+        actor: ActorKind,
+    },
+}
+
+/// The landers to drive: `namespace` for one, `namespace_0 .. namespace_{n-1}` for several
+/// (what `lander sim --landers n` creates).
+pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
+    if landers == 1 {
+        vec![LanderTopics::in_namespace(namespace)]
+    } else {
+        (0..landers)
+            .map(|i| {
+                LanderTopics::in_namespace(&format!("{}_{i}", namespace.trim_end_matches('/')))
+            })
+            .collect()
+    }
+}
+
+fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
+    let (a, throttle) = match action {
+        ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
+        ActorAction::Continuous(t) => (0, t),
+    };
+    client.answer(state, a, throttle);
+}
+
+/// One lander as the collector sees it.
+struct Slot {
+    client: LanderClient,
+    stream: EpisodeStream,
+}
+
+impl Slot {
+    /// Fails on a status saying the lander reads the other kind of command: the actor's
+    /// answers would otherwise all fly as no-ops. The first status that agrees ends the
+    /// checking (the status reader is dropped).
+    fn check_action_space(&mut self, actor: &Actor) -> Result<(), CollectError> {
+        if let Some(status) = self.client.try_status() {
+            if status.continuous != (actor.kind == ActorKind::Gaussian) {
+                return Err(CollectError::ActionSpace {
+                    status_topic: self.client.topics().status.clone(),
+                    continuous: status.continuous,
+                    actor: actor.kind,
+                });
+            }
+            self.client.stop_status();
+        }
+        Ok(())
+    }
+
+    fn receive(&mut self, state: LanderState, finished: &mut Vec<(Episode, LanderState)>) {
+        match self.stream.receive(state) {
+            Next::Resend(state, action) => send(&self.client, &state, action),
+            Next::Finished(done) => finished.push(*done),
+            Next::Act | Next::Nothing => {}
+        }
+    }
+}
+
+/// One ROS node (`/lander/<name>`) with the endpoints of every lander it drives.
+pub struct Collector {
+    // Declared before the node: endpoints go first.
+    slots: Vec<Slot>,
+    node: Node,
+    /// Warnings are printed above it (hidden: printed plainly).
+    progress: ProgressBar,
+}
+
+impl Collector {
+    pub fn new(
+        context: &Context,
+        name: &str,
+        topics: Vec<LanderTopics>,
+    ) -> Result<Self, CollectError> {
+        let mut node = new_node(
+            context,
+            "/lander",
+            name,
+            NodeOptions::new().enable_rosout(true),
+        )?;
+        let slots = topics
+            .into_iter()
+            .map(|t| {
+                Ok(Slot {
+                    client: LanderClient::new(&mut node, t)?,
+                    stream: EpisodeStream::default(),
+                })
+            })
+            .collect::<Result<Vec<_>, CollectError>>()?;
+        Ok(Collector {
+            slots,
+            node,
+            progress: ProgressBar::hidden(),
+        })
+    }
+
+    /// The node, for the endpoints of the caller's own (the learner's statistics).
+    pub fn node_mut(&mut self) -> &mut Node {
+        &mut self.node
+    }
+
+    /// Prints warnings above `bar` instead of through it.
+    pub fn set_progress_bar(&mut self, bar: ProgressBar) {
+        self.progress = bar;
+    }
+
+    /// Episodes thrown away because their stream broke.
+    pub fn dropped(&self) -> u64 {
+        self.slots.iter().map(|s| s.stream.dropped).sum()
+    }
+
+    /// Starts lander `index` over with a reset call (`seed` as Gymnasium's `reset(seed)`).
+    pub async fn reset(&mut self, index: usize, seed: Option<u64>) -> Result<(), CollectError> {
+        let slot = &mut self.slots[index];
+        let first = slot.client.reset(seed).await?;
+        slot.stream.restart_with(first);
+        Ok(())
+    }
+
+    /// Runs until `enough` says the finished episodes suffice; one forward pass answers
+    /// every lander with a state waiting.
+    pub async fn run(
+        &mut self,
+        actor: &Actor,
+        sample: bool,
+        mut enough: impl FnMut(&[(Episode, LanderState)]) -> bool,
+    ) -> Result<Vec<(Episode, LanderState)>, CollectError> {
+        let mut finished = Vec::new();
+        while !enough(&finished) {
+            // Everything already delivered, without waiting.
+            for slot in &mut self.slots {
+                slot.check_action_space(actor)?;
+                while let Some(state) = slot.client.try_next_state()? {
+                    slot.receive(state, &mut finished);
+                }
+            }
+            let waiting: Vec<usize> = (0..self.slots.len())
+                .filter(|&i| self.slots[i].stream.waiting().is_some())
+                .collect();
+            if waiting.is_empty() {
+                let (next, i) = {
+                    let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
+                    let (next, i, _) = select_all(futures).await;
+                    (next, i)
+                };
+                match next {
+                    Ok(state) => self.slots[i].receive(state, &mut finished),
+                    // A sim that went quiet may come back (a restart): keep waiting.
+                    Err(e @ ClientError::Silent { .. }) => self
+                        .progress
+                        .suspend(|| eprintln!("warning: {e}; still waiting")),
+                    Err(e) => return Err(e.into()),
+                }
+                continue;
+            }
+            let obs: Vec<[f32; 8]> = waiting
+                .iter()
+                .filter_map(|&i| self.slots[i].stream.waiting())
+                .map(LanderState::observation)
+                .collect();
+            for (&i, decision) in waiting.iter().zip(act(actor, &obs, sample)) {
+                let slot = &mut self.slots[i];
+                let state = slot.stream.answered(decision);
+                send(&slot.client, &state, decision.action);
+            }
+        }
+        Ok(finished)
+    }
+}
