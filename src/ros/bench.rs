@@ -5,7 +5,7 @@ use ros2_client::NodeOptions;
 use serde::Serialize;
 
 use super::client::{ClientError, LanderClient, LanderTopics};
-use super::context::{DiscoveryRange, EnvError, RosEnv};
+use super::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
 use super::setup::{new_node, SetupError};
 use super::sim_node::{self, SimNodeError, SimNodeOptions};
 use super::sim_session::Mode;
@@ -16,6 +16,8 @@ use crate::sim::{Action, LanderConfig, LunarLander};
 pub enum BenchError {
     #[error(transparent)]
     Env(#[from] EnvError),
+    #[error(transparent)]
+    Dds(#[from] DdsError),
     #[error(transparent)]
     Client(#[from] ClientError),
     #[error(transparent)]

@@ -13,8 +13,18 @@ pub enum EnvError {
         "ROS_AUTOMATIC_DISCOVERY_RANGE must be SUBNET, LOCALHOST, OFF or SYSTEM_DEFAULT, got {0:?}"
     )]
     DiscoveryRange(String),
-    #[error("cannot start DDS: {0}")]
-    Dds(String),
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum DdsError {
+    #[error("cannot start a DDS participant on domain {domain}")]
+    Participant {
+        domain: u16,
+        #[source]
+        source: rustdds::dds::CreateError,
+    },
+    #[error("cannot start ROS 2 on the DDS participant")]
+    Context(#[source] ros2_client::CreateError),
 }
 
 /// How far discovery and data may reach.
@@ -68,13 +78,16 @@ impl RosEnv {
         Ok(RosEnv { domain_id, range })
     }
 
-    pub fn context(&self) -> Result<Context, EnvError> {
+    pub fn context(&self) -> Result<Context, DdsError> {
         let mut builder = DomainParticipantBuilder::new(self.domain_id);
         if self.range != DiscoveryRange::Subnet {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
-        let participant = builder.build().map_err(|e| EnvError::Dds(e.to_string()))?;
-        Context::from_domain_participant(participant).map_err(|e| EnvError::Dds(e.to_string()))
+        let participant = builder.build().map_err(|source| DdsError::Participant {
+            domain: self.domain_id,
+            source,
+        })?;
+        Context::from_domain_participant(participant).map_err(DdsError::Context)
     }
 }
 

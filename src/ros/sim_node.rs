@@ -81,6 +81,8 @@ pub enum SimNodeError {
     #[error(transparent)]
     Env(#[from] super::context::EnvError),
     #[error(transparent)]
+    Dds(#[from] super::context::DdsError),
+    #[error(transparent)]
     Setup(#[from] SetupError),
     #[error(transparent)]
     Sim(#[from] crate::sim::SimError),
