@@ -39,7 +39,22 @@ fn exact_profile_free_flight_within_1e3() {
 }
 
 /// The default profile hands over to rapier's multibody after the settling steps; measured:
-/// median ~1e-3, worst 6.8e-3. This guards what it reaches.
+/// median ~1e-3, worst 6.8e-3. This guards what it reaches, and with it rapier quirk 1
+/// (quirks 2 and 3 have unit tests in `src/sim/physics.rs`): a free multibody root
+/// integrates the origin of its frame with the centre-of-mass velocity, so a root whose
+/// frame is away from its centre of mass drifts while it spins. Upstream-style:
+///
+/// ```text
+/// let root = bodies.insert(RigidBodyBuilder::dynamic().angvel(2.0));
+/// colliders.insert_with_parent(ColliderBuilder::cuboid(1.0, 0.2)
+///     .translation(vector![0.0, 0.5]), root, &mut bodies);   // COM 0.5 m off the frame
+/// let link = bodies.insert(RigidBodyBuilder::dynamic());
+/// multibody_joints.insert(root, link, RevoluteJointBuilder::new(), true);
+/// // zero gravity, step: the root's centre of mass moves along with its spin
+/// ```
+///
+/// `LanderWorld::new` therefore puts the lander's rapier frame at its centre of mass: after
+/// a rapier upgrade, this bound is where a change in that behaviour would show first.
 #[test]
 fn default_profile_free_flight_stays_close() {
     let mut errs: Vec<f64> = common::reference_episodes()

@@ -14,49 +14,37 @@
 //! can begin, which rapier's multibody (it treats Coriolis terms semi-implicitly) cannot
 //! match to 1e-3 when the engines turn the lander.
 
-/// Box2D 2.3 constants (b2Settings.h).
-const LINEAR_SLOP: f64 = 0.005;
-const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
-const MAX_ANGULAR_CORRECTION: f64 = 8.0 / 180.0 * std::f64::consts::PI;
-const MAX_TRANSLATION: f64 = 2.0;
-const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
-/// Gymnasium's `world.Step(1/FPS, 6*30, 2*30)`.
-const VELOCITY_ITERATIONS: usize = 180;
-const POSITION_ITERATIONS: usize = 60;
+use glam::DVec2;
+
+use super::box2d_settings::{
+    below_sleep_tolerance, ANGULAR_SLOP, LINEAR_SLOP, MAX_ANGULAR_CORRECTION, MAX_ROTATION,
+    MAX_TRANSLATION, POSITION_ITERATIONS, VELOCITY_ITERATIONS,
+};
+
 /// Agent steps solved here after the reset step; by then Box2D's legs turn within 2e-4 rad/s
 /// of their motor speed.
 pub const SETTLING_STEPS: u32 = 2;
 
-type V2 = [f64; 2];
-
-fn rot(a: f64, v: V2) -> V2 {
-    let (s, c) = a.sin_cos();
-    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
-}
-fn cross(a: V2, b: V2) -> f64 {
-    a[0] * b[1] - a[1] * b[0]
-}
-/// ω × r for a scalar angular velocity.
-fn cross_sv(w: f64, r: V2) -> V2 {
-    [-w * r[1], w * r[0]]
+/// `v` turned by `a` radians.
+fn rot(a: f64, v: DVec2) -> DVec2 {
+    DVec2::from_angle(a).rotate(v)
 }
 
 /// One body's state: the centre of mass `c` in world coordinates, as Box2D's solver keeps it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyState {
-    pub c: V2,
+    pub c: DVec2,
     pub a: f64,
-    pub v: V2,
+    pub v: DVec2,
     pub w: f64,
     pub inv_mass: f64,
     pub inv_i: f64,
-    pub local_center: V2,
+    pub local_center: DVec2,
 }
 
 impl BodyState {
-    pub fn origin(&self) -> V2 {
-        let lc = rot(self.a, self.local_center);
-        [self.c[0] - lc[0], self.c[1] - lc[1]]
+    pub fn origin(&self) -> DVec2 {
+        self.c - rot(self.a, self.local_center)
     }
 }
 
@@ -64,8 +52,8 @@ impl BodyState {
 #[derive(Clone, Copy, Debug)]
 pub struct RevoluteJoint {
     pub leg: usize,
-    pub local_anchor_a: V2,
-    pub local_anchor_b: V2,
+    pub local_anchor_a: DVec2,
+    pub local_anchor_b: DVec2,
     pub reference_angle: f64,
     pub lower: f64,
     pub upper: f64,
@@ -75,16 +63,8 @@ pub struct RevoluteJoint {
 
 impl RevoluteJoint {
     /// The anchors relative to each body's centre of mass, in world axes.
-    fn arms(&self, a: &BodyState, b: &BodyState) -> (V2, V2) {
-        let arm = |body: &BodyState, anchor: V2| {
-            rot(
-                body.a,
-                [
-                    anchor[0] - body.local_center[0],
-                    anchor[1] - body.local_center[1],
-                ],
-            )
-        };
+    fn arms(&self, a: &BodyState, b: &BodyState) -> (DVec2, DVec2) {
+        let arm = |body: &BodyState, anchor: DVec2| rot(body.a, anchor - body.local_center);
         (arm(a, self.local_anchor_a), arm(b, self.local_anchor_b))
     }
 }
@@ -100,8 +80,8 @@ enum LimitState {
 /// Per-joint solver data (b2RevoluteJoint's members set in InitVelocityConstraints).
 struct JointSolver {
     joint: RevoluteJoint,
-    r_a: V2,
-    r_b: V2,
+    r_a: DVec2,
+    r_b: DVec2,
     k: [[f64; 3]; 3],
     motor_mass: f64,
     impulse: [f64; 3],
@@ -132,23 +112,20 @@ fn solve33(k: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: V2) -> V2 {
+fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
     let mut det = a11 * a22 - a12 * a21;
     if det != 0.0 {
         det = 1.0 / det;
     }
-    [
-        det * (a22 * b[0] - a12 * b[1]),
-        det * (a11 * b[1] - a21 * b[0]),
-    ]
+    DVec2::new(det * (a22 * b.x - a12 * b.y), det * (a11 * b.y - a21 * b.x))
 }
 
 impl JointSolver {
     fn new(joint: RevoluteJoint) -> Self {
         JointSolver {
             joint,
-            r_a: [0.0; 2],
-            r_b: [0.0; 2],
+            r_a: DVec2::ZERO,
+            r_b: DVec2::ZERO,
             k: [[0.0; 3]; 3],
             motor_mass: 0.0,
             impulse: [0.0; 3],
@@ -163,12 +140,12 @@ impl JointSolver {
         let (r_a, r_b) = joint.arms(a, b);
         let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
         let mut k = [[0.0; 3]; 3];
-        k[0][0] = m_a + m_b + r_a[1] * r_a[1] * i_a + r_b[1] * r_b[1] * i_b;
-        k[0][1] = -r_a[1] * r_a[0] * i_a - r_b[1] * r_b[0] * i_b;
-        k[0][2] = -r_a[1] * i_a - r_b[1] * i_b;
+        k[0][0] = m_a + m_b + r_a.y * r_a.y * i_a + r_b.y * r_b.y * i_b;
+        k[0][1] = -r_a.y * r_a.x * i_a - r_b.y * r_b.x * i_b;
+        k[0][2] = -r_a.y * i_a - r_b.y * i_b;
         k[1][0] = k[0][1];
-        k[1][1] = m_a + m_b + r_a[0] * r_a[0] * i_a + r_b[0] * r_b[0] * i_b;
-        k[1][2] = r_a[0] * i_a + r_b[0] * i_b;
+        k[1][1] = m_a + m_b + r_a.x * r_a.x * i_a + r_b.x * r_b.x * i_b;
+        k[1][2] = r_a.x * i_a + r_b.x * i_b;
         k[2][0] = k[0][2];
         k[2][1] = k[1][2];
         k[2][2] = i_a + i_b;
@@ -195,12 +172,12 @@ impl JointSolver {
         }
         self.limit_state = state;
         if warm_start {
-            let p = [self.impulse[0], self.impulse[1]];
+            let p = DVec2::new(self.impulse[0], self.impulse[1]);
             let z = self.motor_impulse + self.impulse[2];
-            a.v = [a.v[0] - m_a * p[0], a.v[1] - m_a * p[1]];
-            a.w -= i_a * (cross(r_a, p) + z);
-            b.v = [b.v[0] + m_b * p[0], b.v[1] + m_b * p[1]];
-            b.w += i_b * (cross(r_b, p) + z);
+            a.v -= m_a * p;
+            a.w -= i_a * (r_a.perp_dot(p) + z);
+            b.v += m_b * p;
+            b.w += i_b * (r_b.perp_dot(p) + z);
         } else {
             self.impulse = [0.0; 3];
             self.motor_impulse = 0.0;
@@ -219,16 +196,14 @@ impl JointSolver {
             a.w -= i_a * impulse;
             b.w += i_b * impulse;
         }
-        let vel_b = cross_sv(b.w, self.r_b);
-        let vel_a = cross_sv(a.w, self.r_a);
-        let cdot1 = [
-            b.v[0] + vel_b[0] - a.v[0] - vel_a[0],
-            b.v[1] + vel_b[1] - a.v[1] - vel_a[1],
-        ];
+        // ω × r: the anchors' velocities from each body's spin.
+        let vel_b = b.w * self.r_b.perp();
+        let vel_a = a.w * self.r_a.perp();
+        let cdot1 = b.v + vel_b - a.v - vel_a;
         let k = &self.k;
         let (p, pz) = if self.limit_state != LimitState::Inactive {
             let cdot2 = b.w - a.w;
-            let mut imp = solve33(k, [cdot1[0], cdot1[1], cdot2]).map(|x| -x);
+            let mut imp = solve33(k, [cdot1.x, cdot1.y, cdot2]).map(|x| -x);
             let new_z = self.impulse[2] + imp[2];
             let clamp = match self.limit_state {
                 LimitState::AtLower => new_z < 0.0,
@@ -236,31 +211,31 @@ impl JointSolver {
                 _ => false,
             };
             if clamp {
-                let rhs = [
-                    -cdot1[0] + self.impulse[2] * k[0][2],
-                    -cdot1[1] + self.impulse[2] * k[1][2],
-                ];
+                let rhs = DVec2::new(
+                    -cdot1.x + self.impulse[2] * k[0][2],
+                    -cdot1.y + self.impulse[2] * k[1][2],
+                );
                 let reduced = solve22(k[0][0], k[0][1], k[1][0], k[1][1], rhs);
-                imp = [reduced[0], reduced[1], -self.impulse[2]];
-                self.impulse[0] += reduced[0];
-                self.impulse[1] += reduced[1];
+                imp = [reduced.x, reduced.y, -self.impulse[2]];
+                self.impulse[0] += reduced.x;
+                self.impulse[1] += reduced.y;
                 self.impulse[2] = 0.0;
             } else {
                 for (acc, d) in self.impulse.iter_mut().zip(imp) {
                     *acc += d;
                 }
             }
-            ([imp[0], imp[1]], imp[2])
+            (DVec2::new(imp[0], imp[1]), imp[2])
         } else {
-            let imp = solve22(k[0][0], k[0][1], k[1][0], k[1][1], [-cdot1[0], -cdot1[1]]);
-            self.impulse[0] += imp[0];
-            self.impulse[1] += imp[1];
+            let imp = solve22(k[0][0], k[0][1], k[1][0], k[1][1], -cdot1);
+            self.impulse[0] += imp.x;
+            self.impulse[1] += imp.y;
             (imp, 0.0)
         };
-        a.v = [a.v[0] - m_a * p[0], a.v[1] - m_a * p[1]];
-        a.w -= i_a * (cross(self.r_a, p) + pz);
-        b.v = [b.v[0] + m_b * p[0], b.v[1] + m_b * p[1]];
-        b.w += i_b * (cross(self.r_b, p) + pz);
+        a.v -= m_a * p;
+        a.w -= i_a * (self.r_a.perp_dot(p) + pz);
+        b.v += m_b * p;
+        b.w += i_b * (self.r_b.perp_dot(p) + pz);
     }
 
     /// One position iteration; true when this joint is within Box2D's slop.
@@ -292,20 +267,17 @@ impl JointSolver {
             b.a += b.inv_i * limit_impulse;
         }
         let (r_a, r_b) = j.arms(a, b);
-        let c = [
-            b.c[0] + r_b[0] - a.c[0] - r_a[0],
-            b.c[1] + r_b[1] - a.c[1] - r_a[1],
-        ];
-        let position_error = (c[0] * c[0] + c[1] * c[1]).sqrt();
+        let c = b.c + r_b - a.c - r_a;
+        let position_error = c.length();
         let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
-        let k11 = m_a + m_b + i_a * r_a[1] * r_a[1] + i_b * r_b[1] * r_b[1];
-        let k12 = -i_a * r_a[0] * r_a[1] - i_b * r_b[0] * r_b[1];
-        let k22 = m_a + m_b + i_a * r_a[0] * r_a[0] + i_b * r_b[0] * r_b[0];
-        let imp = solve22(k11, k12, k12, k22, c).map(|x| -x);
-        a.c = [a.c[0] - m_a * imp[0], a.c[1] - m_a * imp[1]];
-        a.a -= i_a * cross(r_a, imp);
-        b.c = [b.c[0] + m_b * imp[0], b.c[1] + m_b * imp[1]];
-        b.a += i_b * cross(r_b, imp);
+        let k11 = m_a + m_b + i_a * r_a.y * r_a.y + i_b * r_b.y * r_b.y;
+        let k12 = -i_a * r_a.x * r_a.y - i_b * r_b.x * r_b.y;
+        let k22 = m_a + m_b + i_a * r_a.x * r_a.x + i_b * r_b.x * r_b.x;
+        let imp = -solve22(k11, k12, k12, k22, c);
+        a.c -= m_a * imp;
+        a.a -= i_a * r_a.perp_dot(imp);
+        b.c += m_b * imp;
+        b.a += i_b * r_b.perp_dot(imp);
         position_error <= LINEAR_SLOP && angular_error <= ANGULAR_SLOP
     }
 }
@@ -314,7 +286,7 @@ impl JointSolver {
 /// applied before the step is the force J/dt).
 pub struct Loads {
     pub gravity: f64,
-    pub force: V2,
+    pub force: DVec2,
     pub torque: f64,
 }
 
@@ -326,17 +298,12 @@ pub struct Island {
     stepped: bool,
 }
 
-/// Box2D's sleep tolerances.
-const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
-const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
-
 impl Island {
     /// Every body below Box2D's sleep tolerances.
     pub fn below_sleep_tolerance(&self) -> bool {
-        self.bodies.iter().all(|b| {
-            b.v[0] * b.v[0] + b.v[1] * b.v[1] <= LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE
-                && b.w * b.w <= ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE
-        })
+        self.bodies
+            .iter()
+            .all(|b| below_sleep_tolerance(b.v.length_squared(), b.w))
     }
 
     /// `joints` in island order (Gymnasium's world lists the joint of the leg created last
@@ -356,10 +323,11 @@ impl Island {
             let (f, t) = if i == 0 {
                 (loads.force, loads.torque)
             } else {
-                ([0.0; 2], 0.0)
+                (DVec2::ZERO, 0.0)
             };
-            b.v[0] += dt * b.inv_mass * f[0];
-            b.v[1] += dt * (loads.gravity + b.inv_mass * f[1]);
+            // Gravity is an acceleration, the force is scaled by the inverse mass.
+            b.v.x += dt * b.inv_mass * f.x;
+            b.v.y += dt * (loads.gravity + b.inv_mass * f.y);
             b.w += dt * b.inv_i * t;
         }
         for s in &mut self.solvers {
@@ -374,17 +342,15 @@ impl Island {
             }
         }
         for b in bodies.iter_mut() {
-            let t = [dt * b.v[0], dt * b.v[1]];
-            let t2 = t[0] * t[0] + t[1] * t[1];
+            let t2 = (dt * b.v).length_squared();
             if t2 > MAX_TRANSLATION * MAX_TRANSLATION {
-                let ratio = MAX_TRANSLATION / t2.sqrt();
-                b.v = [b.v[0] * ratio, b.v[1] * ratio];
+                b.v *= MAX_TRANSLATION / t2.sqrt();
             }
             let r = dt * b.w;
             if r * r > MAX_ROTATION * MAX_ROTATION {
                 b.w *= MAX_ROTATION / r.abs();
             }
-            b.c = [b.c[0] + dt * b.v[0], b.c[1] + dt * b.v[1]];
+            b.c += dt * b.v;
             b.a += dt * b.w;
         }
         for _ in 0..POSITION_ITERATIONS {

@@ -5,8 +5,11 @@
 //! 8-value observation, shaping reward, termination and truncation.
 
 pub mod action;
+mod backend;
 mod box2d_island;
+mod box2d_settings;
 pub mod config;
+mod engines;
 pub mod env;
 pub mod fidelity;
 pub mod heuristic;
@@ -14,6 +17,7 @@ mod physics;
 pub mod rng;
 pub mod scenario;
 pub mod terrain;
+mod wind;
 
 pub use action::{Action, ActionSpace};
 pub use config::{LanderConfig, PhysicsProfile};
@@ -37,6 +41,19 @@ pub const LEG_DOWN: f64 = 18.0;
 pub const LEG_W: f64 = 2.0;
 pub const LEG_H: f64 = 8.0;
 pub const LEG_SPRING_TORQUE: f64 = 40.0;
+/// Leg joint motors turn at ±this (rad/s) until a limit stops them: Gymnasium's springs.
+pub const LEG_MOTOR_SPEED: f64 = 0.3;
+/// Legs are created turned by ±this (rad), which is also their joints' reference angle.
+pub const LEG_REFERENCE_ANGLE: f64 = 0.05;
+/// A leg's joint limits, for the leg on the right (i = +1); the left one's are mirrored.
+pub const LEG_LIMITS: [f64; 2] = [-0.9, -0.4];
+/// Fixture materials, as Gymnasium creates them (Box2D's default friction is 0.2).
+pub const LANDER_DENSITY: f64 = 5.0;
+pub const LANDER_FRICTION: f64 = 0.1;
+pub const LEG_DENSITY: f64 = 1.0;
+pub const LEG_FRICTION: f64 = 0.2;
+pub const TERRAIN_FRICTION: f64 = 0.1;
+pub const BOTTOM_EDGE_FRICTION: f64 = 0.2;
 pub const SIDE_ENGINE_HEIGHT: f64 = 14.0;
 pub const SIDE_ENGINE_AWAY: f64 = 12.0;
 pub const MAIN_ENGINE_Y_LOCATION: f64 = 4.0;

@@ -15,16 +15,22 @@
 //! - Every collider has a 0.01 m contact skin, Box2D's polygon radius, and friction combines
 //!   by geometric mean as Box2D's does. Rapier's own sleeping is off: the at-rest rule is
 //!   Box2D's and lives in the environment.
+use glam::DVec2;
 use rapier2d::prelude::*;
 
 use super::box2d_island::BodyState;
+use super::box2d_settings::{
+    ANGULAR_SLEEP_TOLERANCE, ANGULAR_SLOP, LINEAR_SLEEP_TOLERANCE, POLYGON_RADIUS,
+};
 use super::terrain::{Terrain, CHUNKS};
-use super::{FPS, LANDER_POLY, LEG_AWAY, LEG_DOWN, LEG_H, LEG_SPRING_TORQUE, LEG_W, SCALE, W};
+use super::{
+    BOTTOM_EDGE_FRICTION, FPS, LANDER_DENSITY, LANDER_FRICTION, LANDER_POLY, LEG_AWAY, LEG_DENSITY,
+    LEG_DOWN, LEG_FRICTION, LEG_H, LEG_LIMITS, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE,
+    LEG_SPRING_TORQUE, LEG_W, SCALE, TERRAIN_FRICTION, W,
+};
 
-/// Box2D's polygon radius.
-const SKIN: f32 = 0.01;
-/// Box2D's angular slop (2°): how far a limit may be passed before it pushes back.
-pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+/// Every collider's contact skin.
+const SKIN: f32 = POLYGON_RADIUS as f32;
 /// Rapier's internal solver iterations per step: 4 leave landers rocking on their legs (78%
 /// landed instead of Gymnasium's 95%), 32 land like Box2D, 64 change nothing measurable.
 const SOLVER_ITERATIONS: usize = 32;
@@ -37,35 +43,36 @@ const LANDER_GROUP: Group = Group::GROUP_2;
 /// resting limit is the one that motor drives it into.
 pub const LEG_SIGNS: [f64; 2] = [-1.0, 1.0];
 
+/// The joint limits `[lower, upper]` of the leg with `sign`.
 pub fn leg_limits(sign: f64) -> [f64; 2] {
     if sign < 0.0 {
-        [0.4, 0.9]
+        [-LEG_LIMITS[1], -LEG_LIMITS[0]]
     } else {
-        [-0.9, -0.4]
+        LEG_LIMITS
     }
 }
 
-pub fn lander_vertices() -> Vec<[f64; 2]> {
+pub fn lander_vertices() -> Vec<DVec2> {
     LANDER_POLY
         .iter()
-        .map(|&(x, y)| [x / SCALE, y / SCALE])
+        .map(|&(x, y)| DVec2::new(x / SCALE, y / SCALE))
         .collect()
 }
 
-pub fn leg_half_extents() -> [f64; 2] {
-    [LEG_W / SCALE, LEG_H / SCALE]
+pub fn leg_half_extents() -> DVec2 {
+    DVec2::new(LEG_W / SCALE, LEG_H / SCALE)
 }
 
 /// Local anchor of the leg joint on the leg (Box2D's localAnchorB).
-pub fn leg_anchor(sign: f64) -> [f64; 2] {
-    [sign * LEG_AWAY / SCALE, LEG_DOWN / SCALE]
+pub fn leg_anchor(sign: f64) -> DVec2 {
+    DVec2::new(sign * LEG_AWAY / SCALE, LEG_DOWN / SCALE)
 }
 
 /// The lander's origin and velocity in Box2D's terms (the angle is unwrapped by the env).
 #[derive(Clone, Copy, Debug)]
 pub struct LanderKinematics {
-    pub origin: [f64; 2],
-    pub linvel: [f64; 2],
+    pub origin: DVec2,
+    pub linvel: DVec2,
     pub angvel: f64,
 }
 
@@ -79,14 +86,21 @@ pub struct LanderWorld {
     /// The 10 terrain chunk edges, then the bottom edge.
     ground_colliders: Vec<ColliderHandle>,
     /// Lander centre of mass in its Box2D body frame.
-    lander_com: [f64; 2],
+    lander_com: DVec2,
+    /// Whether each leg's motor holds it at its resting limit (see `hold_legs`).
+    leg_held: [bool; 2],
+    /// Which ground edges each leg touched after the last step (Box2D's contact events).
+    leg_edges: [Vec<bool>; 2],
+    leg_contact: [bool; 2],
+    /// The lander body touched the ground (Gymnasium's game over); it stays set.
+    body_contact: bool,
 }
 
-fn v(p: [f64; 2]) -> Vector {
-    Vector::new(p[0] as f32, p[1] as f32)
+fn v(p: DVec2) -> Vector {
+    p.as_vec2()
 }
 
-fn ground_collider(a: [f64; 2], b: [f64; 2], friction: f64) -> ColliderBuilder {
+fn ground_collider(a: DVec2, b: DVec2, friction: f64) -> ColliderBuilder {
     ColliderBuilder::segment(v(a), v(b))
         .friction(friction.sqrt() as f32)
         .friction_combine_rule(CoefficientCombineRule::GeometricMean)
@@ -98,10 +112,11 @@ fn ground_collider(a: [f64; 2], b: [f64; 2], friction: f64) -> ColliderBuilder {
         ))
 }
 
-fn body_collider(shape: ColliderBuilder, density: f32, friction: f32) -> ColliderBuilder {
+fn body_collider(shape: ColliderBuilder, density: f64, friction: f64) -> ColliderBuilder {
     shape
-        .density(density)
-        .friction(friction.sqrt())
+        .density(density as f32)
+        // Combined by geometric mean below: each side carries the square root.
+        .friction((friction as f32).sqrt())
         .friction_combine_rule(CoefficientCombineRule::GeometricMean)
         .restitution(0.0)
         .contact_skin(SKIN)
@@ -116,7 +131,7 @@ fn body_collider(shape: ColliderBuilder, density: f32, friction: f32) -> Collide
 pub struct MassProperties {
     pub lander_mass: f64,
     pub lander_inertia: f64,
-    pub lander_com: [f64; 2],
+    pub lander_com: DVec2,
     pub leg_mass: f64,
     pub leg_inertia: f64,
 }
@@ -132,18 +147,23 @@ impl MassProperties {
         let lander = body_collider(
             ColliderBuilder::convex_hull(&lander_vertices().into_iter().map(v).collect::<Vec<_>>())
                 .expect("the lander polygon is convex"),
-            5.0,
-            0.1,
+            LANDER_DENSITY,
+            LANDER_FRICTION,
         )
         .build();
-        let [hx, hy] = leg_half_extents();
-        let leg = body_collider(ColliderBuilder::cuboid(hx as f32, hy as f32), 1.0, 0.2).build();
+        let half = leg_half_extents().as_vec2();
+        let leg = body_collider(
+            ColliderBuilder::cuboid(half.x, half.y),
+            LEG_DENSITY,
+            LEG_FRICTION,
+        )
+        .build();
         let lp = lander.mass_properties();
         let gp = leg.mass_properties();
         MassProperties {
             lander_mass: lp.mass() as f64,
             lander_inertia: lp.principal_inertia() as f64,
-            lander_com: [lp.local_com.x as f64, lp.local_com.y as f64],
+            lander_com: lp.local_com.as_dvec2(),
             leg_mass: gp.mass() as f64,
             leg_inertia: gp.principal_inertia() as f64,
         }
@@ -168,12 +188,12 @@ impl LanderWorld {
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let mut ground_colliders = Vec::with_capacity(CHUNKS);
         for i in 0..CHUNKS - 1 {
-            let a = [terrain.chunk_x(i), terrain.smooth_y[i]];
-            let b = [terrain.chunk_x(i + 1), terrain.smooth_y[i + 1]];
-            ground_colliders.push(world.insert_collider(ground_collider(a, b, 0.1), Some(ground)));
+            let (a, b) = (terrain.vertex(i), terrain.vertex(i + 1));
+            let edge = ground_collider(a, b, TERRAIN_FRICTION);
+            ground_colliders.push(world.insert_collider(edge, Some(ground)));
         }
-        ground_colliders
-            .push(world.insert_collider(ground_collider([0.0, 0.0], [W, 0.0], 0.2), Some(ground)));
+        let bottom = ground_collider(DVec2::ZERO, DVec2::new(W, 0.0), BOTTOM_EDGE_FRICTION);
+        ground_colliders.push(world.insert_collider(bottom, Some(ground)));
 
         let mass = MassProperties::get();
         let [lander_state, leg_states @ ..] = bodies;
@@ -187,12 +207,12 @@ impl LanderWorld {
         let lander_collider = world.insert_collider(
             body_collider(
                 ColliderBuilder::convex_hull(&hull).expect("the lander polygon is convex"),
-                5.0,
-                0.1,
+                LANDER_DENSITY,
+                LANDER_FRICTION,
             ),
             Some(lander),
         );
-        let [hx, hy] = leg_half_extents();
+        let half = leg_half_extents().as_vec2();
         let mut legs = [lander; 2];
         let mut leg_colliders = [lander_collider; 2];
         let mut leg_joints = Vec::with_capacity(2);
@@ -203,20 +223,24 @@ impl LanderWorld {
                     .can_sleep(false),
             );
             leg_colliders[k] = world.insert_collider(
-                body_collider(ColliderBuilder::cuboid(hx as f32, hy as f32), 1.0, 0.2),
+                body_collider(
+                    ColliderBuilder::cuboid(half.x, half.y),
+                    LEG_DENSITY,
+                    LEG_FRICTION,
+                ),
                 Some(legs[k]),
             );
             let [lo, hi] = leg_limits(sign);
             let mut joint: GenericJoint = RevoluteJointBuilder::new()
                 .local_anchor2(v(leg_anchor(sign)))
-                .motor_velocity(0.3 * sign as f32, MOTOR_FACTOR)
+                .motor_velocity((LEG_MOTOR_SPEED * sign) as f32, MOTOR_FACTOR)
                 .motor_max_force(LEG_SPRING_TORQUE as f32)
                 .limits([(lo - ANGULAR_SLOP) as f32, (hi + ANGULAR_SLOP) as f32])
                 .build()
                 .into();
             // Box2D's localAnchorA is the lander origin; its reference angle is the leg's
             // initial angle 0.05·i, which a rotated frame on the lander side encodes.
-            joint.set_local_frame1(Pose::new(com * -1.0, (0.05 * sign) as f32));
+            joint.set_local_frame1(Pose::new(com * -1.0, (LEG_REFERENCE_ANGLE * sign) as f32));
             leg_joints.push(
                 world
                     .insert_multibody_joint(lander, legs[k], joint)
@@ -233,6 +257,10 @@ impl LanderWorld {
             leg_colliders,
             ground_colliders,
             lander_com: mass.lander_com,
+            leg_held: [false; 2],
+            leg_edges: [Vec::new(), Vec::new()],
+            leg_contact: [false; 2],
+            body_contact: false,
         };
         this.set_state(bodies);
         this
@@ -250,8 +278,8 @@ impl LanderWorld {
         // Rapier's default angular damping on multibody dofs would slow the spin and the legs.
         mb.damping_mut().fill(0.0);
         let mut vel = vec![0.0f32; mb.ndofs()];
-        vel[0] = lander.v[0] as f32;
-        vel[1] = lander.v[1] as f32;
+        vel[0] = lander.v.x as f32;
+        vel[1] = lander.v.y as f32;
         vel[2] = lander.w as f32;
         for (k, handle) in self.leg_joints.iter().enumerate() {
             let leg = &bodies[k + 1];
@@ -261,7 +289,7 @@ impl LanderWorld {
                 .get_mut(*handle)
                 .expect("leg joint exists");
             let link = mb.link_mut(link_id).expect("leg link exists");
-            let angle = leg.a - lander.a - 0.05 * LEG_SIGNS[k];
+            let angle = leg.a - lander.a - LEG_REFERENCE_ANGLE * LEG_SIGNS[k];
             let current = link.joint.coords()[2] as f64;
             link.joint.apply_displacement(&[(angle - current) as f32]);
             let dof = link.assembly_id();
@@ -291,18 +319,18 @@ impl LanderWorld {
     }
 
     /// Joint angle of leg `k` in Box2D's convention (leg angle − lander angle − reference).
-    pub fn leg_angle(&self, k: usize) -> f64 {
-        let (mb, link_id) = self
-            .world
-            .multibody_joints
-            .get(self.leg_joints[k])
-            .expect("leg joint exists");
+    fn leg_angle(&self, k: usize) -> f64 {
+        let (mb, link_id) = self.leg_link(k);
         mb.link(link_id).expect("leg link exists").joint.coords()[2] as f64
     }
 
     /// Holds leg `k` with its motor (`hold`) or lets the motor drive it at its spring speed.
-    pub fn set_leg_motor(&mut self, k: usize, hold: bool) {
-        let target = if hold { 0.0 } else { 0.3 * LEG_SIGNS[k] as f32 };
+    fn set_leg_motor(&mut self, k: usize, hold: bool) {
+        let target = if hold {
+            0.0
+        } else {
+            (LEG_MOTOR_SPEED * LEG_SIGNS[k]) as f32
+        };
         let (mb, link_id) = self
             .world
             .multibody_joints
@@ -319,24 +347,16 @@ impl LanderWorld {
     /// Rapier copies a multibody's velocities to its bodies before the solve, so the bodies'
     /// own `linvel` lags a step: these come from the generalized velocities instead.
     fn body_velocities(&self) -> [(Vector, f32); 3] {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.leg_joints[0])
-            .expect("leg joint exists");
-        let q = mb.generalized_velocity();
+        let q = self.leg_link(0).0.generalized_velocity();
         let lander = &self.world.bodies[self.lander];
         let (v0, w0) = self.lander_velocity();
         let c0 = lander.translation();
         let anchor = c0 + *lander.rotation() * (v(self.lander_com) * -1.0);
+        // ω × r.
         let perp = |w: f32, r: Vector| Vector::new(-w * r.y, w * r.x);
         let mut out = [(v0, w0); 3];
-        for (k, &handle) in self.leg_joints.iter().enumerate() {
-            let (mb, link_id) = self
-                .world
-                .multibody_joints
-                .get(handle)
-                .expect("leg joint exists");
+        for k in 0..2 {
+            let (mb, link_id) = self.leg_link(k);
             let dof = mb.link(link_id).expect("leg link exists").assembly_id();
             let w = w0 + q[dof];
             let c = self.world.bodies[self.legs[k]].translation();
@@ -345,14 +365,17 @@ impl LanderWorld {
         out
     }
 
+    /// The multibody of lander and legs, and leg `k`'s link in it.
+    fn leg_link(&self, k: usize) -> (&Multibody, usize) {
+        self.world
+            .multibody_joints
+            .get(self.leg_joints[k])
+            .expect("leg joint exists")
+    }
+
     /// The lander's (root's) velocity, the first three generalized velocities.
     fn lander_velocity(&self) -> (Vector, f32) {
-        let (mb, _) = self
-            .world
-            .multibody_joints
-            .get(self.leg_joints[0])
-            .expect("leg joint exists");
-        let q = mb.generalized_velocity();
+        let q = self.leg_link(0).0.generalized_velocity();
         (Vector::new(q[0], q[1]), q[2])
     }
 
@@ -364,44 +387,89 @@ impl LanderWorld {
     pub fn lander(&self) -> LanderKinematics {
         let rb = &self.world.bodies[self.lander];
         let angle = rb.rotation().angle() as f64;
-        let c = rb.translation();
-        let (s, co) = angle.sin_cos();
-        let [lx, ly] = self.lander_com;
         let (linvel, angvel) = self.lander_velocity();
         LanderKinematics {
-            origin: [
-                c.x as f64 - (co * lx - s * ly),
-                c.y as f64 - (s * lx + co * ly),
-            ],
-            linvel: [linvel.x as f64, linvel.y as f64],
+            origin: self.lander_com_world() - DVec2::from_angle(angle).rotate(self.lander_com),
+            linvel: linvel.as_dvec2(),
             angvel: angvel as f64,
         }
     }
 
     /// Lander centre of mass in world coordinates.
-    pub fn lander_com_world(&self) -> [f64; 2] {
-        let c = self.world.bodies[self.lander].translation();
-        [c.x as f64, c.y as f64]
+    pub fn lander_com_world(&self) -> DVec2 {
+        self.world.bodies[self.lander].translation().as_dvec2()
     }
 
-    /// Every body below Box2D's sleep tolerances (0.01 m/s, 2°/s).
+    /// Every body below Box2D's sleep tolerances.
     pub fn all_below_sleep_tolerance(&self) -> bool {
-        const LIN: f32 = 0.01;
-        const ANG: f32 = 2.0 / 180.0 * std::f32::consts::PI;
+        // Compared in f32, the precision rapier's velocities have.
+        const LIN: f32 = LINEAR_SLEEP_TOLERANCE as f32;
+        const ANG: f32 = ANGULAR_SLEEP_TOLERANCE as f32;
         self.body_velocities()
             .iter()
             .all(|(v, w)| v.length_squared() <= LIN * LIN && w * w <= ANG * ANG)
     }
 
-    /// Forces and torque on the lander for the coming step (engine impulses arrive as
-    /// impulse/dt, which gives Box2D's velocity change in one step).
-    pub fn step(&mut self, force: [f64; 2], torque: f64) {
+    /// Box2D's limit holds a leg from the step after the leg reaches it. It is one-sided and
+    /// unbounded, so a held leg under load stays held; the motor that stands in for it
+    /// gives a little, so it lets go only past the slop.
+    fn hold_legs(&mut self) {
+        for (k, &sign) in LEG_SIGNS.iter().enumerate() {
+            // How far the leg is from its resting limit, positive away from it.
+            let [lower, upper] = leg_limits(sign);
+            let angle = self.leg_angle(k);
+            let away = if sign < 0.0 {
+                angle - lower
+            } else {
+                upper - angle
+            };
+            let slack = if self.leg_held[k] { ANGULAR_SLOP } else { 0.0 };
+            self.leg_held[k] = away <= slack;
+            self.set_leg_motor(k, self.leg_held[k]);
+        }
+    }
+
+    /// One step with `force` and `torque` on the lander (engine impulses arrive as
+    /// impulse/dt, which gives Box2D's velocity change in one step), then the contact
+    /// events it caused.
+    pub fn step(&mut self, force: DVec2, torque: f64) {
+        self.hold_legs();
         let rb = &mut self.world.bodies[self.lander];
         rb.reset_forces(false);
         rb.reset_torques(false);
         rb.add_force(v(force), true);
         rb.add_torque(torque as f32, true);
         self.world.step();
+        self.update_contacts();
+    }
+
+    /// Box2D's contact listener as Gymnasium uses it: a leg's flag is set when it begins
+    /// touching any ground edge and cleared when it stops touching any edge (so touching two
+    /// edges and leaving one reads as no contact, Gymnasium's quirk).
+    fn update_contacts(&mut self) {
+        let now = self.leg_edge_contacts();
+        for (k, edges) in now.iter().enumerate() {
+            let before = &self.leg_edges[k];
+            let was = |i: usize| before.get(i).copied().unwrap_or(false);
+            if edges.iter().enumerate().any(|(i, &t)| t && !was(i)) {
+                self.leg_contact[k] = true;
+            }
+            if edges.iter().enumerate().any(|(i, &t)| !t && was(i)) {
+                self.leg_contact[k] = false;
+            }
+        }
+        self.leg_edges = now;
+        self.body_contact |= self.lander_touches_ground();
+    }
+
+    /// Each leg's contact flag, as Gymnasium's observation has it.
+    pub fn leg_contact(&self) -> [bool; 2] {
+        self.leg_contact
+    }
+
+    /// Whether the lander body has touched the ground (Gymnasium's game over).
+    pub fn body_contact(&self) -> bool {
+        self.body_contact
     }
 
     fn touching(&self, a: ColliderHandle, b: ColliderHandle) -> bool {
@@ -416,7 +484,7 @@ impl LanderWorld {
     }
 
     /// Which ground edges each leg touches, Box2D style (within both skins).
-    pub fn leg_edge_contacts(&self) -> [Vec<bool>; 2] {
+    fn leg_edge_contacts(&self) -> [Vec<bool>; 2] {
         std::array::from_fn(|k| {
             self.ground_colliders
                 .iter()
@@ -425,8 +493,8 @@ impl LanderWorld {
         })
     }
 
-    /// Whether the lander body itself touches the ground (Gymnasium's game over).
-    pub fn lander_touches_ground(&self) -> bool {
+    /// Whether the lander body itself touches the ground now.
+    fn lander_touches_ground(&self) -> bool {
         self.ground_colliders
             .iter()
             .any(|&g| self.touching(self.lander_collider, g))
@@ -440,38 +508,41 @@ mod tests {
     /// The lander and legs at rest relative to each other, the lander turned by `angle`.
     fn world_with(angle: f64, angvel: f64) -> LanderWorld {
         let mass = MassProperties::get();
-        let (s, c) = angle.sin_cos();
         let lander = BodyState {
-            c: [10.0 - s * mass.lander_com[1], 12.0 + c * mass.lander_com[1]],
+            c: DVec2::new(10.0, 12.0) + DVec2::from_angle(angle).rotate(mass.lander_com),
             a: angle,
-            v: [0.0; 2],
+            v: DVec2::ZERO,
             w: angvel,
             inv_mass: 1.0 / mass.lander_mass,
             inv_i: 1.0 / mass.lander_inertia,
             local_center: mass.lander_com,
         };
-        // Legs inside their limits (joint angles ±0.5); set_state places them at the anchors.
+        // Legs 0.01 rad past their resting limits, where the motors hold them (rapier's own
+        // limits sit a slop further out); set_state places them at the anchors.
         let leg = |sign: f64| BodyState {
-            a: angle + 0.05 * sign - 0.5 * sign,
+            a: angle + LEG_REFERENCE_ANGLE * sign - 0.39 * sign,
             inv_mass: 1.0 / mass.leg_mass,
             inv_i: 1.0 / mass.leg_inertia,
-            local_center: [0.0; 2],
+            local_center: DVec2::ZERO,
             ..lander
         };
         let terrain = Terrain::from_heights([1.0; CHUNKS + 1]);
         let bodies = [lander, leg(LEG_SIGNS[0]), leg(LEG_SIGNS[1])];
-        let mut world = LanderWorld::new(-10.0, &terrain, &bodies);
-        for k in 0..2 {
-            world.set_leg_motor(k, true);
-        }
-        world
+        LanderWorld::new(-10.0, &terrain, &bodies)
     }
 
+    /// Rapier quirk 2: setting a multibody root's pose from its rigid body sets the free
+    /// joint's rotation but not its angle coordinate, which the next integration starts from:
+    ///
+    /// ```text
+    /// bodies[root].set_position(Isometry::rotation(0.3), true);
+    /// multibody.forward_kinematics(&bodies, true);
+    /// // root.joint.coords()[2] is still 0; after one step the root's angle is ~0, not 0.3
+    /// ```
     #[test]
     fn regression_multibody_root_keeps_its_initial_angle() {
-        // Taking the root pose from the body once reset the free joint's angle coordinate to 0.
         let mut world = world_with(0.3, 0.0);
-        world.step([0.0; 2], 0.0);
+        world.step(DVec2::ZERO, 0.0);
         assert!(
             (world.lander_angle() - 0.3).abs() < 1e-4,
             "{}",
@@ -479,13 +550,18 @@ mod tests {
         );
     }
 
+    /// Rapier quirk 3: a multibody's link velocities are copied to its rigid bodies before
+    /// the solve, so `RigidBody::linvel` lags one step behind:
+    ///
+    /// ```text
+    /// pipeline.step(...);   // gravity -10, dt 0.02, the multibody starting at rest
+    /// bodies[root].linvel() // 0, where the generalized velocity says -0.2
+    /// ```
     #[test]
     fn regression_multibody_velocity_includes_this_steps_gravity() {
-        // A multibody's body velocities are written before the solve; reading them gave the
-        // previous step's velocity (here 0 instead of g·dt).
         let mut world = world_with(0.0, 0.0);
-        world.step([0.0; 2], 0.0);
-        let vy = world.lander().linvel[1];
+        world.step(DVec2::ZERO, 0.0);
+        let vy = world.lander().linvel.y;
         assert!((vy - (-10.0 / FPS)).abs() < 1e-3, "{vy}");
     }
 }

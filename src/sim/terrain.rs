@@ -1,4 +1,6 @@
 //! Gymnasium's terrain: 11 chunks with a flat helipad, smoothed with its 0.33 quirk.
+use glam::DVec2;
+
 use super::rng::NumpyRng;
 use super::{SimError, H, W};
 
@@ -18,6 +20,11 @@ pub struct Terrain {
 impl Terrain {
     pub fn chunk_x(&self, i: usize) -> f64 {
         W / (CHUNKS as f64 - 1.0) * i as f64
+    }
+
+    /// Ground vertex `i` (0..CHUNKS).
+    pub fn vertex(&self, i: usize) -> DVec2 {
+        DVec2::new(self.chunk_x(i), self.smooth_y[i])
     }
 
     /// `uniform(0, H/2, size=CHUNKS+1)`, the first draw of every reset.
@@ -45,16 +52,11 @@ impl Terrain {
 
     /// Distance from a convex polygon (world vertices, in order) to the nearest ground edge,
     /// the bottom edge included: 0 when they overlap.
-    pub fn distance_to_polygon(&self, polygon: &[[f64; 2]]) -> f64 {
-        let mut edges: Vec<([f64; 2], [f64; 2])> = (0..CHUNKS - 1)
-            .map(|i| {
-                (
-                    [self.chunk_x(i), self.smooth_y[i]],
-                    [self.chunk_x(i + 1), self.smooth_y[i + 1]],
-                )
-            })
+    pub fn distance_to_polygon(&self, polygon: &[DVec2]) -> f64 {
+        let mut edges: Vec<(DVec2, DVec2)> = (0..CHUNKS - 1)
+            .map(|i| (self.vertex(i), self.vertex(i + 1)))
             .collect();
-        edges.push(([0.0, 0.0], [W, 0.0]));
+        edges.push((DVec2::ZERO, DVec2::new(W, 0.0)));
         let n = polygon.len();
         let mut best = f64::INFINITY;
         for &(a, b) in &edges {
@@ -91,23 +93,19 @@ impl Terrain {
     }
 }
 
-fn point_segment_distance(p: [f64; 2], a: [f64; 2], b: [f64; 2]) -> f64 {
-    let ab = [b[0] - a[0], b[1] - a[1]];
-    let ap = [p[0] - a[0], p[1] - a[1]];
-    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let (ab, ap) = (b - a, p - a);
+    let len2 = ab.length_squared();
     let t = if len2 > 0.0 {
-        ((ap[0] * ab[0] + ap[1] * ab[1]) / len2).clamp(0.0, 1.0)
+        (ap.dot(ab) / len2).clamp(0.0, 1.0)
     } else {
         0.0
     };
-    let d = [ap[0] - t * ab[0], ap[1] - t * ab[1]];
-    (d[0] * d[0] + d[1] * d[1]).sqrt()
+    (ap - t * ab).length()
 }
 
-fn segments_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
-    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
-        (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
-    };
+fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let orient = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
     let (d1, d2) = (orient(a, b, c), orient(a, b, d));
     let (d3, d4) = (orient(c, d, a), orient(c, d, b));
     d1 * d2 < 0.0 && d3 * d4 < 0.0
@@ -120,7 +118,8 @@ mod tests {
     #[test]
     fn polygon_distance_to_the_ground() {
         let t = Terrain::from_heights([1.0; CHUNKS + 1]);
-        let square = |y: f64| vec![[9.0, y], [11.0, y], [11.0, y + 1.0], [9.0, y + 1.0]];
+        let square =
+            |y: f64| [[9.0, y], [11.0, y], [11.0, y + 1.0], [9.0, y + 1.0]].map(DVec2::from_array);
         let pad = 0.99 * HELIPAD_Y;
         assert!((t.distance_to_polygon(&square(pad + 0.5)) - 0.5).abs() < 1e-12);
         assert_eq!(t.distance_to_polygon(&square(pad - 0.5)), 0.0);

@@ -1,0 +1,30 @@
+//! Box2D 2.3's constants (b2Settings.h) that the lander's behaviour depends on, and the
+//! iteration counts Gymnasium steps its world with. Both solvers read them from here.
+
+/// b2_polygonRadius: the contact skin around every polygon.
+pub const POLYGON_RADIUS: f64 = 2.0 * LINEAR_SLOP;
+/// b2_linearSlop.
+pub const LINEAR_SLOP: f64 = 0.005;
+/// b2_angularSlop (2°): how far a joint limit may be passed before it pushes back.
+pub const ANGULAR_SLOP: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+/// b2_maxAngularCorrection.
+pub const MAX_ANGULAR_CORRECTION: f64 = 8.0 / 180.0 * std::f64::consts::PI;
+/// b2_maxTranslation: most a body moves in one step.
+pub const MAX_TRANSLATION: f64 = 2.0;
+/// b2_maxRotation: most a body turns in one step.
+pub const MAX_ROTATION: f64 = 0.5 * std::f64::consts::PI;
+/// b2_linearSleepTolerance (m/s).
+pub const LINEAR_SLEEP_TOLERANCE: f64 = 0.01;
+/// b2_angularSleepTolerance (2°/s).
+pub const ANGULAR_SLEEP_TOLERANCE: f64 = 2.0 / 180.0 * std::f64::consts::PI;
+/// b2_timeToSleep (0.5 s) in steps: 25 float32 additions of 0.02 reach 0.50000006.
+pub const STEPS_TO_SLEEP: u32 = 25;
+/// Gymnasium's `world.Step(1/FPS, 6*30, 2*30)`.
+pub const VELOCITY_ITERATIONS: usize = 180;
+pub const POSITION_ITERATIONS: usize = 60;
+
+/// Every velocity below both sleep tolerances (Box2D's island sleep test).
+pub fn below_sleep_tolerance(linear_speed_squared: f64, angular_speed: f64) -> bool {
+    linear_speed_squared <= LINEAR_SLEEP_TOLERANCE * LINEAR_SLEEP_TOLERANCE
+        && angular_speed * angular_speed <= ANGULAR_SLEEP_TOLERANCE * ANGULAR_SLEEP_TOLERANCE
+}
