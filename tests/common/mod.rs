@@ -23,7 +23,8 @@ pub fn venv_python() -> std::path::PathBuf {
     let python = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(".venv/bin/python");
     assert!(
         python.exists(),
-        "{} is missing: run launch_scripts/setup.sh",
+        "{} is missing: the interop tests need the project's venv (rclpy, lander_msgs); \
+         run launch_scripts/setup.sh, or `cargo test --lib` for the unit tests alone",
         python.display()
     );
     python
