@@ -366,8 +366,8 @@ fn sim(args: SimArgs) -> Result<()> {
         seed: args.seed + i as u64,
         rate_hz: args.rate,
         command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
-        resend_after: std::time::Duration::from_millis(200),
         publish_clock: i == 0,
+        ..Default::default()
     };
     // Bad options are refused before DDS starts.
     options(0).validate()?;

@@ -107,6 +107,9 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "sim --wind-power nan",
         "learn --lr -1",
         "learn --gamma 2",
+        "learn --checkpoint-every 0",
+        "sim --command-timeout 0",
+        "bench topics --steps 0",
         "eval --episodes 0 --policy x",
         "replay",
     ];

@@ -1,5 +1,5 @@
 //! `lander bench topics`: lock-step over DDS against the same policy in-process.
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use ros2_client::NodeOptions;
 use serde::Serialize;
@@ -8,7 +8,6 @@ use super::client::{ClientError, LanderClient, LanderTopics};
 use super::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
 use super::setup::{new_node, SetupError};
 use super::sim_node::{self, SimNodeError, SimNodeOptions};
-use super::sim_session::Mode;
 use crate::sim::heuristic::heuristic;
 use crate::sim::{Action, LanderConfig, LunarLander};
 
@@ -73,18 +72,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
     let sim_context = env.context()?;
     let options = SimNodeOptions {
         namespace: "/lander_bench".into(),
-        node_name: "sim".into(),
-        state_topic: "state".into(),
-        command_topic: "thrust".into(),
-        status_topic: "sim_status".into(),
-        reset_service: "reset".into(),
-        mode: Mode::LockStep,
-        lander: LanderConfig::default(),
-        seed: 0,
-        rate_hz: 50.0,
-        command_timeout: Duration::from_millis(500),
-        resend_after: Duration::from_millis(200),
-        publish_clock: true,
+        ..Default::default()
     };
     let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
     let sim = std::thread::spawn(move || {

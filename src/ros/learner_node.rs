@@ -257,3 +257,41 @@ pub async fn eval(
     }
     Ok(EvalReport::from_episodes(&done))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn options() -> LearnOptions {
+        LearnOptions {
+            reinforce: ReinforceConfig::default(),
+            total_steps: 1000,
+            seed: 0,
+            continuous: false,
+            namespace: "/lander".into(),
+            landers: 1,
+            policy: "p".into(),
+            resume: false,
+            checkpoint_every: 10,
+            csv: None,
+            stats_topic: "/lander/learner/stats".into(),
+            serve_episodes: None,
+            display: Display::Quiet,
+        }
+    }
+
+    /// `checkpoint_every` 0 used to panic (a remainder by zero) after the first update.
+    #[test]
+    fn regression_options_that_would_panic_are_refused_before_dds() {
+        assert!(options().validate().is_ok());
+        let mut bad = vec![options(); 5];
+        bad[0].checkpoint_every = 0;
+        bad[1].landers = 0;
+        bad[2].serve_episodes = Some(0);
+        bad[3].reinforce.learning_rate = f64::NAN;
+        bad[4].reinforce.steps_per_batch = 0;
+        for o in bad {
+            assert!(o.validate().is_err(), "{o:?}");
+        }
+    }
+}

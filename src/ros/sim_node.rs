@@ -63,6 +63,27 @@ pub const COMMAND_TIMEOUT: FloatSpec = FloatSpec {
     range: Range::Above(0.0),
 };
 
+impl Default for SimNodeOptions {
+    /// `/lander/sim` in lock-step, seed 0, what `lander sim` starts without flags.
+    fn default() -> Self {
+        SimNodeOptions {
+            namespace: "/lander".into(),
+            node_name: "sim".into(),
+            state_topic: "state".into(),
+            command_topic: "thrust".into(),
+            status_topic: "sim_status".into(),
+            reset_service: "reset".into(),
+            mode: Mode::default(),
+            lander: LanderConfig::default(),
+            seed: 0,
+            rate_hz: RATE.default,
+            command_timeout: Duration::from_secs_f64(COMMAND_TIMEOUT.default),
+            resend_after: Duration::from_millis(200),
+            publish_clock: true,
+        }
+    }
+}
+
 impl SimNodeOptions {
     /// Refuses what would panic or never step, before DDS starts.
     pub fn validate(&self) -> Result<(), SimNodeError> {
@@ -402,4 +423,53 @@ pub async fn run_in(
     }
     rosout!(node, LogLevel::Info, "sim node shutting down");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A rate of 0 used to panic in tokio's interval when called as library code.
+    #[test]
+    fn regression_options_that_would_panic_are_refused() {
+        assert!(SimNodeOptions::default().validate().is_ok());
+        let bad = [
+            SimNodeOptions {
+                rate_hz: 0.0,
+                ..Default::default()
+            },
+            SimNodeOptions {
+                command_timeout: Duration::ZERO,
+                ..Default::default()
+            },
+            SimNodeOptions {
+                resend_after: Duration::ZERO,
+                ..Default::default()
+            },
+        ];
+        for o in bad {
+            assert!(o.validate().is_err(), "{o:?}");
+        }
+    }
+
+    #[test]
+    fn parameters_are_held_to_their_specs() {
+        let spec = |n: &str| PARAMETERS.iter().find(|s| s.name == n).unwrap();
+        assert!(spec("gravity").check(&ParameterValue::Double(-5.0)).is_ok());
+        let err = spec("gravity")
+            .check(&ParameterValue::Double(3.0))
+            .unwrap_err();
+        assert_eq!(err, "gravity must satisfy -12 < gravity < 0, got 3");
+        assert!(spec("gravity").check(&ParameterValue::Integer(3)).is_err());
+        assert!(spec("mode")
+            .check(&ParameterValue::String("real_time".into()))
+            .is_ok());
+        assert!(spec("mode")
+            .check(&ParameterValue::String("warp".into()))
+            .is_err());
+        assert!(spec("seed").check(&ParameterValue::Integer(-1)).is_err());
+        assert!(spec("physics_profile")
+            .check(&ParameterValue::String("exact".into()))
+            .is_ok());
+    }
 }
