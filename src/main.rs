@@ -6,12 +6,16 @@ use anyhow::{Context, Result};
 use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
-use lander::learn::reinforce::{LrSchedule, ReinforceConfig, GAMMA, LEARNING_RATE};
+use lander::learn::reinforce::{
+    Baseline, LrSchedule, ReinforceConfig, GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
+};
+use lander::learn::report::EvalReport;
+use lander::learn::run_log::Display;
+use lander::learn::trainer::{EvalSchedule, Serve};
 use lander::ros::context::RosEnv;
-use lander::ros::learner_node::{self, EvalReport, LearnOptions};
+use lander::ros::learner_node::{self, LearnOptions};
 use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, RATE};
 use lander::ros::sim_session::Mode;
-use lander::ros::training_log::Display;
 use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use lander::sim::fidelity::{self, VARIANTS};
 use lander::sim::rng::NumpyRng;
@@ -89,8 +93,9 @@ enum Command {
         /// Sample from the policy instead of acting greedily.
         #[arg(long)]
         sample: bool,
-        #[arg(long, default_value = "/lander")]
-        namespace: String,
+        /// Episodes run on all these landers at once.
+        #[command(flatten)]
+        landers: LandersArgs,
     },
     /// Benchmarks.
     Bench {
@@ -146,11 +151,10 @@ struct LandersArgs {
     landers: usize,
 }
 
+/// What a training run learns with, over topics or in-process.
 #[derive(clap::Args, Clone, Debug)]
-struct LearnArgs {
-    #[command(flatten)]
-    landers: LandersArgs,
-    /// The sim nodes are continuous (Gaussian actor) rather than discrete (categorical).
+struct TrainArgs {
+    /// The landers are continuous (Gaussian actor) rather than discrete (categorical).
     #[arg(long)]
     continuous: bool,
     /// Environment steps to learn from.
@@ -174,20 +178,88 @@ struct LearnArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().gamma,
           value_parser = float(&GAMMA), help = GAMMA.to_string())]
     gamma: f64,
+    /// Gradient steps per batch (off-policy reuse of the batch; 1: the tutorial's one step).
+    #[arg(long, default_value_t = ReinforceConfig::default().epochs, value_parser = count::<usize>())]
+    epochs: usize,
+    /// Batches each update learns from: this one and the ones before it (1: this one).
+    #[arg(long, default_value_t = ReinforceConfig::default().reuse_batches,
+          value_parser = count::<usize>())]
+    reuse_batches: usize,
+    #[arg(long, value_parser = float(&MAX_WEIGHT), help = MAX_WEIGHT.to_string())]
+    max_weight: Option<f64>,
+    #[arg(long, value_parser = float(&TARGET_KL), help = TARGET_KL.to_string())]
+    target_kl: Option<f64>,
+    /// What the advantage is measured against: mean (the batch's mean return, the
+    /// tutorial's) or value (a learned state value V(s)).
+    #[arg(long, value_parser = choice::<Baseline>(),
+          default_value = ReinforceConfig::default().baseline.flag_name())]
+    baseline: Baseline,
+    /// Greedy evaluation on the validation seeds every this many updates, and after the
+    /// last (0: none); the best one is kept as POLICY-best.
+    #[arg(long, default_value_t = 10)]
+    eval_every: u64,
+    /// Validation episodes per evaluation, seeds --eval-seed, --eval-seed + 1, ...
+    #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
+    eval_episodes: u64,
+    /// First validation seed (10000.. stays for reporting).
+    #[arg(long, default_value_t = 20_000)]
+    eval_seed: u64,
+    /// Write a checkpoint every this many updates (and at the end).
+    #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
+    checkpoint_every: u64,
+    /// Intra-op threads of libtorch (1 avoids libgomp's spin-waiting).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(i32).range(1..))]
+    torch_threads: i32,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl TrainArgs {
+    fn reinforce(&self) -> ReinforceConfig {
+        ReinforceConfig {
+            gamma: self.gamma,
+            learning_rate: self.lr,
+            lr_schedule: self.lr_schedule,
+            steps_per_batch: self.steps_per_batch,
+            importance_weights: self.importance_weights,
+            epochs: self.epochs,
+            reuse_batches: self.reuse_batches,
+            max_weight: self.max_weight,
+            target_kl: self.target_kl,
+            baseline: self.baseline,
+        }
+    }
+
+    fn eval(&self) -> EvalSchedule {
+        EvalSchedule::new(self.eval_every, self.eval_seed, self.eval_episodes)
+    }
+
+    fn display(&self) -> Display {
+        if self.quiet {
+            Display::Quiet
+        } else {
+            Display::Progress
+        }
+    }
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct LearnArgs {
+    #[command(flatten)]
+    landers: LandersArgs,
+    #[command(flatten)]
+    train: TrainArgs,
     /// Seeds the network's initial weights and the action sampling.
     #[arg(long, default_value_t = 0)]
     seed: i64,
-    /// Checkpoint path: writes POLICY.safetensors and POLICY.json.
+    /// Checkpoint path: writes POLICY.safetensors and POLICY.json (and POLICY-best.*).
     #[arg(long, default_value = "runs/policy")]
     policy: PathBuf,
     /// Continue the run saved at --policy.
     #[arg(long)]
     resume: bool,
-    /// Write a checkpoint every this many updates (and at the end).
-    #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
-    checkpoint_every: u64,
-    /// CSV log: env_steps, wall_seconds, mean_return, episodes, loss, learning_rate,
-    /// max_weight.
+    /// CSV log, one row per update (the README lists the columns).
     #[arg(long, default_value = "runs/progress.csv")]
     csv: PathBuf,
     #[arg(long, default_value = "/lander/learner/stats")]
@@ -196,12 +268,9 @@ struct LearnArgs {
     /// and exit (default: serve until Ctrl-C).
     #[arg(long, value_parser = count::<u64>())]
     serve_episodes: Option<u64>,
-    /// Intra-op threads of libtorch (1 avoids libgomp's spin-waiting).
-    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(i32).range(1..))]
-    torch_threads: i32,
-    /// No progress bar.
-    #[arg(long)]
-    quiet: bool,
+    /// Which policy to serve: best (the best greedy evaluation's) or latest.
+    #[arg(long, value_parser = choice::<Serve>(), default_value = Serve::Best.flag_name())]
+    serve: Serve,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -252,6 +321,31 @@ enum Bench {
         #[arg(long, default_value_t = 20_000, value_parser = count::<u64>())]
         steps: u64,
     },
+    /// The training loop on in-process landers (no ROS), per seed: the batch curve, the
+    /// served policy's greedy and sampled evaluation on the report seeds, the wall time.
+    Learn(BenchLearnArgs),
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct BenchLearnArgs {
+    #[command(flatten)]
+    train: TrainArgs,
+    /// Training seeds, one run each.
+    #[arg(long, value_delimiter = ',', default_value = "0,1,2")]
+    seeds: Vec<i64>,
+    /// In-process landers stepping together (as `lander sim --landers`).
+    #[arg(long, default_value_t = 16, value_parser = count::<usize>())]
+    landers: usize,
+    /// Checkpoints and CSVs go here, SEED/policy and SEED/progress.csv.
+    #[arg(long, default_value = "runs/bench-learn")]
+    out: PathBuf,
+    /// Report episodes on seeds --report-seed, --report-seed + 1, ...
+    #[arg(long, default_value_t = 100, value_parser = count::<u64>())]
+    report_episodes: u64,
+    #[arg(long, default_value_t = 10_000)]
+    report_seed: u64,
+    #[arg(long, value_parser = choice::<Serve>(), default_value = Serve::Best.flag_name())]
+    serve: Serve,
 }
 
 fn replay(files: &[PathBuf], profile: PhysicsProfile) -> Result<()> {
@@ -428,36 +522,29 @@ fn ros_runtime() -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
 }
 
 fn learn(a: LearnArgs) -> Result<()> {
+    let t = &a.train;
     let options = LearnOptions {
-        reinforce: ReinforceConfig {
-            gamma: a.gamma,
-            learning_rate: a.lr,
-            lr_schedule: a.lr_schedule,
-            steps_per_batch: a.steps_per_batch,
-            importance_weights: a.importance_weights,
-        },
-        total_steps: a.total_steps,
+        reinforce: t.reinforce(),
+        total_steps: t.total_steps,
         seed: a.seed,
-        continuous: a.continuous,
+        continuous: t.continuous,
         namespace: a.landers.namespace,
         landers: a.landers.landers,
         policy: a.policy,
         resume: a.resume,
-        checkpoint_every: a.checkpoint_every,
+        checkpoint_every: t.checkpoint_every,
+        eval: t.eval(),
         csv: Some(a.csv),
         stats_topic: a.stats_topic,
         serve_episodes: a.serve_episodes,
-        display: if a.quiet {
-            Display::Quiet
-        } else {
-            Display::Progress
-        },
+        serve: a.serve,
+        display: t.display(),
     };
     // Bad options are refused before DDS starts.
     options.validate()?;
     let (runtime, context) = ros_runtime()?;
     let report = runtime.block_on(async {
-        tch::set_num_threads(a.torch_threads);
+        tch::set_num_threads(a.train.torch_threads);
         learner_node::learn(&context, &options).await
     })?;
     print_report("greedy policy", &report)
@@ -489,13 +576,18 @@ fn main() -> Result<()> {
             episodes,
             seed,
             sample,
-            namespace,
+            landers,
         } => {
             tch::set_num_threads(1);
             let (learner, _) = lander::learn::checkpoint::load(&policy)?;
             let (runtime, context) = ros_runtime()?;
             let report = runtime.block_on(learner_node::eval(
-                &context, &learner, &namespace, episodes, seed, sample,
+                &context,
+                &learner,
+                (&landers.namespace, landers.landers),
+                episodes,
+                seed,
+                sample,
             ))?;
             print_report(
                 if sample {
@@ -514,6 +606,9 @@ fn main() -> Result<()> {
         Command::Bench {
             what: Bench::Topics { steps },
         } => bench_topics(steps),
+        Command::Bench {
+            what: Bench::Learn(args),
+        } => bench_learn(args),
     }
 }
 
@@ -529,5 +624,36 @@ fn bench_topics(steps: u64) -> Result<()> {
         f.ratio
     );
     println!("{}", serde_json::to_string(&f)?);
+    Ok(())
+}
+
+fn bench_learn(a: BenchLearnArgs) -> Result<()> {
+    let t = &a.train;
+    tch::set_num_threads(t.torch_threads);
+    let config = LanderConfig {
+        continuous: t.continuous,
+        ..Default::default()
+    };
+    let options = lander::local::BenchOptions {
+        reinforce: t.reinforce(),
+        lander: config,
+        landers: a.landers,
+        total_steps: t.total_steps,
+        checkpoint_every: t.checkpoint_every,
+        eval: t.eval(),
+        serve: a.serve,
+        report_seeds: (a.report_seed..a.report_seed + a.report_episodes).collect(),
+        display: t.display(),
+    };
+    let mut runs = Vec::new();
+    for &seed in &a.seeds {
+        let run = lander::local::bench_run(&options, seed, &a.out.join(seed.to_string()))?;
+        println!("{}", run.summary());
+        runs.push(run);
+    }
+    println!(
+        "{}",
+        serde_json::to_string(&lander::local::BenchSummary::new(runs))?
+    );
     Ok(())
 }

@@ -10,7 +10,8 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let d = dir.display();
-    let learn = "\"$LANDER\" learn --landers 2 --steps-per-batch 1000 --quiet";
+    let learn = "\"$LANDER\" learn --landers 2 --steps-per-batch 1000 --quiet \
+                 --epochs 2 --target-kl 0.5 --eval-every 2 --eval-episodes 2";
     let out = run_isolated(
         &format!(
             "\"$LANDER\" sim --landers 2 & sim=$!\n\
@@ -38,17 +39,31 @@ fn short_training_run_checkpoints_resumes_and_serves() {
 
     // Training: finite losses logged, a checkpoint at the end.
     let csv = read("p.csv");
-    let rows: Vec<Vec<f64>> = csv
+    let rows: Vec<Vec<Option<f64>>> = csv
         .lines()
         .skip(1)
-        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .map(|l| l.split(',').map(|x| x.parse().ok()).collect())
         .collect();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "env_steps,wall_seconds,mean_return,episodes,loss,learning_rate,max_weight"
+        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,eval_mean_return,eval_landed"
     );
     assert!(rows.len() >= 6, "{csv}");
-    assert!(rows.iter().all(|r| r[4].is_finite()), "{csv}");
+    assert!(
+        rows.iter()
+            .all(|r| r[5].unwrap().is_finite() && r[9] >= Some(1.0)),
+        "{csv}"
+    );
+    // A greedy evaluation every second update (and after the last), empty otherwise.
+    assert!(rows[0][10].is_none() && rows[1][10].is_some(), "{csv}");
+    let best: checkpoint::Sidecar = serde_json::from_str(&read("p-best.json")).unwrap();
+    let best_eval = best
+        .eval
+        .expect("the best checkpoint records its evaluation");
+    assert_eq!(best_eval.episodes, 2);
+    let evaluated: Vec<f64> = rows.iter().filter_map(|r| r[10]).collect();
+    assert!(evaluated.contains(&best_eval.mean_return), "{evaluated:?}");
+    assert!(evaluated.iter().all(|&m| m <= best_eval.mean_return));
     let first: checkpoint::Sidecar = serde_json::from_str(&read("first.json")).unwrap();
     assert!(first.progress.env_steps >= 3000);
 
@@ -88,6 +103,14 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     assert!(stats
         .iter()
         .any(|s| s["phase"] == "training" && s["loss"].as_f64().unwrap().is_finite()));
+    // The evaluation and the best one so far are on the topic too.
+    assert!(
+        stats
+            .iter()
+            .any(|s| s["eval_episodes"] == 2 && s["eval_mean_return"].is_f64()),
+        "{stats:?}"
+    );
+    assert!(stats.iter().all(|s| s["landed_fraction"].is_f64()));
     // `ros2 node list`: one learner node for both landers (it used to be one per lander,
     // plus one for the statistics).
     let learners: Vec<&str> = echoed["nodes"]

@@ -106,6 +106,15 @@ fn messages_match_an_independent_cdr_encoder() {
                 mean_return: -67.5,
                 loss: 0.125,
                 steps_per_s: 7100.25,
+                landed_fraction: 0.75,
+                learning_rate: 0.0025,
+                max_weight: 1.5,
+                kl: 0.015625,
+                epochs: 67,
+                eval_episodes: 71,
+                eval_mean_return: 210.5,
+                eval_landed_fraction: 0.875,
+                best_eval_mean_return: 230.25,
             };
             (
                 "lander_msgs/msg/LearnerStats",

@@ -15,3 +15,21 @@ float64 mean_return
 float64 loss
 # Environment steps per second of wall time, over the last batch.
 float64 steps_per_s
+# Fraction of the last batch's episodes that landed (a hovering policy earns a mean return
+# near a landing one's, but lands nothing).
+float64 landed_fraction
+# The learning rate of the last update, the largest importance weight in it, the mean KL
+# divergence it moved the policy by, and the gradient steps it took.
+float64 learning_rate
+float64 max_weight
+float64 kl
+uint32 epochs
+# The greedy evaluation on the validation seeds made after the last update: how many
+# episodes (0: none was made, and the two values below are NaN), their mean return and the
+# fraction that landed.
+uint32 eval_episodes
+float64 eval_mean_return
+float64 eval_landed_fraction
+# Mean return of the best greedy evaluation so far (the policy saved as NAME-best; NaN
+# before the first).
+float64 best_eval_mean_return

@@ -12,6 +12,7 @@ use tch::Tensor;
 use super::adam::moment_names;
 use super::policy::{ActorKind, HIDDEN, OBS_DIM};
 use super::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
+use super::report::EvalReport;
 
 pub const FORMAT: &str = "lander-policy/1";
 
@@ -47,6 +48,9 @@ pub struct Sidecar {
     pub seed: i64,
     pub config: ReinforceConfig,
     pub progress: Progress,
+    /// The greedy evaluation that made this the run's best policy (best checkpoints only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval: Option<EvalReport>,
     pub tensors: BTreeMap<String, Vec<i64>>,
 }
 
@@ -101,11 +105,22 @@ fn write_atomically(
     std::fs::rename(&tmp, path).map_err(io(path))
 }
 
-/// Saves the learner's actor and the run's progress.
+/// Saves the learner's networks, Adam's moments and the run's progress.
 pub fn save(
     learner: &Reinforce,
     seed: i64,
     progress: &Progress,
+    path: &Path,
+) -> Result<(), CheckpointError> {
+    save_with_eval(learner, seed, progress, None, path)
+}
+
+/// [`save`], with the greedy evaluation of the policy recorded in the sidecar.
+pub fn save_with_eval(
+    learner: &Reinforce,
+    seed: i64,
+    progress: &Progress,
+    eval: Option<&EvalReport>,
     path: &Path,
 ) -> Result<(), CheckpointError> {
     let (tensors_path, sidecar_path) = paths(path);
@@ -121,6 +136,7 @@ pub fn save(
         seed,
         config: learner.config.clone(),
         progress: progress.clone(),
+        eval: eval.cloned(),
         tensors: named.iter().map(|(n, t)| (n.clone(), t.size())).collect(),
     };
     write_atomically(&tensors_path, |tmp| {
@@ -133,6 +149,15 @@ pub fn save(
         let text = serde_json::to_string_pretty(&sidecar).expect("sidecar serialises");
         std::fs::write(tmp, text).map_err(io(tmp))
     })
+}
+
+/// The sidecar of the checkpoint at `path` (either file name, or none), if there is one.
+pub fn sidecar_if_any(path: &Path) -> Result<Option<Sidecar>, CheckpointError> {
+    let (_, sidecar) = paths(path);
+    if !sidecar.exists() {
+        return Ok(None);
+    }
+    read_sidecar(&sidecar).map(Some)
 }
 
 fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {

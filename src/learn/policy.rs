@@ -130,6 +130,33 @@ impl Actor {
     }
 }
 
+/// A state-value network for the learned baseline: obs → 64 → 64 → 1 with tanh, in units of
+/// [`VALUE_SCALE`] (returns are in the hundreds; the net learns them in hundreds).
+/// Tensor names: `critic.l0.weight` [64, 8] ... `critic.l2.bias` [1].
+pub struct Critic {
+    net: nn::Sequential,
+}
+
+pub const VALUE_SCALE: f64 = 100.0;
+
+impl Critic {
+    /// Creates the critic's variables under `vs` (use `vs.root() / "critic"`).
+    pub fn new(vs: &nn::Path) -> Self {
+        let net = nn::seq()
+            .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
+            .add_fn(|x| x.tanh())
+            .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
+            .add_fn(|x| x.tanh())
+            .add(nn::linear(vs / "l2", HIDDEN, 1, Default::default()));
+        Critic { net }
+    }
+
+    /// V(s) / VALUE_SCALE per observation, [N].
+    pub fn scaled_value(&self, obs: &Tensor) -> Tensor {
+        self.net.forward(obs).squeeze_dim(1)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,18 +1,28 @@
 //! REINFORCE as the tutorial gives it: batches of whole episodes, reward-to-go with discount
-//! γ, advantage = (ret − mean) / (std + 1e-8), loss = −mean(w · log π(a|s) · adv), one Adam
-//! step per batch.
+//! γ, advantage = (ret − b) normalised to mean 0 and std 1, loss = −mean(w · log π(a|s) ·
+//! adv), one Adam step per batch.
 //!
 //! w is the tutorial's off-policy importance weight, per step: π_θ(a|s) / π_b(a|s), with π_b
 //! the policy that acted. It is 1 for every action the current policy took, which makes the
 //! loss the tutorial's on-policy one; it matters for several landers feeding one learner,
 //! where an episode in flight when a batch closes finishes under the next policy and its
 //! first steps were acted by an older one.
+//!
+//! Off-policy reuse, the tutorial's "take a lot more gradient steps using the same data":
+//! `epochs` gradient steps per batch, over the batch and the `reuse_batches − 1` batches
+//! before it, each weighted by its w. Its caution, that the weights grow as the policy moves
+//! away from the data, is met two ways: w can be truncated at `max_weight`, and the epochs
+//! stop once the mean KL divergence from the policy the update started from passes
+//! `target_kl`. The baseline b is the batch's mean return (the tutorial's) or a learned
+//! state value V(s) (`Baseline::Value`), fitted to the returns in the same steps.
 use serde::{Deserialize, Serialize};
 use tch::nn;
 use tch::{Device, Kind, Tensor};
 
+use std::collections::VecDeque;
+
 use super::adam::Adam;
-use super::policy::{Actor, ActorKind, OBS_DIM};
+use super::policy::{Actor, ActorKind, Critic, OBS_DIM, VALUE_SCALE};
 use crate::spec::{Choice, FloatSpec, OutOfRange, Range};
 
 pub const LEARNING_RATE: FloatSpec = FloatSpec {
@@ -26,6 +36,19 @@ pub const GAMMA: FloatSpec = FloatSpec {
     description: "Discount of the reward-to-go",
     default: 0.99,
     range: Range::Within(0.0, 1.0),
+};
+/// At least 1: an on-policy action's weight is 1 and must stay so.
+pub const MAX_WEIGHT: FloatSpec = FloatSpec {
+    name: "max_weight",
+    description: "Truncate each importance weight at this value (default: no truncation)",
+    default: f64::INFINITY,
+    range: Range::AtLeast(1.0),
+};
+pub const TARGET_KL: FloatSpec = FloatSpec {
+    name: "target_kl",
+    description: "Stop a batch's epochs once the mean KL divergence from the policy the update started from passes this (default: never)",
+    default: f64::INFINITY,
+    range: Range::Above(0.0),
 };
 
 /// Hyperparameters; the defaults are what `lander learn` uses (docs/benchmarks.md has the
@@ -42,6 +65,41 @@ pub struct ReinforceConfig {
     /// Weigh actions an older policy took by π_θ / π_b (off when false: the plain loss).
     #[serde(default = "before_options::importance_weights")]
     pub importance_weights: bool,
+    /// Gradient steps per batch.
+    #[serde(default = "before_options::one")]
+    pub epochs: usize,
+    /// How many batches each update learns from: this one and the ones before it.
+    #[serde(default = "before_options::one")]
+    pub reuse_batches: usize,
+    /// Truncation of the importance weights (None: none).
+    #[serde(default)]
+    pub max_weight: Option<f64>,
+    /// KL divergence that ends a batch's epochs (None: all epochs run).
+    #[serde(default)]
+    pub target_kl: Option<f64>,
+    #[serde(default = "before_options::baseline")]
+    pub baseline: Baseline,
+}
+
+/// What the advantage is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Baseline {
+    /// The batch's mean return (the tutorial's).
+    Mean,
+    /// A learned state value V(s).
+    Value,
+}
+
+impl Choice for Baseline {
+    const ALL: &'static [Self] = &[Baseline::Mean, Baseline::Value];
+
+    fn name(self) -> &'static str {
+        match self {
+            Baseline::Mean => "mean",
+            Baseline::Value => "value",
+        }
+    }
 }
 
 /// What checkpoints saved before an option existed were trained with.
@@ -53,6 +111,14 @@ mod before_options {
     pub fn importance_weights() -> bool {
         false
     }
+
+    pub fn one() -> usize {
+        1
+    }
+
+    pub fn baseline() -> super::Baseline {
+        super::Baseline::Mean
+    }
 }
 
 impl Default for ReinforceConfig {
@@ -63,6 +129,11 @@ impl Default for ReinforceConfig {
             lr_schedule: LrSchedule::Linear,
             steps_per_batch: 6000,
             importance_weights: true,
+            epochs: 1,
+            reuse_batches: 1,
+            max_weight: None,
+            target_kl: None,
+            baseline: Baseline::Mean,
         }
     }
 }
@@ -95,8 +166,20 @@ impl ReinforceConfig {
     pub fn validate(&self) -> Result<(), LearnError> {
         LEARNING_RATE.check(self.learning_rate)?;
         GAMMA.check(self.gamma)?;
-        if self.steps_per_batch == 0 {
-            return Err(LearnError::NoBatchSize);
+        if let Some(c) = self.max_weight {
+            MAX_WEIGHT.check(c)?;
+        }
+        if let Some(kl) = self.target_kl {
+            TARGET_KL.check(kl)?;
+        }
+        for (name, value) in [
+            ("steps_per_batch", self.steps_per_batch),
+            ("epochs", self.epochs),
+            ("reuse_batches", self.reuse_batches),
+        ] {
+            if value == 0 {
+                return Err(LearnError::Zero(name));
+            }
         }
         Ok(())
     }
@@ -181,15 +264,42 @@ pub struct UpdateStats {
     pub steps: usize,
     /// Mean undiscounted return of the batch's episodes.
     pub mean_return: f64,
-    /// Largest importance weight in the batch (1 when every action was on-policy).
+    /// Largest importance weight (before truncation) in the last epoch (1 when every action
+    /// was on-policy).
     pub max_weight: f64,
+    /// Mean KL divergence of the updated policy from the one the update started from.
+    pub kl: f64,
+    /// Gradient steps taken (fewer than `epochs` when `target_kl` stopped them).
+    pub epochs: usize,
 }
 
 pub struct Reinforce {
     pub vs: nn::VarStore,
     pub actor: Actor,
+    /// With `Baseline::Value`.
+    pub critic: Option<Critic>,
     pub config: ReinforceConfig,
     pub optimizer: Adam,
+    /// The batches before this one that the next update learns from again.
+    history: VecDeque<Vec<Episode>>,
+}
+
+/// A set of episodes as tensors.
+struct Samples {
+    obs: Tensor,
+    actions: Tensor,
+    returns: Tensor,
+    /// log π_b(a|s) of the policy that acted.
+    behaviour: Tensor,
+}
+
+/// Schulman's estimator of KL(π_ref ‖ π) from log-probabilities of actions: mean of
+/// (r − 1) − log r with r = π/π_ref; never negative.
+pub fn approx_kl(log_prob_ref: &Tensor, log_prob: &Tensor) -> f64 {
+    let log_r = log_prob - log_prob_ref;
+    (log_r.exp() - 1.0 - &log_r)
+        .mean(Kind::Float)
+        .double_value(&[])
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -212,8 +322,8 @@ pub enum LearnError {
     NonFiniteLoss(f64),
     #[error(transparent)]
     Option(#[from] OutOfRange),
-    #[error("steps_per_batch must be at least 1")]
-    NoBatchSize,
+    #[error("{0} must be at least 1")]
+    Zero(&'static str),
 }
 
 impl Reinforce {
@@ -221,12 +331,16 @@ impl Reinforce {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
         let actor = Actor::new(&(vs.root() / "actor"), kind);
+        let critic =
+            (config.baseline == Baseline::Value).then(|| Critic::new(&(vs.root() / "critic")));
         let optimizer = Adam::new(&vs, config.learning_rate);
         Reinforce {
             vs,
             actor,
+            critic,
             config,
             optimizer,
+            history: VecDeque::new(),
         }
     }
 
@@ -234,14 +348,17 @@ impl Reinforce {
         self.optimizer.learning_rate = lr;
     }
 
-    /// One policy-gradient step on a batch of complete episodes.
-    pub fn update(&mut self, episodes: &[Episode]) -> Result<UpdateStats, LearnError> {
+    /// Checks the episodes and stacks them into tensors.
+    fn samples<'a>(
+        &self,
+        episodes: impl Iterator<Item = &'a Episode>,
+    ) -> Result<Samples, LearnError> {
         let mut obs = Vec::new();
         let mut returns = Vec::new();
         let mut discrete = Vec::new();
         let mut continuous = Vec::new();
         let mut behaviour = Vec::new();
-        for (index, ep) in episodes.iter().enumerate() {
+        for (index, ep) in episodes.enumerate() {
             if ep.observations.len() != ep.len()
                 || ep.actions.len() != ep.len()
                 || ep.log_probs.len() != ep.len()
@@ -270,36 +387,93 @@ impl Reinforce {
             obs.extend(ep.observations.iter().flatten().copied());
             returns.extend(reward_to_go(&ep.rewards, self.config.gamma as f32));
         }
-        let steps = returns.len();
+        let steps = returns.len() as i64;
         if steps == 0 {
             return Err(LearnError::EmptyBatch);
         }
-        let obs = Tensor::from_slice(&obs).view([steps as i64, OBS_DIM]);
-        let actions = match self.actor.kind {
-            ActorKind::Categorical => Tensor::from_slice(&discrete),
-            ActorKind::Gaussian => Tensor::from_slice(&continuous).view([steps as i64, 2]),
-        };
-        let adv = normalized_advantages(&Tensor::from_slice(&returns));
-        let log_prob = self.actor.log_prob(&obs, &actions);
-        let weights = if self.config.importance_weights {
-            (log_prob.detach() - Tensor::from_slice(&behaviour)).exp()
+        Ok(Samples {
+            obs: Tensor::from_slice(&obs).view([steps, OBS_DIM]),
+            actions: match self.actor.kind {
+                ActorKind::Categorical => Tensor::from_slice(&discrete),
+                ActorKind::Gaussian => Tensor::from_slice(&continuous).view([steps, 2]),
+            },
+            returns: Tensor::from_slice(&returns),
+            behaviour: Tensor::from_slice(&behaviour),
+        })
+    }
+
+    /// One update on a batch of complete episodes (and the batches kept for reuse):
+    /// `epochs` gradient steps, fewer if `target_kl` stops them.
+    pub fn update(&mut self, episodes: &[Episode]) -> Result<UpdateStats, LearnError> {
+        let current = self.samples(episodes.iter())?;
+        let steps = current.returns.size()[0] as usize;
+        let all = if self.history.is_empty() {
+            current
         } else {
-            log_prob.ones_like()
+            self.samples(self.history.iter().flatten().chain(episodes))?
         };
-        let max_weight = weights.max().double_value(&[]);
-        let loss = -(weights * log_prob * adv).mean(Kind::Float);
-        let value = loss.double_value(&[]);
-        if !value.is_finite() {
-            return Err(LearnError::NonFiniteLoss(value));
+        let start = tch::no_grad(|| self.actor.log_prob(&all.obs, &all.actions));
+        let adv = match &self.critic {
+            None => normalized_advantages(&all.returns),
+            Some(critic) => {
+                let baseline = tch::no_grad(|| critic.scaled_value(&all.obs) * VALUE_SCALE);
+                normalized_advantages(&(&all.returns - baseline))
+            }
+        };
+        let (mut first_loss, mut max_weight, mut epochs) = (None, 1.0, 0);
+        for epoch in 0..self.config.epochs {
+            let log_prob = self.actor.log_prob(&all.obs, &all.actions);
+            if epoch > 0
+                && self
+                    .config
+                    .target_kl
+                    .is_some_and(|t| approx_kl(&start, &log_prob.detach()) > t)
+            {
+                break;
+            }
+            let weights = if self.config.importance_weights {
+                (log_prob.detach() - &all.behaviour).exp()
+            } else {
+                log_prob.ones_like()
+            };
+            max_weight = weights.max().double_value(&[]);
+            let weights = match self.config.max_weight {
+                Some(c) => weights.clamp_max(c),
+                None => weights,
+            };
+            let policy_loss = -(weights * log_prob * &adv).mean(Kind::Float);
+            let value = policy_loss.double_value(&[]);
+            if !value.is_finite() {
+                return Err(LearnError::NonFiniteLoss(value));
+            }
+            let loss = match &self.critic {
+                None => policy_loss,
+                Some(critic) => {
+                    let target = &all.returns / VALUE_SCALE;
+                    let value_loss = (critic.scaled_value(&all.obs) - target).square();
+                    policy_loss + value_loss.mean(Kind::Float)
+                }
+            };
+            self.optimizer.backward_step(&loss);
+            first_loss.get_or_insert(value);
+            epochs += 1;
         }
-        self.optimizer.backward_step(&loss);
+        let kl = tch::no_grad(|| approx_kl(&start, &self.actor.log_prob(&all.obs, &all.actions)));
+        if self.config.reuse_batches > 1 {
+            self.history.push_back(episodes.to_vec());
+            while self.history.len() >= self.config.reuse_batches {
+                self.history.pop_front();
+            }
+        }
         Ok(UpdateStats {
-            loss: value,
+            loss: first_loss.unwrap_or(f64::NAN),
             episodes: episodes.len(),
             steps,
             mean_return: episodes.iter().map(Episode::total_reward).sum::<f64>()
                 / episodes.len() as f64,
             max_weight,
+            kl,
+            epochs,
         })
     }
 }
@@ -386,6 +560,155 @@ mod tests {
         }
     }
 
+    /// A copy of `base`'s weights with `config`.
+    fn copy_with(base: &Reinforce, config: ReinforceConfig) -> Reinforce {
+        let mut l = Reinforce::new(base.actor.kind, config, 7);
+        l.vs.copy(&base.vs).unwrap();
+        l
+    }
+
+    #[test]
+    fn one_step_on_fresh_data_is_the_tutorial_loss_and_more_epochs_start_from_it() {
+        let kind = ActorKind::Categorical;
+        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0, -2.0]), 1.0);
+        // The tutorial's loss by hand: −mean(log π(a|s) · (ret − mean)/(std + 1e-8)).
+        let n = ep.len() as i64;
+        let obs = Tensor::from_slice(&ep.observations.concat()).view([n, 8]);
+        let Actions::Discrete(a) = &ep.actions else {
+            unreachable!()
+        };
+        let lp = base.actor.log_prob(&obs, &Tensor::from_slice(a));
+        let ret = Tensor::from_slice(&reward_to_go(&ep.rewards, 0.99));
+        let by_hand = -(lp * normalized_advantages(&ret))
+            .mean(Kind::Float)
+            .double_value(&[]);
+        let one = copy_with(&base, ReinforceConfig::default())
+            .update(std::slice::from_ref(&ep))
+            .unwrap();
+        assert!((one.loss - by_hand).abs() < 1e-6, "{one:?} vs {by_hand}");
+        assert_eq!(one.epochs, 1);
+        let four = copy_with(
+            &base,
+            ReinforceConfig {
+                epochs: 4,
+                ..Default::default()
+            },
+        )
+        .update(std::slice::from_ref(&ep))
+        .unwrap();
+        assert_eq!(four.epochs, 4);
+        assert!((four.loss - one.loss).abs() < 1e-6);
+        assert!(four.kl > one.kl, "more steps move the policy further");
+    }
+
+    #[test]
+    fn weights_are_truncated_at_max_weight_and_reported_before_it() {
+        let kind = ActorKind::Categorical;
+        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        // The acting policy gave every action half today's probability: weights 2.
+        let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0]), 0.5);
+        let plain = copy_with(&base, ReinforceConfig::default())
+            .update(std::slice::from_ref(&ep))
+            .unwrap();
+        let truncated = copy_with(
+            &base,
+            ReinforceConfig {
+                max_weight: Some(1.5),
+                ..Default::default()
+            },
+        )
+        .update(std::slice::from_ref(&ep))
+        .unwrap();
+        assert!((truncated.max_weight - 2.0).abs() < 1e-4, "{truncated:?}");
+        assert!(
+            (truncated.loss - 0.75 * plain.loss).abs() < 1e-5,
+            "1.5 instead of 2: {truncated:?} vs {plain:?}"
+        );
+    }
+
+    #[test]
+    fn the_kl_threshold_stops_the_epochs() {
+        let kind = ActorKind::Gaussian;
+        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        let ep = acted_by(&base, episode(kind, vec![5.0, 5.0, 0.0, 0.0]), 1.0);
+        let config = |target_kl| ReinforceConfig {
+            epochs: 8,
+            target_kl,
+            ..Default::default()
+        };
+        let all = copy_with(&base, config(None))
+            .update(std::slice::from_ref(&ep))
+            .unwrap();
+        assert_eq!(all.epochs, 8);
+        // Below what one step moves the policy by: the first step only.
+        let stopped = copy_with(&base, config(Some(all.kl / 1e6)))
+            .update(std::slice::from_ref(&ep))
+            .unwrap();
+        assert_eq!(stopped.epochs, 1, "{stopped:?}");
+        assert!(stopped.kl < all.kl);
+    }
+
+    #[test]
+    fn reuse_keeps_the_batches_before_and_a_value_baseline_learns() {
+        let kind = ActorKind::Categorical;
+        let mut l = Reinforce::new(
+            kind,
+            ReinforceConfig {
+                reuse_batches: 2,
+                baseline: Baseline::Value,
+                ..Default::default()
+            },
+            7,
+        );
+        let obs = Tensor::from_slice(&[0.1f32; 8]).view([1, 8]);
+        let critic = l.critic.as_ref().unwrap();
+        let before = critic.scaled_value(&obs).double_value(&[0]);
+        for i in 0..3 {
+            let ep = acted_by(&l, episode(kind, vec![50.0, 50.0, 50.0]), 1.0);
+            let stats = l.update(&[ep]).unwrap();
+            assert_eq!(stats.steps, 3, "env steps are the new batch's only");
+            assert_eq!(l.history.len(), 1, "after update {i}");
+        }
+        let after = l
+            .critic
+            .as_ref()
+            .unwrap()
+            .scaled_value(&obs)
+            .double_value(&[0]);
+        assert!(
+            after > before,
+            "V moves towards the returns: {before} -> {after}"
+        );
+        assert!(l.vs.variables().contains_key("critic.l2.weight"));
+    }
+
+    #[test]
+    fn out_of_range_options_are_refused() {
+        let bad = [
+            ReinforceConfig {
+                epochs: 0,
+                ..Default::default()
+            },
+            ReinforceConfig {
+                reuse_batches: 0,
+                ..Default::default()
+            },
+            ReinforceConfig {
+                target_kl: Some(-0.1),
+                ..Default::default()
+            },
+            ReinforceConfig {
+                max_weight: Some(0.5),
+                ..Default::default()
+            },
+        ];
+        for c in bad {
+            assert!(c.validate().is_err(), "{c:?}");
+        }
+        assert!(ReinforceConfig::default().validate().is_ok());
+    }
+
     #[test]
     fn learning_rate_schedules_by_hand() {
         let mut c = ReinforceConfig {
@@ -408,6 +731,10 @@ mod tests {
         let c: ReinforceConfig = serde_json::from_str(old).unwrap();
         assert_eq!(c.lr_schedule, LrSchedule::Constant);
         assert!(!c.importance_weights);
+        // ...and the tutorial's one step on the batch alone, against its mean return.
+        assert_eq!((c.epochs, c.reuse_batches), (1, 1));
+        assert_eq!((c.max_weight, c.target_kl), (None, None));
+        assert_eq!(c.baseline, Baseline::Mean);
     }
 
     #[test]

@@ -7,11 +7,12 @@ use ros2_client::{Context, Node, NodeOptions};
 
 use super::client::{ClientError, LanderClient, LanderTopics};
 use super::episode_stream::{EpisodeStream, Next};
-use super::msgs::LanderState;
+use super::msgs::{LanderState, OUTCOME_CRASHED, OUTCOME_LANDED};
 use super::setup::{new_node, SetupError};
 use crate::learn::policy::{Actor, ActorKind};
-use crate::learn::reinforce::Episode;
+use crate::learn::report::{Ending, Finished};
 use crate::learn::rollout::{act, ActorAction};
+use crate::learn::trainer::Landers;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CollectError {
@@ -81,12 +82,34 @@ impl Slot {
         Ok(())
     }
 
-    fn receive(&mut self, state: LanderState, finished: &mut Vec<(Episode, LanderState)>) {
+    /// Takes in a state; the episode it finished, if it did.
+    fn receive(&mut self, state: LanderState, lander: usize) -> Option<Finished> {
         match self.stream.receive(state) {
             Next::Resend(state, action) => send(&self.client, &state, action),
-            Next::Finished(done) => finished.push(*done),
+            Next::Finished(done) => {
+                let (episode, last) = *done;
+                let ending = match last.outcome {
+                    OUTCOME_LANDED => Ending::Landed,
+                    OUTCOME_CRASHED => Ending::Crashed,
+                    _ => Ending::Truncated,
+                };
+                return Some(Finished {
+                    episode,
+                    ending,
+                    lander,
+                });
+            }
             Next::Act | Next::Nothing => {}
         }
+        None
+    }
+}
+
+/// Keeps an episode that ended on an active lander (which is then done, with `one_each`).
+fn take(done: Finished, active: &mut [bool], one_each: bool, finished: &mut Vec<Finished>) {
+    if active[done.lander] {
+        active[done.lander] = !one_each;
+        finished.push(done);
     }
 }
 
@@ -137,9 +160,8 @@ impl Collector {
         self.progress = bar;
     }
 
-    /// Episodes thrown away because their stream broke.
-    pub fn dropped(&self) -> u64 {
-        self.slots.iter().map(|s| s.stream.dropped).sum()
+    pub fn landers(&self) -> usize {
+        self.slots.len()
     }
 
     /// Starts lander `index` over with a reset call (`seed` as Gymnasium's `reset(seed)`).
@@ -150,25 +172,55 @@ impl Collector {
         Ok(())
     }
 
-    /// Runs until `enough` says the finished episodes suffice; one forward pass answers
-    /// every lander with a state waiting.
+    /// One episode from each of `seeds` (reset calls), greedy unless `sample`, on as many
+    /// landers at once as there are; what those landers were flying is abandoned.
+    pub async fn seeded(
+        &mut self,
+        actor: &Actor,
+        seeds: &[u64],
+        sample: bool,
+    ) -> Result<Vec<Finished>, CollectError> {
+        let mut done = Vec::with_capacity(seeds.len());
+        for chunk in seeds.chunks(self.slots.len()) {
+            let mut active = vec![false; self.slots.len()];
+            for (i, &seed) in chunk.iter().enumerate() {
+                self.reset(i, Some(seed)).await?;
+                active[i] = true;
+            }
+            let mut all_done = |f: &[Finished]| f.len() >= chunk.len();
+            done.extend(
+                self.run(actor, sample, &mut active, true, &mut all_done)
+                    .await?,
+            );
+        }
+        Ok(done)
+    }
+
+    /// Flies the landers marked in `active` until `enough` says the finished episodes
+    /// suffice; one forward pass answers every active lander with a state waiting. With
+    /// `one_each`, a lander is done (unmarked) once it finished an episode. An episode that
+    /// ends on an unmarked lander (its last answer was already on its way) is not returned.
     pub async fn run(
         &mut self,
         actor: &Actor,
         sample: bool,
-        mut enough: impl FnMut(&[(Episode, LanderState)]) -> bool,
-    ) -> Result<Vec<(Episode, LanderState)>, CollectError> {
+        active: &mut [bool],
+        one_each: bool,
+        enough: &mut dyn FnMut(&[Finished]) -> bool,
+    ) -> Result<Vec<Finished>, CollectError> {
         let mut finished = Vec::new();
         while !enough(&finished) {
             // Everything already delivered, without waiting.
-            for slot in &mut self.slots {
+            for (i, slot) in self.slots.iter_mut().enumerate() {
                 slot.check_action_space(actor)?;
                 while let Some(state) = slot.client.try_next_state()? {
-                    slot.receive(state, &mut finished);
+                    if let Some(done) = slot.receive(state, i) {
+                        take(done, active, one_each, &mut finished);
+                    }
                 }
             }
             let waiting: Vec<usize> = (0..self.slots.len())
-                .filter(|&i| self.slots[i].stream.waiting().is_some())
+                .filter(|&i| active[i] && self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
                 let (next, i) = {
@@ -177,7 +229,11 @@ impl Collector {
                     (next, i)
                 };
                 match next {
-                    Ok(state) => self.slots[i].receive(state, &mut finished),
+                    Ok(state) => {
+                        if let Some(done) = self.slots[i].receive(state, i) {
+                            take(done, active, one_each, &mut finished);
+                        }
+                    }
                     // A sim that went quiet may come back (a restart): keep waiting.
                     Err(e @ ClientError::Silent { .. }) => self
                         .progress
@@ -198,5 +254,31 @@ impl Collector {
             }
         }
         Ok(finished)
+    }
+}
+
+impl Landers for Collector {
+    type Error = CollectError;
+
+    async fn fly(
+        &mut self,
+        actor: &Actor,
+        sample: bool,
+        enough: &mut dyn FnMut(&[Finished]) -> bool,
+    ) -> Result<Vec<Finished>, CollectError> {
+        let mut all = vec![true; self.slots.len()];
+        self.run(actor, sample, &mut all, false, enough).await
+    }
+
+    async fn evaluate(
+        &mut self,
+        actor: &Actor,
+        seeds: &[u64],
+    ) -> Result<Vec<Finished>, CollectError> {
+        self.seeded(actor, seeds, false).await
+    }
+
+    fn dropped(&self) -> u64 {
+        self.slots.iter().map(|s| s.stream.dropped).sum()
     }
 }

@@ -2,21 +2,23 @@
 //! greedy policy as a controller.
 //!
 //! The learner sees the sim only through its topics (`collector.rs`, one node for every
-//! lander it drives); a training run is collect → update → log (`training_log.rs`) →
-//! checkpoint.
+//! lander it drives); the run itself is the learning core's `trainer::train`, its records
+//! go to the CSV, the console and the statistics topic (`training_log.rs`).
 use std::path::PathBuf;
-use std::time::{Duration, Instant};
 
 use ros2_client::Context;
-use serde::Serialize;
 
 use super::collector::{lander_topics, CollectError, Collector};
-use super::msgs::{LanderState, OUTCOME_CRASHED, OUTCOME_LANDED};
 use super::setup::SetupError;
-use super::training_log::{CsvLog, Display, LogError, TrainingLog};
+use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::policy::{Actor, ActorKind};
-use crate::learn::reinforce::{Episode, LearnError, Reinforce, ReinforceConfig};
+use crate::learn::reinforce::{LearnError, Reinforce, ReinforceConfig};
+use crate::learn::report::{EvalReport, Finished};
+use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
+use crate::learn::trainer::{
+    self, best_path, EvalSchedule, Landers, RunOptions, Serve, TrainError,
+};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LearnerError {
@@ -34,6 +36,16 @@ pub enum LearnerError {
     Options(String),
 }
 
+impl From<TrainError<CollectError>> for LearnerError {
+    fn from(e: TrainError<CollectError>) -> Self {
+        match e {
+            TrainError::Landers(e) => e.into(),
+            TrainError::Learn(e) => e.into(),
+            TrainError::Checkpoint(e) => e.into(),
+        }
+    }
+}
+
 /// Hyperparameters and run options of `lander learn`.
 #[derive(Clone, Debug)]
 pub struct LearnOptions {
@@ -43,14 +55,17 @@ pub struct LearnOptions {
     pub continuous: bool,
     pub namespace: String,
     pub landers: usize,
-    /// Checkpoint path (NAME.safetensors + NAME.json).
+    /// Checkpoint path (NAME.safetensors + NAME.json); the best greedy policy goes to
+    /// NAME-best.
     pub policy: PathBuf,
     pub resume: bool,
     pub checkpoint_every: u64,
+    pub eval: EvalSchedule,
     pub csv: Option<PathBuf>,
     pub stats_topic: String,
     /// After training: serve the greedy policy for this many episodes (None: until Ctrl-C).
     pub serve_episodes: Option<u64>,
+    pub serve: Serve,
     pub display: Display,
 }
 
@@ -68,47 +83,26 @@ impl LearnOptions {
                 return Err(LearnerError::Options(format!("{name} must be at least 1")));
             }
         }
+        if self.eval.every > 0 && self.eval.seeds.is_empty() {
+            return Err(LearnerError::Options(
+                "eval_episodes must be at least 1 when evaluating".into(),
+            ));
+        }
         Ok(())
     }
 }
 
-/// Outcome counts of greedy (or sampled) episodes.
-#[derive(Clone, Debug, Default, Serialize)]
-pub struct EvalReport {
-    pub episodes: usize,
-    pub mean_return: f64,
-    pub std_return: f64,
-    pub landed: f64,
-    pub crashed: f64,
-    pub truncated: f64,
-    pub mean_length: f64,
-}
-
-impl EvalReport {
-    pub fn from_episodes(done: &[(Episode, LanderState)]) -> Self {
-        let n = done.len().max(1) as f64;
-        let returns: Vec<f64> = done.iter().map(|(e, _)| e.total_reward()).collect();
-        let mean = returns.iter().sum::<f64>() / n;
-        let frac = |code: u8| done.iter().filter(|(_, s)| s.outcome == code).count() as f64 / n;
-        EvalReport {
-            episodes: done.len(),
-            mean_return: mean,
-            std_return: (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt(),
-            landed: frac(OUTCOME_LANDED),
-            crashed: frac(OUTCOME_CRASHED),
-            truncated: done.iter().filter(|(_, s)| s.truncated).count() as f64 / n,
-            mean_length: done.iter().map(|(e, _)| e.len() as f64).sum::<f64>() / n,
-        }
-    }
-}
-
-/// The learner of a fresh run, or of the run saved at `o.policy`.
-fn start_or_resume(o: &LearnOptions) -> Result<(Reinforce, Progress), LearnerError> {
+/// The learner of a fresh run, or of the run saved at `o.policy` (with the evaluation of
+/// its best policy so far).
+fn start_or_resume(
+    o: &LearnOptions,
+) -> Result<(Reinforce, Progress, Option<EvalReport>), LearnerError> {
     let kind = ActorKind::for_continuous(o.continuous);
     if !o.resume {
         return Ok((
             Reinforce::new(kind, o.reinforce.clone(), o.seed),
             Progress::default(),
+            None,
         ));
     }
     let (learner, sidecar) = checkpoint::load(&o.policy)?;
@@ -124,63 +118,44 @@ fn start_or_resume(o: &LearnOptions) -> Result<(Reinforce, Progress), LearnerErr
             }
         )));
     }
-    Ok((learner, sidecar.progress))
+    let best = checkpoint::sidecar_if_any(&best_path(&o.policy))?.and_then(|s| s.eval);
+    Ok((learner, sidecar.progress, best))
 }
 
-/// Trains, checkpoints, then serves the greedy policy. Returns the serving report.
+/// Trains, checkpoints, then serves the greedy policy (the best one unless `o.serve` says
+/// the latest). Returns the serving report.
 pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, LearnerError> {
     o.validate()?;
-    let (mut learner, mut progress) = start_or_resume(o)?;
+    let (mut learner, mut progress, best) = start_or_resume(o)?;
     let csv = o
         .csv
         .as_deref()
         .map(|p| CsvLog::open(p, o.resume))
         .transpose()?;
     let mut collector = Collector::new(context, "learner", lander_topics(&o.namespace, o.landers))?;
-    let mut log = TrainingLog::new(
-        collector.node_mut(),
-        &o.stats_topic,
-        csv,
-        o.display,
-        o.total_steps,
-    )?;
-    collector.set_progress_bar(log.bar());
-    let start = Instant::now() - Duration::from_secs_f64(progress.wall_seconds);
-    let batch = learner.config.steps_per_batch;
-    while progress.env_steps < o.total_steps {
-        let t = Instant::now();
-        let episodes: Vec<Episode> = collector
-            .run(&learner.actor, true, |eps| {
-                eps.iter().map(|(e, _)| e.len()).sum::<usize>() >= batch
-            })
-            .await?
-            .into_iter()
-            .map(|(e, _)| e)
-            .collect();
-        let lr = learner
-            .config
-            .learning_rate_at(progress.env_steps, o.total_steps);
-        learner.set_learning_rate(lr);
-        let update = learner.update(&episodes)?;
-        progress.record(&update, start.elapsed().as_secs_f64());
-        let rate = update.steps as f64 / t.elapsed().as_secs_f64();
-        log.update(
-            &progress,
-            &update,
-            lr,
-            rate,
-            collector.dropped(),
-            o.total_steps,
-        );
-        if progress.updates % o.checkpoint_every == 0 {
-            checkpoint::save(&learner, o.seed, &progress, &o.policy)?;
-        }
-    }
-    log.finish();
-    checkpoint::save(&learner, o.seed, &progress, &o.policy)?;
+    let run = RunLog::new(csv, o.display, o.total_steps);
+    collector.set_progress_bar(run.bar());
+    let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
+    let result = trainer::train(
+        &mut learner,
+        &mut progress,
+        &mut collector,
+        &mut log,
+        &RunOptions {
+            total_steps: o.total_steps,
+            seed: o.seed,
+            policy: o.policy.clone(),
+            checkpoint_every: o.checkpoint_every,
+            eval: o.eval.clone(),
+            best,
+        },
+    )
+    .await?;
+    log.run.finish();
+    let served = result.served(o.serve, learner, &o.policy, &log.run)?;
     serve(
         &mut collector,
-        &learner.actor,
+        &served.actor,
         o.serve_episodes,
         Some((&mut log, &progress)),
     )
@@ -193,21 +168,18 @@ async fn serve(
     collector: &mut Collector,
     actor: &Actor,
     episodes: Option<u64>,
-    mut log: Option<(&mut TrainingLog, &Progress)>,
+    mut log: Option<(&mut StatsLog, &Progress)>,
 ) -> Result<EvalReport, LearnerError> {
-    let mut served: Vec<(Episode, LanderState)> = Vec::new();
+    let mut served: Vec<Finished> = Vec::new();
     loop {
         let want = episodes.map_or(1, |n| (n as usize).saturating_sub(served.len()).max(1));
-        let done = collector.run(actor, false, |eps| eps.len() >= want).await?;
+        let done = collector
+            .fly(actor, false, &mut |eps: &[Finished]| eps.len() >= want)
+            .await?;
         served.extend(done);
         let report = EvalReport::from_episodes(&served);
         if let Some((log, progress)) = log.as_mut() {
-            log.serving(
-                progress,
-                served.len() as u64,
-                report.mean_return,
-                collector.dropped(),
-            );
+            log.serving(progress, &report, collector.dropped());
         }
         if episodes.is_some_and(|n| served.len() as u64 >= n) {
             return Ok(report);
@@ -232,29 +204,24 @@ pub async fn control(
     serve(&mut collector, &learner.actor, episodes, None).await
 }
 
-/// `lander eval`: `episodes` seeded episodes (seed, seed+1, ...) through the sim node's reset
-/// service, greedy unless `sample`.
+/// `lander eval`: `episodes` seeded episodes (seed, seed+1, ...) through the sim nodes'
+/// reset services, greedy unless `sample`, on as many landers at once as `landers`.
 pub async fn eval(
     context: &Context,
     learner: &Reinforce,
-    namespace: &str,
+    (namespace, landers): (&str, usize),
     episodes: u64,
     seed: u64,
     sample: bool,
 ) -> Result<EvalReport, LearnerError> {
-    if episodes == 0 {
-        return Err(LearnerError::Options("episodes must be at least 1".into()));
+    if episodes == 0 || landers == 0 {
+        return Err(LearnerError::Options(
+            "episodes and landers must be at least 1".into(),
+        ));
     }
-    let mut collector = Collector::new(context, "evaluator", lander_topics(namespace, 1))?;
-    let mut done = Vec::new();
-    for i in 0..episodes {
-        collector.reset(0, Some(seed + i)).await?;
-        done.extend(
-            collector
-                .run(&learner.actor, sample, |eps| !eps.is_empty())
-                .await?,
-        );
-    }
+    let mut collector = Collector::new(context, "evaluator", lander_topics(namespace, landers))?;
+    let seeds: Vec<u64> = (seed..seed + episodes).collect();
+    let done = collector.seeded(&learner.actor, &seeds, sample).await?;
     Ok(EvalReport::from_episodes(&done))
 }
 
@@ -273,9 +240,11 @@ mod tests {
             policy: "p".into(),
             resume: false,
             checkpoint_every: 10,
+            eval: EvalSchedule::off(),
             csv: None,
             stats_topic: "/lander/learner/stats".into(),
             serve_episodes: None,
+            serve: Serve::Best,
             display: Display::Quiet,
         }
     }
@@ -284,12 +253,14 @@ mod tests {
     #[test]
     fn regression_options_that_would_panic_are_refused_before_dds() {
         assert!(options().validate().is_ok());
-        let mut bad = vec![options(); 5];
+        let mut bad = vec![options(); 7];
         bad[0].checkpoint_every = 0;
         bad[1].landers = 0;
         bad[2].serve_episodes = Some(0);
         bad[3].reinforce.learning_rate = f64::NAN;
         bad[4].reinforce.steps_per_batch = 0;
+        bad[5].reinforce.epochs = 0;
+        bad[6].eval = EvalSchedule::new(5, 20_000, 0);
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");
         }

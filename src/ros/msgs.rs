@@ -191,6 +191,15 @@ pub struct LearnerStats {
     pub mean_return: f64,
     pub loss: f64,
     pub steps_per_s: f64,
+    pub landed_fraction: f64,
+    pub learning_rate: f64,
+    pub max_weight: f64,
+    pub kl: f64,
+    pub epochs: u32,
+    pub eval_episodes: u32,
+    pub eval_mean_return: f64,
+    pub eval_landed_fraction: f64,
+    pub best_eval_mean_return: f64,
 }
 impl Message for LearnerStats {}
 

@@ -17,10 +17,16 @@ got = []
 node.create_subscription(LearnerStats, "/lander/learner/stats", got.append, 10)
 if len(sys.argv) > 2:
     pathlib.Path(sys.argv[2]).touch()
-spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
-# What `ros2 node list` shows while the learner runs.
+spin_until(node, lambda: len(got) >= 1, 60.0, "the first learner stats")
+# What `ros2 node list` shows while the learner runs (it may be done by the last message).
 nodes = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
+finite = lambda x: x if x == x else None  # NaN (no evaluation) as null
 report({"stats": [{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
-                   "mean_return": m.mean_return} for m in got],
+                   "mean_return": m.mean_return, "landed_fraction": m.landed_fraction,
+                   "kl": m.kl, "epochs": m.epochs, "max_weight": m.max_weight,
+                   "eval_episodes": m.eval_episodes,
+                   "eval_mean_return": finite(m.eval_mean_return),
+                   "best_eval_mean_return": finite(m.best_eval_mean_return)} for m in got],
         "nodes": nodes})
 rclpy.shutdown()

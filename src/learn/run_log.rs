@@ -1,0 +1,266 @@
+//! What a training run reports on the console and in its CSV, by name, after every update:
+//! a CSV row and the progress bar (or a plain line every ten updates off a terminal). A
+//! write that fails is reported once, on stderr, and training goes on.
+use std::fs::File;
+use std::path::{Path, PathBuf};
+
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+use super::trainer::{TrainingLog, UpdateRecord};
+
+#[derive(Debug, thiserror::Error)]
+#[error("{}", path.display())]
+pub struct LogError {
+    path: PathBuf,
+    #[source]
+    source: csv::Error,
+}
+
+/// One CSV row: the run's progress after an update.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgressRow {
+    pub env_steps: u64,
+    pub wall_seconds: f64,
+    /// Mean undiscounted return of the batch's episodes.
+    pub mean_return: f64,
+    /// Fraction of the batch's episodes that landed.
+    pub landed: f64,
+    pub episodes: u64,
+    pub loss: f64,
+    /// The rate this update used (the schedule's).
+    pub learning_rate: f64,
+    /// Largest importance weight in the update's last epoch.
+    pub max_weight: f64,
+    /// Mean KL divergence the update moved the policy by.
+    pub kl: f64,
+    /// Gradient steps the update took.
+    pub epochs: usize,
+    /// Greedy evaluation on the validation seeds after this update (empty when none).
+    pub eval_mean_return: Option<f64>,
+    pub eval_landed: Option<f64>,
+}
+
+impl ProgressRow {
+    pub fn new(r: &UpdateRecord) -> Self {
+        ProgressRow {
+            env_steps: r.progress.env_steps,
+            wall_seconds: r.progress.wall_seconds,
+            mean_return: r.update.mean_return,
+            landed: r.landed,
+            episodes: r.progress.episodes,
+            loss: r.update.loss,
+            learning_rate: r.learning_rate,
+            max_weight: r.update.max_weight,
+            kl: r.update.kl,
+            epochs: r.update.epochs,
+            eval_mean_return: r.eval.as_ref().map(|e| e.mean_return),
+            eval_landed: r.eval.as_ref().map(|e| e.landed),
+        }
+    }
+}
+
+/// The CSV log: one row per update, flushed at once so a run can be followed live.
+pub struct CsvLog {
+    path: PathBuf,
+    /// None once a write failed: the log stops there.
+    writer: Option<csv::Writer<File>>,
+}
+
+impl CsvLog {
+    /// Creates `path` (and its folder), or appends to it when `append` and it exists.
+    pub fn open(path: &Path, append: bool) -> Result<Self, LogError> {
+        let err = |e: std::io::Error| LogError {
+            path: path.to_path_buf(),
+            source: e.into(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(err)?;
+        }
+        let fresh = !append || !path.exists();
+        let file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(!fresh)
+            .write(true)
+            .truncate(fresh)
+            .open(path)
+            .map_err(err)?;
+        Ok(CsvLog {
+            path: path.to_path_buf(),
+            writer: Some(
+                csv::WriterBuilder::new()
+                    .has_headers(fresh)
+                    .from_writer(file),
+            ),
+        })
+    }
+
+    /// Writes one row. The first failure is returned and ends the log; later rows are
+    /// not attempted.
+    pub fn write(&mut self, row: &ProgressRow) -> Result<(), LogError> {
+        let Some(writer) = self.writer.as_mut() else {
+            return Ok(());
+        };
+        let written = writer
+            .serialize(row)
+            .and_then(|()| writer.flush().map_err(csv::Error::from));
+        written.map_err(|source| {
+            self.writer = None;
+            LogError {
+                path: self.path.clone(),
+                source,
+            }
+        })
+    }
+
+    pub fn stopped(&self) -> bool {
+        self.writer.is_none()
+    }
+}
+
+/// How a run shows its progress on the terminal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Display {
+    /// A bar on a terminal, else a plain line every ten updates.
+    Progress,
+    Quiet,
+}
+
+/// The console and the CSV of a run.
+pub struct RunLog {
+    csv: Option<CsvLog>,
+    bar: ProgressBar,
+    display: Display,
+}
+
+impl RunLog {
+    pub fn new(csv: Option<CsvLog>, display: Display, total_steps: u64) -> Self {
+        let bar = match display {
+            // Hidden by indicatif itself when stderr is not a terminal.
+            Display::Progress => ProgressBar::new(total_steps).with_style(
+                ProgressStyle::with_template("[{bar:30}] {msg}")
+                    .expect("the template is valid")
+                    .progress_chars("#>-"),
+            ),
+            Display::Quiet => ProgressBar::hidden(),
+        };
+        RunLog { csv, bar, display }
+    }
+
+    /// The bar, for others that print while it shows (warnings go above it).
+    pub fn bar(&self) -> ProgressBar {
+        self.bar.clone()
+    }
+
+    /// Prints a warning above the bar.
+    pub fn warn(&self, message: &str) {
+        self.bar.suspend(|| eprintln!("warning: {message}"));
+    }
+
+    /// Prints a line above the bar (nothing when quiet).
+    pub fn note(&self, message: &str) {
+        if self.display == Display::Progress {
+            self.bar.suspend(|| eprintln!("{message}"));
+        }
+    }
+
+    /// Clears the bar at the end of training.
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+impl TrainingLog for RunLog {
+    fn update(&mut self, r: &UpdateRecord, total_steps: u64) {
+        if let Some(Err(e)) = self.csv.as_mut().map(|csv| csv.write(&ProgressRow::new(r))) {
+            let cause = std::error::Error::source(&e).map_or(String::new(), |s| s.to_string());
+            self.warn(&format!(
+                "cannot write the CSV log {e} ({cause}); training goes on without it"
+            ));
+        }
+        let p = &r.progress;
+        let mut summary = format!(
+            "{:>8}/{total_steps} steps, {:>6.0} steps/s, mean return {:>7.1}, landed {:>3.0}%, lr {:.2e}, max w {:.1}, kl {:.4}",
+            p.env_steps,
+            r.steps_per_s,
+            r.update.mean_return,
+            100.0 * r.landed,
+            r.learning_rate,
+            r.update.max_weight,
+            r.update.kl
+        );
+        if let Some(e) = &r.eval {
+            summary += &format!(
+                " | greedy {:.1}, landed {:.0}%",
+                e.mean_return,
+                100.0 * e.landed
+            );
+        }
+        if let Some(b) = &r.best {
+            summary += &format!(" (best {:.1})", b.mean_return);
+        }
+        self.bar.set_position(p.env_steps.min(total_steps));
+        if !self.bar.is_hidden() {
+            self.bar.set_message(summary);
+        } else if self.display == Display::Progress
+            && (p.updates.is_multiple_of(10) || r.eval.is_some())
+        {
+            eprintln!("{summary}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(env_steps: u64) -> ProgressRow {
+        ProgressRow {
+            env_steps,
+            wall_seconds: 1.5,
+            mean_return: -120.25,
+            landed: 0.25,
+            episodes: 7,
+            loss: 0.125,
+            learning_rate: 5e-3,
+            max_weight: 1.0,
+            kl: 0.01,
+            epochs: 3,
+            eval_mean_return: (env_steps == 200).then_some(150.5),
+            eval_landed: (env_steps == 200).then_some(0.5),
+        }
+    }
+
+    #[test]
+    fn rows_read_back_by_name_and_a_resumed_log_appends_without_a_second_header() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("runs/progress.csv");
+        CsvLog::open(&path, false)
+            .unwrap()
+            .write(&row(100))
+            .unwrap();
+        let mut resumed = CsvLog::open(&path, true).unwrap();
+        resumed.write(&row(200)).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(
+            text.lines().next().unwrap(),
+            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,eval_mean_return,eval_landed"
+        );
+        let rows: Vec<ProgressRow> = csv::Reader::from_path(&path)
+            .unwrap()
+            .deserialize()
+            .collect::<Result<_, _>>()
+            .unwrap();
+        assert_eq!(rows, vec![row(100), row(200)]);
+    }
+
+    /// `let _ =` on a row used to lose the log silently on a full disk.
+    #[test]
+    fn regression_a_full_disk_is_reported_once_and_stops_the_log() {
+        let mut log = CsvLog::open(Path::new("/dev/full"), false).unwrap();
+        let err = log.write(&row(1)).unwrap_err();
+        assert!(err.to_string().contains("/dev/full"), "{err}");
+        assert!(log.stopped());
+        assert!(log.write(&row(2)).is_ok(), "reported once only");
+    }
+}

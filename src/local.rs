@@ -1,0 +1,387 @@
+//! In-process landers for the learning core: the simulator core stepped in this process,
+//! fed to the same training loop as the landers over ROS topics (no DDS). What `lander
+//! bench learn` measures and tunes with: several landers step together with one batched
+//! forward pass, and episodes in flight when a batch closes finish under the next policy,
+//! as over topics.
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use serde::Serialize;
+
+use crate::learn::checkpoint::{CheckpointError, Progress};
+use crate::learn::policy::{Actor, ActorKind};
+use crate::learn::reinforce::{LearnError, Reinforce, ReinforceConfig};
+use crate::learn::report::{Ending, EvalReport, Finished};
+use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
+use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
+use crate::learn::trainer::{
+    self, EvalSchedule, Landers, RunOptions, Serve, TrainError, TrainingLog, UpdateRecord,
+};
+use crate::sim::{Action, LanderConfig, LunarLander, Outcome, SimError};
+
+pub struct LocalLanders {
+    config: LanderConfig,
+    envs: Vec<LunarLander>,
+    building: Vec<EpisodeBuilder>,
+}
+
+fn action(a: ActorAction) -> Action {
+    match a {
+        ActorAction::Discrete(a) => Action::Discrete(a),
+        ActorAction::Continuous([main, side]) => Action::Continuous([main as f64, side as f64]),
+    }
+}
+
+fn ending(outcome: Option<Outcome>) -> Ending {
+    match outcome {
+        Some(Outcome::Landed) => Ending::Landed,
+        Some(Outcome::Crashed) => Ending::Crashed,
+        _ => Ending::Truncated,
+    }
+}
+
+/// Steps the envs in `live` once with one forward pass; returns the episodes that ended.
+fn step_all(
+    envs: &mut [LunarLander],
+    building: &mut [EpisodeBuilder],
+    live: &[usize],
+    actor: &Actor,
+    sample: bool,
+) -> Result<Vec<Finished>, SimError> {
+    let obs: Vec<[f32; 8]> = live.iter().map(|&i| envs[i].observation()).collect();
+    let mut done = Vec::new();
+    for ((&i, o), decision) in live.iter().zip(&obs).zip(act(actor, &obs, sample)) {
+        let step = envs[i].step(action(decision.action))?;
+        building[i].act(*o, decision);
+        building[i].reward(step.reward);
+        if envs[i].is_done() {
+            let episode = std::mem::take(&mut building[i])
+                .finish()
+                .expect("every action has its reward");
+            done.push(Finished {
+                episode,
+                ending: ending(step.outcome),
+                lander: i,
+            });
+        }
+    }
+    Ok(done)
+}
+
+impl LocalLanders {
+    /// `landers` landers seeded `seed`, `seed + 1`, ... (as `lander sim --landers`).
+    pub fn new(config: LanderConfig, landers: usize, seed: u64) -> Result<Self, SimError> {
+        Ok(LocalLanders {
+            config,
+            envs: (0..landers as u64)
+                .map(|i| LunarLander::new(config, seed + i))
+                .collect::<Result<_, _>>()?,
+            building: vec![EpisodeBuilder::default(); landers],
+        })
+    }
+
+    /// One episode from each of `seeds`, on fresh landers, `landers` at a time.
+    pub fn seeded(
+        &self,
+        actor: &Actor,
+        seeds: &[u64],
+        sample: bool,
+    ) -> Result<Vec<Finished>, SimError> {
+        let mut done = Vec::with_capacity(seeds.len());
+        for chunk in seeds.chunks(self.envs.len().max(1)) {
+            let mut envs: Vec<LunarLander> = chunk
+                .iter()
+                .map(|&s| LunarLander::new(self.config, s))
+                .collect::<Result<_, _>>()?;
+            let mut building = vec![EpisodeBuilder::default(); envs.len()];
+            loop {
+                let live: Vec<usize> = (0..envs.len()).filter(|&i| !envs[i].is_done()).collect();
+                if live.is_empty() {
+                    break;
+                }
+                done.extend(step_all(&mut envs, &mut building, &live, actor, sample)?);
+            }
+        }
+        Ok(done)
+    }
+}
+
+impl Landers for LocalLanders {
+    type Error = SimError;
+
+    async fn fly(
+        &mut self,
+        actor: &Actor,
+        sample: bool,
+        enough: &mut dyn FnMut(&[Finished]) -> bool,
+    ) -> Result<Vec<Finished>, SimError> {
+        let all: Vec<usize> = (0..self.envs.len()).collect();
+        let mut finished = Vec::new();
+        while !enough(&finished) {
+            let done = step_all(&mut self.envs, &mut self.building, &all, actor, sample)?;
+            for f in &done {
+                self.envs[f.lander].reset(None);
+            }
+            finished.extend(done);
+        }
+        Ok(finished)
+    }
+
+    async fn evaluate(&mut self, actor: &Actor, seeds: &[u64]) -> Result<Vec<Finished>, SimError> {
+        self.seeded(actor, seeds, false)
+    }
+
+    fn dropped(&self) -> u64 {
+        0
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum BenchError {
+    #[error(transparent)]
+    Sim(#[from] SimError),
+    #[error(transparent)]
+    Learn(#[from] LearnError),
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    #[error("cannot open the CSV log {0}")]
+    Log(#[from] LogError),
+    #[error("cannot start a runtime")]
+    Runtime(#[source] std::io::Error),
+}
+
+impl From<TrainError<SimError>> for BenchError {
+    fn from(e: TrainError<SimError>) -> Self {
+        match e {
+            TrainError::Landers(e) => e.into(),
+            TrainError::Learn(e) => e.into(),
+            TrainError::Checkpoint(e) => e.into(),
+        }
+    }
+}
+
+/// What `lander bench learn` runs for every seed.
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub reinforce: ReinforceConfig,
+    pub lander: LanderConfig,
+    pub landers: usize,
+    pub total_steps: u64,
+    pub checkpoint_every: u64,
+    pub eval: EvalSchedule,
+    pub serve: Serve,
+    /// Seeds the served policy is reported on (greedy and sampled).
+    pub report_seeds: Vec<u64>,
+    pub display: Display,
+}
+
+/// One seed's run.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchRun {
+    pub seed: i64,
+    /// Batch mean return around 100k, 200k, 400k, 600k and 800k steps (those reached).
+    pub mean_return: BTreeMap<u64, f64>,
+    /// Landed fraction of the last batches.
+    pub batch_landed_at_end: f64,
+    pub train_wall_s: f64,
+    /// The best greedy evaluation on the validation seeds during training.
+    pub best_validation: Option<EvalReport>,
+    pub greedy: EvalReport,
+    pub sampled: EvalReport,
+}
+
+impl BenchRun {
+    pub fn summary(&self) -> String {
+        let curve: Vec<String> = self
+            .mean_return
+            .iter()
+            .map(|(m, v)| format!("{}k {v:7.1}", m / 1000))
+            .collect();
+        let e = |r: &EvalReport| {
+            format!(
+                "mean {:.1} (std {:.1}), landed {:.0}%, crashed {:.0}%, truncated {:.0}%",
+                r.mean_return,
+                r.std_return,
+                100.0 * r.landed,
+                100.0 * r.crashed,
+                100.0 * r.truncated
+            )
+        };
+        format!(
+            "seed {}: {} | batch landed {:.0}% | wall {:.1} s | greedy {} | sampled {}",
+            self.seed,
+            curve.join("  "),
+            100.0 * self.batch_landed_at_end,
+            self.train_wall_s,
+            e(&self.greedy),
+            e(&self.sampled)
+        )
+    }
+}
+
+/// The medians over the seeds, beside the runs.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchSummary {
+    pub runs: Vec<BenchRun>,
+    pub median_mean_return_at_end: f64,
+    pub median_greedy_mean_return: f64,
+    pub min_greedy_landed: f64,
+    pub median_train_wall_s: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    match v.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => v[n / 2],
+        n => (v[n / 2 - 1] + v[n / 2]) / 2.0,
+    }
+}
+
+impl BenchSummary {
+    pub fn new(runs: Vec<BenchRun>) -> Self {
+        let at_end = |r: &BenchRun| r.mean_return.values().last().copied().unwrap_or(f64::NAN);
+        BenchSummary {
+            median_mean_return_at_end: median(runs.iter().map(at_end).collect()),
+            median_greedy_mean_return: median(runs.iter().map(|r| r.greedy.mean_return).collect()),
+            min_greedy_landed: runs
+                .iter()
+                .map(|r| r.greedy.landed)
+                .fold(f64::INFINITY, f64::min),
+            median_train_wall_s: median(runs.iter().map(|r| r.train_wall_s).collect()),
+            runs,
+        }
+    }
+}
+
+/// The console and CSV log, keeping each batch's (env steps, mean return, landed).
+struct Recorder {
+    run: RunLog,
+    batches: Vec<(u64, f64, f64)>,
+}
+
+impl TrainingLog for Recorder {
+    fn update(&mut self, r: &UpdateRecord, total_steps: u64) {
+        self.run.update(r, total_steps);
+        self.batches
+            .push((r.progress.env_steps, r.update.mean_return, r.landed));
+    }
+}
+
+/// Mean of the three batches up to the one nearest `mark` (what bench-learn.sh reports).
+fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64)) -> f64) -> f64 {
+    let i = (0..batches.len())
+        .min_by_key(|&k| batches[k].0.abs_diff(mark))
+        .unwrap_or(0);
+    let near = &batches[i.saturating_sub(2)..=i];
+    near.iter().map(value).sum::<f64>() / near.len() as f64
+}
+
+/// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
+/// then reports the served policy on the report seeds.
+pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
+    let kind = ActorKind::for_continuous(o.lander.continuous);
+    let mut learner = Reinforce::new(kind, o.reinforce.clone(), seed);
+    let mut progress = Progress::default();
+    // As `lander sim --landers N`: the landers' own seeds are 0..N whatever the learner's.
+    let mut landers = LocalLanders::new(o.lander, o.landers, 0)?;
+    let csv = CsvLog::open(&dir.join("progress.csv"), false)?;
+    let mut log = Recorder {
+        run: RunLog::new(Some(csv), o.display, o.total_steps),
+        batches: Vec::new(),
+    };
+    let policy = dir.join("policy");
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .build()
+        .map_err(BenchError::Runtime)?;
+    let start = Instant::now();
+    let result = runtime.block_on(trainer::train(
+        &mut learner,
+        &mut progress,
+        &mut landers,
+        &mut log,
+        &RunOptions {
+            total_steps: o.total_steps,
+            seed,
+            policy: policy.clone(),
+            checkpoint_every: o.checkpoint_every,
+            eval: o.eval.clone(),
+            best: None,
+        },
+    ))?;
+    let train_wall_s = start.elapsed().as_secs_f64();
+    log.run.finish();
+    let served = result.served(o.serve, learner, &policy, &log.run)?;
+    let report = |sample| -> Result<EvalReport, SimError> {
+        let done = landers.seeded(&served.actor, &o.report_seeds, sample)?;
+        Ok(EvalReport::from_episodes(&done))
+    };
+    let marks = [100_000, 200_000, 400_000, 600_000, 800_000];
+    let b = &log.batches;
+    let mut mean_return: BTreeMap<u64, f64> = marks
+        .iter()
+        .filter(|&&m| m <= o.total_steps)
+        .map(|&m| (m, around(b, m, |x| x.1)))
+        .collect();
+    if mean_return.is_empty() {
+        mean_return.insert(o.total_steps, around(b, o.total_steps, |x| x.1));
+    }
+    Ok(BenchRun {
+        seed,
+        mean_return,
+        batch_landed_at_end: around(b, o.total_steps, |x| x.2),
+        train_wall_s,
+        best_validation: result.best,
+        greedy: report(false)?,
+        sampled: report(true)?,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::policy::ActorKind;
+    use crate::learn::reinforce::{Reinforce, ReinforceConfig};
+
+    fn block_on<F: std::future::Future>(f: F) -> F::Output {
+        tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap()
+            .block_on(f)
+    }
+
+    #[test]
+    fn flown_episodes_are_whole_and_replay_on_the_core() {
+        let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 3);
+        let mut landers = LocalLanders::new(LanderConfig::default(), 3, 7).unwrap();
+        let every_lander = |f: &[Finished]| (0..3).all(|i| f.iter().any(|e| e.lander == i));
+        let done = block_on(landers.fly(&learner.actor, true, &mut |f| every_lander(f))).unwrap();
+        // The first episode of lander i is seed 7 + i: its actions replay to its rewards.
+        let first = done.iter().find(|f| f.lander == 1).unwrap();
+        let mut env = LunarLander::new(LanderConfig::default(), 8).unwrap();
+        let crate::learn::reinforce::Actions::Discrete(actions) = &first.episode.actions else {
+            panic!("discrete")
+        };
+        for (t, &a) in actions.iter().enumerate() {
+            assert_eq!(env.observation(), first.episode.observations[t]);
+            let step = env.step(Action::Discrete(a)).unwrap();
+            assert_eq!(step.reward as f32, first.episode.rewards[t]);
+        }
+        assert!(env.is_done());
+    }
+
+    #[test]
+    fn evaluation_flies_one_greedy_episode_per_seed() {
+        let learner = Reinforce::new(ActorKind::Gaussian, ReinforceConfig::default(), 3);
+        let config = LanderConfig {
+            continuous: true,
+            ..Default::default()
+        };
+        let mut landers = LocalLanders::new(config, 2, 0).unwrap();
+        let done = block_on(landers.evaluate(&learner.actor, &[5, 6, 7])).unwrap();
+        assert_eq!(done.len(), 3);
+        let again = block_on(landers.evaluate(&learner.actor, &[5, 6, 7])).unwrap();
+        assert_eq!(done, again, "greedy on the same seeds is deterministic");
+    }
+}
