@@ -1,34 +1,48 @@
 #!/usr/bin/env bash
-# Benchmark of the learner (issue goals): for each seed, train 800k env steps over topics
-# with the defaults (16 landers, one sim process), then evaluate the greedy policy through
-# the sim node on seeds 10000..10099. Prints, per seed, the batch mean return around 100k,
-# 200k, 400k, 600k and 800k steps, the training wall time and the evaluation; last line JSON.
-# Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)]
+# Benchmark of the learner over topics: for each seed, train TOTAL_STEPS env steps with the
+# defaults (16 landers, one sim process, a private network namespace), then evaluate the
+# served policy (the best greedy one, POLICY-best) on seeds 10000..10099, greedy and
+# sampled. Prints per seed the batch mean return around 100k, 200k, 400k, 600k and 800k
+# steps, the batch landed fraction at the end, the training wall time (greedy evaluations
+# during training included) and both evaluations; last line JSON with the medians.
+# Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)] [LEARN FLAGS...]
+# e.g. launch_scripts/bench-learn.sh "0" 800000 --continuous (the flag reaches the sim too).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 seeds=${1:-"0 1 2"}
 total=${2:-800000}
+shift $(( $# < 2 ? $# : 2 ))
 landers=${LANDERS:-16}
+sim_flags=()
+for flag in "$@"; do
+    [ "$flag" = "--continuous" ] && sim_flags+=(--continuous)
+done
 bash launch_scripts/setup.sh >&2
 cargo build --release >&2
 # shellcheck source=launch_scripts/isolate.sh
 source launch_scripts/isolate.sh
 out=$(mktemp -d)
 for seed in $seeds; do
-    echo "seed $seed: training $total steps with $landers landers" >&2
+    echo "seed $seed: training $total steps with $landers landers $*" >&2
     isolated bash -c '
         set -euo pipefail
-        lander=target/release/lander; out=$1; seed=$2; total=$3; n=$4
-        "$lander" sim --landers "$n" & sim=$!
+        lander=target/release/lander; out=$1; seed=$2; total=$3; n=$4; sim_flags=$5; shift 5
+        # shellcheck disable=SC2086
+        "$lander" sim --landers "$n" $sim_flags & sim=$!
         trap "kill $sim 2>/dev/null || true" EXIT
         start=$(date +%s%N)
         "$lander" learn --landers "$n" --seed "$seed" --total-steps "$total" \
-            --policy "$out/policy-$seed" --csv "$out/progress-$seed.csv" --serve-episodes 1 --quiet >/dev/null
+            --policy "$out/policy-$seed" --csv "$out/progress-$seed.csv" --serve-episodes 1 --quiet "$@" >/dev/null
         echo $(( ($(date +%s%N) - start) / 1000000 )) > "$out/wall-$seed"
-        "$lander" eval --policy "$out/policy-$seed" --namespace /lander_0 --episodes 100 --seed 10000 \
-            | tail -n 1 > "$out/eval-$seed.json"
-    ' bench "$out" "$seed" "$total" "$landers"
+        served="$out/policy-$seed-best"; [ -e "$served.json" ] || served="$out/policy-$seed"
+        for mode in greedy sampled; do
+            flag=""; [ "$mode" = sampled ] && flag="--sample"
+            # shellcheck disable=SC2086
+            "$lander" eval --policy "$served" --landers "$n" --episodes 100 --seed 10000 $flag \
+                | tail -n 1 > "$out/$mode-$seed.json"
+        done
+    ' bench "$out" "$seed" "$total" "$landers" "${sim_flags[*]:-}" "$@"
 done
 python3 - "$out" "$total" $seeds <<'PY'
 import csv, json, statistics, sys
@@ -38,26 +52,33 @@ runs = []
 for seed in seeds:
     rows = list(csv.DictReader(open(f"{out}/progress-{seed}.csv")))
     steps = [int(r["env_steps"]) for r in rows]
-    def around(m):
-        # Mean of the batches within ±3 batches of the mark (batches are ~8000 steps).
+    def around(m, column):
+        # Mean of the three batches up to the one nearest the mark.
         i = min(range(len(steps)), key=lambda k: abs(steps[k] - m))
-        near = [float(r["mean_return"]) for r in rows[max(0, i - 2): i + 1]]
+        near = [float(r[column]) for r in rows[max(0, i - 2): i + 1]]
         return sum(near) / len(near)
-    curve = {str(m): round(around(m), 1) for m in marks}
+    curve = {str(m): round(around(m, "mean_return"), 1) for m in marks}
     wall = int(open(f"{out}/wall-{seed}").read()) / 1000
-    ev = json.load(open(f"{out}/eval-{seed}.json"))
-    runs.append({"seed": int(seed), "mean_return": curve, "train_wall_s": round(wall, 1), "greedy_eval": ev})
+    greedy = json.load(open(f"{out}/greedy-{seed}.json"))
+    sampled = json.load(open(f"{out}/sampled-{seed}.json"))
+    runs.append({"seed": int(seed), "mean_return": curve, "batch_landed_at_end": around(total, "landed"),
+                 "train_wall_s": round(wall, 1), "greedy": greedy, "sampled": sampled})
+    ev = lambda e: (f"mean {e['mean_return']:.1f} (std {e['std_return']:.1f}), landed {100*e['landed']:.0f}%, "
+                    f"crashed {100*e['crashed']:.0f}%, truncated {100*e['truncated']:.0f}%")
     print(f"seed {seed}: " + "  ".join(f"{int(m)//1000}k {v:7.1f}" for m, v in curve.items())
-          + f"  | wall {wall:5.1f} s | greedy on 10000..10099: mean {ev['mean_return']:.1f}, "
-          f"landed {100*ev['landed']:.0f}%, crashed {100*ev['crashed']:.0f}%, truncated {100*ev['truncated']:.0f}%")
+          + f" | batch landed {100*runs[-1]['batch_landed_at_end']:.0f}% | wall {wall:5.1f} s"
+          + f" | greedy {ev(greedy)} | sampled {ev(sampled)}")
 last = str(marks[-1])
 summary = {
     "runs": runs,
     "median_mean_return_at_end": statistics.median(r["mean_return"][last] for r in runs),
+    "median_greedy_mean_return": statistics.median(r["greedy"]["mean_return"] for r in runs),
+    "min_greedy_landed": min(r["greedy"]["landed"] for r in runs),
     "median_train_wall_s": statistics.median(r["train_wall_s"] for r in runs),
     "total_steps": total,
 }
 print(f"median batch mean return at {int(last)//1000}k: {summary['median_mean_return_at_end']:.1f}; "
-      f"median wall {summary['median_train_wall_s']:.1f} s")
+      f"median greedy mean return {summary['median_greedy_mean_return']:.1f}, "
+      f"lowest greedy landed {100*summary['min_greedy_landed']:.0f}%; median wall {summary['median_train_wall_s']:.1f} s")
 print(json.dumps(summary))
 PY

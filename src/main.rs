@@ -7,7 +7,8 @@ use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser
 use clap::{Parser, Subcommand};
 
 use lander::learn::reinforce::{
-    Baseline, LrSchedule, ReinforceConfig, GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
+    Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, GAMMA, LEARNING_RATE, MAX_WEIGHT,
+    TARGET_KL,
 };
 use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
@@ -189,6 +190,9 @@ struct TrainArgs {
     max_weight: Option<f64>,
     #[arg(long, value_parser = float(&TARGET_KL), help = TARGET_KL.to_string())]
     target_kl: Option<f64>,
+    #[arg(long, default_value_t = ReinforceConfig::default().entropy_coef,
+          value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
+    entropy_coef: f64,
     /// What the advantage is measured against: mean (the batch's mean return, the
     /// tutorial's) or value (a learned state value V(s)).
     #[arg(long, value_parser = choice::<Baseline>(),
@@ -228,6 +232,7 @@ impl TrainArgs {
             max_weight: self.max_weight,
             target_kl: self.target_kl,
             baseline: self.baseline,
+            entropy_coef: self.entropy_coef,
         }
     }
 
@@ -547,7 +552,10 @@ fn learn(a: LearnArgs) -> Result<()> {
         tch::set_num_threads(a.train.torch_threads);
         learner_node::learn(&context, &options).await
     })?;
-    print_report("greedy policy", &report)
+    print_report(
+        &format!("served policy ({}, greedy)", a.serve.name()),
+        &report,
+    )
 }
 
 fn main() -> Result<()> {

@@ -93,8 +93,10 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     assert_eq!(shapes["actor.l0.weight"], serde_json::json!([64, 8]));
     assert_eq!(shapes["actor.l2.weight"], serde_json::json!([4, 64]));
     assert_eq!(shapes["adam.v.actor.l0.weight"], serde_json::json!([64, 8]));
-    // Six actor tensors, each with Adam's two moments.
-    assert_eq!(shapes.as_object().unwrap().len(), 18);
+    // The default value baseline's critic.
+    assert_eq!(shapes["critic.l2.weight"], serde_json::json!([1, 64]));
+    // Six actor and six critic tensors, each with Adam's two moments.
+    assert_eq!(shapes.as_object().unwrap().len(), 36);
 
     // rclpy saw the statistics topic.
     let echoed = result_json(&read("stats.txt"));

@@ -79,6 +79,22 @@ impl Actor {
         self.log_prob_of(&self.head(obs), actions)
     }
 
+    /// The policy's entropy per observation, [N] (the Gaussian's is the same everywhere).
+    pub fn entropy(&self, obs: &Tensor) -> Tensor {
+        let head = self.head(obs);
+        match &self.log_std {
+            None => {
+                let log_p = head.log_softmax(-1, Kind::Float);
+                -(log_p.exp() * &log_p).sum_dim_intlist(-1, false, Kind::Float)
+            }
+            Some(log_std) => {
+                let per_dim =
+                    log_std + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln();
+                per_dim.sum(Kind::Float) * head.ones_like().select(1, 0)
+            }
+        }
+    }
+
     /// log π(a | s) from the head's output for s.
     fn log_prob_of(&self, head: &Tensor, actions: &Tensor) -> Tensor {
         match &self.log_std {
@@ -196,6 +212,22 @@ mod tests {
             (lp.double_value(&[0]) - expected).abs() < 1e-4,
             "{lp:?} vs {expected}"
         );
+    }
+
+    #[test]
+    fn entropies_by_hand() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let c = Actor::new(&(vs.root() / "c"), ActorKind::Categorical);
+        let g = Actor::new(&(vs.root() / "g"), ActorKind::Gaussian);
+        let obs = Tensor::from_slice(&[0.4f32; 16]).view([2, 8]);
+        let p: Vec<f32> = Vec::try_from(c.head(&obs).softmax(-1, Kind::Float).get(0)).unwrap();
+        let h: f32 = -p.iter().map(|p| p * p.ln()).sum::<f32>();
+        assert!((c.entropy(&obs).double_value(&[0]) as f32 - h).abs() < 1e-5);
+        // Two dimensions of σ = e^−0.5: 2 · (−0.5 + ½ ln 2πe).
+        let expected = 2.0 * (-0.5 + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln());
+        let ge = g.entropy(&obs);
+        assert_eq!(ge.size(), vec![2]);
+        assert!((ge.double_value(&[1]) - expected).abs() < 1e-5);
     }
 
     #[test]

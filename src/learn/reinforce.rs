@@ -44,6 +44,13 @@ pub const MAX_WEIGHT: FloatSpec = FloatSpec {
     default: f64::INFINITY,
     range: Range::AtLeast(1.0),
 };
+pub const ENTROPY_COEF: FloatSpec = FloatSpec {
+    name: "entropy_coef",
+    description:
+        "Weight of the policy's mean entropy, subtracted from the loss (0: none, the tutorial's)",
+    default: 0.0,
+    range: Range::AtLeast(0.0),
+};
 pub const TARGET_KL: FloatSpec = FloatSpec {
     name: "target_kl",
     description: "Stop a batch's epochs once the mean KL divergence from the policy the update started from passes this (default: never)",
@@ -79,6 +86,9 @@ pub struct ReinforceConfig {
     pub target_kl: Option<f64>,
     #[serde(default = "before_options::baseline")]
     pub baseline: Baseline,
+    /// Weight of an entropy bonus in the loss (0: none).
+    #[serde(default)]
+    pub entropy_coef: f64,
 }
 
 /// What the advantage is measured against.
@@ -129,11 +139,12 @@ impl Default for ReinforceConfig {
             lr_schedule: LrSchedule::Linear,
             steps_per_batch: 6000,
             importance_weights: true,
-            epochs: 1,
+            epochs: 8,
             reuse_batches: 1,
             max_weight: None,
-            target_kl: None,
-            baseline: Baseline::Mean,
+            target_kl: Some(0.02),
+            baseline: Baseline::Value,
+            entropy_coef: ENTROPY_COEF.default,
         }
     }
 }
@@ -172,6 +183,7 @@ impl ReinforceConfig {
         if let Some(kl) = self.target_kl {
             TARGET_KL.check(kl)?;
         }
+        ENTROPY_COEF.check(self.entropy_coef)?;
         for (name, value) in [
             ("steps_per_batch", self.steps_per_batch),
             ("epochs", self.epochs),
@@ -446,6 +458,12 @@ impl Reinforce {
             if !value.is_finite() {
                 return Err(LearnError::NonFiniteLoss(value));
             }
+            let policy_loss = if self.config.entropy_coef > 0.0 {
+                let entropy = self.actor.entropy(&all.obs).mean(Kind::Float);
+                policy_loss - entropy * self.config.entropy_coef
+            } else {
+                policy_loss
+            };
             let loss = match &self.critic {
                 None => policy_loss,
                 Some(critic) => {
@@ -481,6 +499,17 @@ impl Reinforce {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One gradient step against the batch's mean return (the defaults before reuse and the
+    /// value baseline): the loss these tests know by hand.
+    fn one_step() -> ReinforceConfig {
+        ReinforceConfig {
+            epochs: 1,
+            target_kl: None,
+            baseline: Baseline::Mean,
+            ..ReinforceConfig::default()
+        }
+    }
 
     #[test]
     fn reward_to_go_by_hand() {
@@ -532,9 +561,9 @@ mod tests {
             let ep = episode(kind, vec![1.0, 0.0, 3.0]);
             // Copies of one set of weights: torch's global seed is shared with tests running
             // in parallel, so two learners seeded alike need not start alike.
-            let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+            let base = Reinforce::new(kind, one_step(), 7);
             let fresh = || {
-                let mut l = Reinforce::new(kind, ReinforceConfig::default(), 7);
+                let mut l = Reinforce::new(kind, one_step(), 7);
                 l.vs.copy(&base.vs).unwrap();
                 l
             };
@@ -570,7 +599,7 @@ mod tests {
     #[test]
     fn one_step_on_fresh_data_is_the_tutorial_loss_and_more_epochs_start_from_it() {
         let kind = ActorKind::Categorical;
-        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        let base = Reinforce::new(kind, one_step(), 7);
         let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0, -2.0]), 1.0);
         // The tutorial's loss by hand: −mean(log π(a|s) · (ret − mean)/(std + 1e-8)).
         let n = ep.len() as i64;
@@ -583,7 +612,7 @@ mod tests {
         let by_hand = -(lp * normalized_advantages(&ret))
             .mean(Kind::Float)
             .double_value(&[]);
-        let one = copy_with(&base, ReinforceConfig::default())
+        let one = copy_with(&base, one_step())
             .update(std::slice::from_ref(&ep))
             .unwrap();
         assert!((one.loss - by_hand).abs() < 1e-6, "{one:?} vs {by_hand}");
@@ -592,7 +621,7 @@ mod tests {
             &base,
             ReinforceConfig {
                 epochs: 4,
-                ..Default::default()
+                ..one_step()
             },
         )
         .update(std::slice::from_ref(&ep))
@@ -605,17 +634,17 @@ mod tests {
     #[test]
     fn weights_are_truncated_at_max_weight_and_reported_before_it() {
         let kind = ActorKind::Categorical;
-        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        let base = Reinforce::new(kind, one_step(), 7);
         // The acting policy gave every action half today's probability: weights 2.
         let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0]), 0.5);
-        let plain = copy_with(&base, ReinforceConfig::default())
+        let plain = copy_with(&base, one_step())
             .update(std::slice::from_ref(&ep))
             .unwrap();
         let truncated = copy_with(
             &base,
             ReinforceConfig {
                 max_weight: Some(1.5),
-                ..Default::default()
+                ..one_step()
             },
         )
         .update(std::slice::from_ref(&ep))
@@ -630,12 +659,12 @@ mod tests {
     #[test]
     fn the_kl_threshold_stops_the_epochs() {
         let kind = ActorKind::Gaussian;
-        let base = Reinforce::new(kind, ReinforceConfig::default(), 7);
+        let base = Reinforce::new(kind, one_step(), 7);
         let ep = acted_by(&base, episode(kind, vec![5.0, 5.0, 0.0, 0.0]), 1.0);
         let config = |target_kl| ReinforceConfig {
             epochs: 8,
             target_kl,
-            ..Default::default()
+            ..one_step()
         };
         let all = copy_with(&base, config(None))
             .update(std::slice::from_ref(&ep))
@@ -657,7 +686,7 @@ mod tests {
             ReinforceConfig {
                 reuse_batches: 2,
                 baseline: Baseline::Value,
-                ..Default::default()
+                ..one_step()
             },
             7,
         );
@@ -688,25 +717,25 @@ mod tests {
         let bad = [
             ReinforceConfig {
                 epochs: 0,
-                ..Default::default()
+                ..one_step()
             },
             ReinforceConfig {
                 reuse_batches: 0,
-                ..Default::default()
+                ..one_step()
             },
             ReinforceConfig {
                 target_kl: Some(-0.1),
-                ..Default::default()
+                ..one_step()
             },
             ReinforceConfig {
                 max_weight: Some(0.5),
-                ..Default::default()
+                ..one_step()
             },
         ];
         for c in bad {
             assert!(c.validate().is_err(), "{c:?}");
         }
-        assert!(ReinforceConfig::default().validate().is_ok());
+        assert!(one_step().validate().is_ok());
     }
 
     #[test]
@@ -714,7 +743,7 @@ mod tests {
         let mut c = ReinforceConfig {
             learning_rate: 0.01,
             lr_schedule: LrSchedule::Constant,
-            ..Default::default()
+            ..one_step()
         };
         assert_eq!(c.learning_rate_at(500, 1000), 0.01);
         c.lr_schedule = LrSchedule::Linear;
@@ -740,7 +769,7 @@ mod tests {
     #[test]
     fn update_raises_the_probability_of_better_actions() {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 0);
+            let mut learner = Reinforce::new(kind, one_step(), 0);
             // Reward only for the actions of the first half: their log-prob must go up.
             let ep = episode(kind, vec![5.0, 5.0, 0.0, 0.0]);
             let obs = Tensor::from_slice(&ep.observations.concat()).view([4, 8]);
@@ -760,7 +789,7 @@ mod tests {
 
     #[test]
     fn malformed_batches_are_errors() {
-        let mut learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 0);
+        let mut learner = Reinforce::new(ActorKind::Categorical, one_step(), 0);
         assert!(matches!(learner.update(&[]), Err(LearnError::EmptyBatch)));
         let mut ragged = episode(ActorKind::Categorical, vec![1.0, 2.0]);
         ragged.observations.pop();

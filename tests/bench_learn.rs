@@ -1,0 +1,57 @@
+//! `lander bench learn`: the training loop on in-process landers, end to end through the
+//! CLI (no DDS), with a greedy evaluation during training and the best policy served.
+use std::process::Command;
+
+#[test]
+fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
+    let out = tempfile::tempdir().unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_lander"))
+        .args([
+            "bench",
+            "learn",
+            "--quiet",
+            "--seeds",
+            "3,4",
+            "--landers",
+            "2",
+        ])
+        .args(["--total-steps", "3000", "--steps-per-batch", "1000"])
+        .args([
+            "--baseline",
+            "value",
+            "--epochs",
+            "2",
+            "--target-kl",
+            "0.05",
+        ])
+        .args([
+            "--eval-every",
+            "1",
+            "--eval-episodes",
+            "2",
+            "--report-episodes",
+            "3",
+        ])
+        .arg("--out")
+        .arg(out.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    assert!(
+        run.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
+    let runs = summary["runs"].as_array().unwrap();
+    assert_eq!(runs.len(), 2);
+    for r in runs {
+        assert_eq!(r["greedy"]["episodes"], 3, "{r}");
+        assert_eq!(r["sampled"]["episodes"], 3, "{r}");
+        assert_eq!(r["best_validation"]["episodes"], 2, "{r}");
+        let seed = r["seed"].to_string();
+        assert!(out.path().join(&seed).join("policy-best.json").exists());
+        assert!(out.path().join(&seed).join("progress.csv").exists());
+    }
+    assert!(summary["median_greedy_mean_return"].is_f64());
+}
