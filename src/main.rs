@@ -29,6 +29,26 @@ fn float(spec: &'static FloatSpec) -> impl TypedValueParser<Value = f64> {
     move |s: &str| spec.parse(s)
 }
 
+/// A flag that is a number in `spec`'s range, or `none`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Limit(Option<f64>);
+
+impl std::fmt::Display for Limit {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self.0 {
+            Some(x) => write!(f, "{x}"),
+            None => f.write_str("none"),
+        }
+    }
+}
+
+fn limit(spec: &'static FloatSpec) -> impl TypedValueParser<Value = Limit> {
+    move |s: &str| match s {
+        "none" => Ok(Limit(None)),
+        _ => spec.parse(s).map(|x| Limit(Some(x))),
+    }
+}
+
 /// A flag that takes one of `T`'s names.
 fn choice<T: Choice + Clone + Send + Sync>() -> impl TypedValueParser<Value = T> {
     PossibleValuesParser::new(T::ALL.iter().map(|c| c.flag_name()))
@@ -186,10 +206,15 @@ struct TrainArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().reuse_batches,
           value_parser = count::<usize>())]
     reuse_batches: usize,
-    #[arg(long, value_parser = float(&MAX_WEIGHT), help = MAX_WEIGHT.to_string())]
-    max_weight: Option<f64>,
-    #[arg(long, value_parser = float(&TARGET_KL), help = TARGET_KL.to_string())]
-    target_kl: Option<f64>,
+    /// Truncate each importance weight at this value, >= 1 (none: no truncation).
+    #[arg(long, value_parser = limit(&MAX_WEIGHT),
+          default_value_t = Limit(ReinforceConfig::default().max_weight))]
+    max_weight: Limit,
+    /// Stop a batch's epochs once the mean KL divergence from the policy the update started
+    /// from passes this, > 0 (none: all epochs run).
+    #[arg(long, value_parser = limit(&TARGET_KL),
+          default_value_t = Limit(ReinforceConfig::default().target_kl))]
+    target_kl: Limit,
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_coef,
           value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
     entropy_coef: f64,
@@ -229,8 +254,8 @@ impl TrainArgs {
             importance_weights: self.importance_weights,
             epochs: self.epochs,
             reuse_batches: self.reuse_batches,
-            max_weight: self.max_weight,
-            target_kl: self.target_kl,
+            max_weight: self.max_weight.0,
+            target_kl: self.target_kl.0,
             baseline: self.baseline,
             entropy_coef: self.entropy_coef,
         }
@@ -328,7 +353,7 @@ enum Bench {
     },
     /// The training loop on in-process landers (no ROS), per seed: the batch curve, the
     /// served policy's greedy and sampled evaluation on the report seeds, the wall time.
-    Learn(BenchLearnArgs),
+    Learn(Box<BenchLearnArgs>),
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -616,7 +641,7 @@ fn main() -> Result<()> {
         } => bench_topics(steps),
         Command::Bench {
             what: Bench::Learn(args),
-        } => bench_learn(args),
+        } => bench_learn(*args),
     }
 }
 
@@ -664,4 +689,40 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
         serde_json::to_string(&lander::local::BenchSummary::new(runs))?
     );
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--target-kl` had no default on the command line, so `lander learn` ran without the
+    /// KL stop that `ReinforceConfig::default()` has (and diverged over topics).
+    #[test]
+    fn regression_the_command_line_defaults_are_the_library_defaults() {
+        let Command::Learn(a) = Cli::parse_from(["lander", "learn"]).command else {
+            panic!("learn")
+        };
+        assert_eq!(a.train.reinforce(), ReinforceConfig::default());
+        let Command::Bench {
+            what: Bench::Learn(b),
+        } = Cli::parse_from(["lander", "bench", "learn"]).command
+        else {
+            panic!("bench learn")
+        };
+        assert_eq!(b.train.reinforce(), ReinforceConfig::default());
+        let Command::Learn(a) = Cli::parse_from([
+            "lander",
+            "learn",
+            "--target-kl",
+            "none",
+            "--max-weight",
+            "2",
+        ])
+        .command
+        else {
+            panic!("learn")
+        };
+        assert_eq!(a.train.reinforce().target_kl, None);
+        assert_eq!(a.train.reinforce().max_weight, Some(2.0));
+    }
 }
