@@ -27,7 +27,9 @@ pub trait Landers {
     ) -> Result<Vec<Finished>, Self::Error>;
 
     /// One greedy episode from each of `seeds` (Gymnasium's `reset(seed)`), on as many
-    /// landers at once as there are; what those landers were flying is abandoned.
+    /// landers at once as there are. Training episodes interrupted by it are not learnt
+    /// from, and the training data goes on from random streams of its own (not the
+    /// validation seeds').
     async fn evaluate(
         &mut self,
         actor: &Actor,

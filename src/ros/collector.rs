@@ -113,10 +113,17 @@ fn take(done: Finished, active: &mut [bool], one_each: bool, finished: &mut Vec<
     }
 }
 
+/// Training episodes on a lander that an evaluation reset go on from seeds counted up from
+/// here (validation and report seeds stay below), so evaluations never make the training
+/// data replay the validation seeds' random streams.
+pub const FRESH_SEEDS: u64 = 1 << 32;
+
 /// One ROS node (`/lander/<name>`) with the endpoints of every lander it drives.
 pub struct Collector {
     // Declared before the node: endpoints go first.
     slots: Vec<Slot>,
+    /// The next of [`FRESH_SEEDS`].
+    fresh_seed: u64,
     node: Node,
     /// Warnings are printed above it (hidden: printed plainly).
     progress: ProgressBar,
@@ -145,6 +152,7 @@ impl Collector {
             .collect::<Result<Vec<_>, CollectError>>()?;
         Ok(Collector {
             slots,
+            fresh_seed: FRESH_SEEDS,
             node,
             progress: ProgressBar::hidden(),
         })
@@ -275,7 +283,13 @@ impl Landers for Collector {
         actor: &Actor,
         seeds: &[u64],
     ) -> Result<Vec<Finished>, CollectError> {
-        self.seeded(actor, seeds, false).await
+        let done = self.seeded(actor, seeds, false).await?;
+        // Their streams now continue the validation seeds': start them over elsewhere.
+        for i in 0..seeds.len().min(self.slots.len()) {
+            self.reset(i, Some(self.fresh_seed)).await?;
+            self.fresh_seed += 1;
+        }
+        Ok(done)
     }
 
     fn dropped(&self) -> u64 {
