@@ -10,8 +10,9 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::learn::checkpoint::{CheckpointError, Progress};
+use crate::learn::config::ReinforceConfig;
 use crate::learn::policy::{Actor, ActorKind};
-use crate::learn::reinforce::{LearnError, Reinforce, ReinforceConfig};
+use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{Ending, EvalReport, Finished};
 use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
@@ -341,8 +342,9 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learn::config::ReinforceConfig;
     use crate::learn::policy::ActorKind;
-    use crate::learn::reinforce::{Reinforce, ReinforceConfig};
+    use crate::learn::reinforce::Reinforce;
 
     fn block_on<F: std::future::Future>(f: F) -> F::Output {
         tokio::runtime::Builder::new_current_thread()

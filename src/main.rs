@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
 use clap::{Parser, Subcommand};
 
-use lander::learn::reinforce::{
+use lander::learn::config::{
     Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, GAMMA, LEARNING_RATE, MAX_WEIGHT,
     TARGET_KL,
 };

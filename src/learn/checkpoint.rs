@@ -10,8 +10,9 @@ use serde::{Deserialize, Serialize};
 use tch::Tensor;
 
 use super::adam::moment_names;
+use super::config::ReinforceConfig;
 use super::policy::{ActorKind, HIDDEN, OBS_DIM};
-use super::reinforce::{Reinforce, ReinforceConfig, UpdateStats};
+use super::reinforce::{Reinforce, UpdateStats};
 use super::report::EvalReport;
 
 pub const FORMAT: &str = "lander-policy/1";

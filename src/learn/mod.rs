@@ -3,6 +3,7 @@
 
 pub mod adam;
 pub mod checkpoint;
+pub mod config;
 pub mod policy;
 pub mod reinforce;
 pub mod report;

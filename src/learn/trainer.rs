@@ -255,8 +255,9 @@ pub async fn train<L: Landers>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learn::config::ReinforceConfig;
     use crate::learn::policy::ActorKind;
-    use crate::learn::reinforce::{Actions, ReinforceConfig};
+    use crate::learn::reinforce::Actions;
 
     /// Ten-step episodes to learn from; evaluations whose returns follow a script.
     struct Scripted {

@@ -12,8 +12,9 @@ use super::collector::{lander_topics, CollectError, Collector};
 use super::setup::SetupError;
 use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
+use crate::learn::config::{ConfigError, ReinforceConfig};
 use crate::learn::policy::{Actor, ActorKind};
-use crate::learn::reinforce::{LearnError, Reinforce, ReinforceConfig};
+use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{EvalReport, Finished};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::trainer::{
@@ -28,6 +29,8 @@ pub enum LearnerError {
     Setup(#[from] SetupError),
     #[error(transparent)]
     Learn(#[from] LearnError),
+    #[error(transparent)]
+    Config(#[from] ConfigError),
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]

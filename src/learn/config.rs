@@ -1,0 +1,255 @@
+//! REINFORCE's hyperparameters: names, defaults and ranges once (the CLI's flags read
+//! them), the learning-rate schedule, and what checkpoints from before an option read as.
+use serde::{Deserialize, Serialize};
+
+use crate::spec::{Choice, FloatSpec, OutOfRange, Range};
+
+#[derive(Debug, thiserror::Error)]
+pub enum ConfigError {
+    #[error(transparent)]
+    Option(#[from] OutOfRange),
+    #[error("{0} must be at least 1")]
+    Zero(&'static str),
+}
+
+pub const LEARNING_RATE: FloatSpec = FloatSpec {
+    name: "lr",
+    description: "Adam's learning rate (at the start, with --lr-schedule linear)",
+    default: 5e-3,
+    range: Range::Above(0.0),
+};
+pub const GAMMA: FloatSpec = FloatSpec {
+    name: "gamma",
+    description: "Discount of the reward-to-go",
+    default: 0.99,
+    range: Range::Within(0.0, 1.0),
+};
+/// At least 1: an on-policy action's weight is 1 and must stay so.
+pub const MAX_WEIGHT: FloatSpec = FloatSpec {
+    name: "max_weight",
+    description: "Truncate each importance weight at this value (default: no truncation)",
+    default: f64::INFINITY,
+    range: Range::AtLeast(1.0),
+};
+pub const ENTROPY_COEF: FloatSpec = FloatSpec {
+    name: "entropy_coef",
+    description:
+        "Weight of the policy's mean entropy, subtracted from the loss (0: none, the tutorial's)",
+    default: 0.0,
+    range: Range::AtLeast(0.0),
+};
+pub const TARGET_KL: FloatSpec = FloatSpec {
+    name: "target_kl",
+    description: "Stop a batch's epochs once the mean KL divergence from the policy the update started from passes this (default: never)",
+    default: f64::INFINITY,
+    range: Range::Above(0.0),
+};
+
+/// Hyperparameters; the defaults are what `lander learn` uses (docs/benchmarks.md has the
+/// measurements behind them).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReinforceConfig {
+    pub gamma: f64,
+    /// Adam's learning rate at the start of the run.
+    pub learning_rate: f64,
+    #[serde(default = "before_options::lr_schedule")]
+    pub lr_schedule: LrSchedule,
+    /// Whole episodes are collected until the batch holds at least this many steps.
+    pub steps_per_batch: usize,
+    /// Weigh actions an older policy took by π_θ / π_b (off when false: the plain loss).
+    #[serde(default = "before_options::importance_weights")]
+    pub importance_weights: bool,
+    /// Gradient steps per batch.
+    #[serde(default = "before_options::one")]
+    pub epochs: usize,
+    /// How many batches each update learns from: this one and the ones before it.
+    #[serde(default = "before_options::one")]
+    pub reuse_batches: usize,
+    /// Truncation of the importance weights (None: none).
+    #[serde(default)]
+    pub max_weight: Option<f64>,
+    /// KL divergence that ends a batch's epochs (None: all epochs run).
+    #[serde(default)]
+    pub target_kl: Option<f64>,
+    #[serde(default = "before_options::baseline")]
+    pub baseline: Baseline,
+    /// Weight of an entropy bonus in the loss (0: none).
+    #[serde(default)]
+    pub entropy_coef: f64,
+}
+
+/// What the advantage is measured against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Baseline {
+    /// The batch's mean return (the tutorial's).
+    Mean,
+    /// A learned state value V(s).
+    Value,
+}
+
+impl Choice for Baseline {
+    const ALL: &'static [Self] = &[Baseline::Mean, Baseline::Value];
+
+    fn name(self) -> &'static str {
+        match self {
+            Baseline::Mean => "mean",
+            Baseline::Value => "value",
+        }
+    }
+}
+
+/// What checkpoints saved before an option existed were trained with.
+mod before_options {
+    pub fn lr_schedule() -> super::LrSchedule {
+        super::LrSchedule::Constant
+    }
+
+    pub fn importance_weights() -> bool {
+        false
+    }
+
+    pub fn one() -> usize {
+        1
+    }
+
+    pub fn baseline() -> super::Baseline {
+        super::Baseline::Mean
+    }
+}
+
+impl Default for ReinforceConfig {
+    fn default() -> Self {
+        ReinforceConfig {
+            gamma: GAMMA.default,
+            learning_rate: LEARNING_RATE.default,
+            lr_schedule: LrSchedule::Linear,
+            steps_per_batch: 6000,
+            importance_weights: true,
+            epochs: 8,
+            reuse_batches: 1,
+            max_weight: None,
+            target_kl: Some(0.02),
+            baseline: Baseline::Value,
+            entropy_coef: ENTROPY_COEF.default,
+        }
+    }
+}
+
+/// How the learning rate moves over a run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LrSchedule {
+    /// The same rate throughout.
+    Constant,
+    /// Falls linearly from the rate to 5% of it at the run's last step.
+    Linear,
+}
+
+impl Choice for LrSchedule {
+    const ALL: &'static [Self] = &[LrSchedule::Linear, LrSchedule::Constant];
+
+    fn name(self) -> &'static str {
+        match self {
+            LrSchedule::Constant => "constant",
+            LrSchedule::Linear => "linear",
+        }
+    }
+}
+
+/// The linear schedule's floor, as a fraction of the initial rate.
+const LINEAR_FLOOR: f64 = 0.05;
+
+impl ReinforceConfig {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        LEARNING_RATE.check(self.learning_rate)?;
+        GAMMA.check(self.gamma)?;
+        if let Some(c) = self.max_weight {
+            MAX_WEIGHT.check(c)?;
+        }
+        if let Some(kl) = self.target_kl {
+            TARGET_KL.check(kl)?;
+        }
+        ENTROPY_COEF.check(self.entropy_coef)?;
+        for (name, value) in [
+            ("steps_per_batch", self.steps_per_batch),
+            ("epochs", self.epochs),
+            ("reuse_batches", self.reuse_batches),
+        ] {
+            if value == 0 {
+                return Err(ConfigError::Zero(name));
+            }
+        }
+        Ok(())
+    }
+
+    /// The learning rate for the update after `done` of `total` env steps.
+    pub fn learning_rate_at(&self, done: u64, total: u64) -> f64 {
+        match self.lr_schedule {
+            LrSchedule::Constant => self.learning_rate,
+            LrSchedule::Linear => {
+                let left = 1.0 - done as f64 / total.max(1) as f64;
+                self.learning_rate * left.max(LINEAR_FLOOR)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn learning_rate_schedules_by_hand() {
+        let mut c = ReinforceConfig {
+            learning_rate: 0.01,
+            lr_schedule: LrSchedule::Constant,
+            ..Default::default()
+        };
+        assert_eq!(c.learning_rate_at(500, 1000), 0.01);
+        c.lr_schedule = LrSchedule::Linear;
+        assert_eq!(c.learning_rate_at(0, 1000), 0.01);
+        assert!((c.learning_rate_at(250, 1000) - 0.0075).abs() < 1e-12);
+        // Never below 5% of the rate, also past the end (a resumed, extended run).
+        assert!((c.learning_rate_at(990, 1000) - 0.0005).abs() < 1e-12);
+        assert!((c.learning_rate_at(5000, 1000) - 0.0005).abs() < 1e-12);
+    }
+
+    #[test]
+    fn checkpoints_from_before_the_options_read_as_constant_rate_without_weights() {
+        let old = r#"{"gamma":0.99,"learning_rate":0.005,"steps_per_batch":6000}"#;
+        let c: ReinforceConfig = serde_json::from_str(old).unwrap();
+        assert_eq!(c.lr_schedule, LrSchedule::Constant);
+        assert!(!c.importance_weights);
+        // ...and the tutorial's one step on the batch alone, against its mean return.
+        assert_eq!((c.epochs, c.reuse_batches), (1, 1));
+        assert_eq!((c.max_weight, c.target_kl), (None, None));
+        assert_eq!(c.baseline, Baseline::Mean);
+    }
+
+    #[test]
+    fn out_of_range_options_are_refused() {
+        let bad = [
+            ReinforceConfig {
+                epochs: 0,
+                ..Default::default()
+            },
+            ReinforceConfig {
+                reuse_batches: 0,
+                ..Default::default()
+            },
+            ReinforceConfig {
+                target_kl: Some(-0.1),
+                ..Default::default()
+            },
+            ReinforceConfig {
+                max_weight: Some(0.5),
+                ..Default::default()
+            },
+        ];
+        for c in bad {
+            assert!(c.validate().is_err(), "{c:?}");
+        }
+        assert!(ReinforceConfig::default().validate().is_ok());
+    }
+}
