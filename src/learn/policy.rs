@@ -39,6 +39,16 @@ impl ActorKind {
     }
 }
 
+/// obs → 64 → 64 → `out` with tanh: layers `l0`, `l1`, `l2` under `vs`.
+fn mlp(vs: &nn::Path, out: i64) -> nn::Sequential {
+    nn::seq()
+        .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
+        .add_fn(|x| x.tanh())
+        .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
+        .add_fn(|x| x.tanh())
+        .add(nn::linear(vs / "l2", HIDDEN, out, Default::default()))
+}
+
 pub struct Actor {
     pub kind: ActorKind,
     net: nn::Sequential,
@@ -48,17 +58,7 @@ pub struct Actor {
 impl Actor {
     /// Creates the actor's variables under `vs` (use `vs.root() / "actor"`).
     pub fn new(vs: &nn::Path, kind: ActorKind) -> Self {
-        let net = nn::seq()
-            .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
-            .add_fn(|x| x.tanh())
-            .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
-            .add_fn(|x| x.tanh())
-            .add(nn::linear(
-                vs / "l2",
-                HIDDEN,
-                kind.out_dim(),
-                Default::default(),
-            ));
+        let net = mlp(vs, kind.out_dim());
         let log_std = (kind == ActorKind::Gaussian).then(|| {
             vs.var(
                 "log_std",
@@ -158,13 +158,7 @@ pub const VALUE_SCALE: f64 = 100.0;
 impl Critic {
     /// Creates the critic's variables under `vs` (use `vs.root() / "critic"`).
     pub fn new(vs: &nn::Path) -> Self {
-        let net = nn::seq()
-            .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
-            .add_fn(|x| x.tanh())
-            .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
-            .add_fn(|x| x.tanh())
-            .add(nn::linear(vs / "l2", HIDDEN, 1, Default::default()));
-        Critic { net }
+        Critic { net: mlp(vs, 1) }
     }
 
     /// V(s) / VALUE_SCALE per observation, [N].
