@@ -150,16 +150,8 @@ pub enum BenchError {
     Log(#[from] LogError),
     #[error("cannot start a runtime")]
     Runtime(#[source] std::io::Error),
-}
-
-impl From<TrainError<SimError>> for BenchError {
-    fn from(e: TrainError<SimError>) -> Self {
-        match e {
-            TrainError::Landers(e) => e.into(),
-            TrainError::Learn(e) => e.into(),
-            TrainError::Checkpoint(e) => e.into(),
-        }
-    }
+    #[error(transparent)]
+    Train(#[from] TrainError<SimError>),
 }
 
 /// What `lander bench learn` runs for every seed.

@@ -35,18 +35,10 @@ pub enum LearnerError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]
     Log(#[from] LogError),
+    #[error(transparent)]
+    Train(#[from] TrainError<CollectError>),
     #[error("{0}")]
     Options(String),
-}
-
-impl From<TrainError<CollectError>> for LearnerError {
-    fn from(e: TrainError<CollectError>) -> Self {
-        match e {
-            TrainError::Landers(e) => e.into(),
-            TrainError::Learn(e) => e.into(),
-            TrainError::Checkpoint(e) => e.into(),
-        }
-    }
 }
 
 /// Hyperparameters and run options of `lander learn`.
