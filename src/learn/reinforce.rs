@@ -232,13 +232,11 @@ impl Reinforce {
     /// One update on a batch of complete episodes (and the batches kept for reuse):
     /// `epochs` gradient steps, fewer if `target_kl` stops them.
     pub fn update(&mut self, episodes: &[Episode]) -> Result<UpdateStats, LearnError> {
-        let current = self.samples(episodes.iter())?;
-        let steps = current.returns.size()[0] as usize;
-        let all = if self.history.is_empty() {
-            current
-        } else {
-            self.samples(self.history.iter().flatten().chain(episodes))?
-        };
+        let steps: usize = episodes.iter().map(Episode::len).sum();
+        if steps == 0 {
+            return Err(LearnError::EmptyBatch);
+        }
+        let all = self.samples(self.history.iter().flatten().chain(episodes))?;
         let start = tch::no_grad(|| self.actor.log_prob(&all.obs, &all.actions));
         let adv = match &self.critic {
             None => normalized_advantages(&all.returns),

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::policy::Actor;
 use super::reinforce::{Episode, LearnError, Reinforce, UpdateStats};
-use super::report::{Ending, EvalReport, Finished};
+use super::report::{EvalReport, Finished};
 use super::run_log::RunLog;
 use crate::spec::Choice;
 
@@ -179,10 +179,6 @@ impl RunResult {
     }
 }
 
-fn landed_fraction(done: &[Finished]) -> f64 {
-    done.iter().filter(|f| f.ending == Ending::Landed).count() as f64 / done.len().max(1) as f64
-}
-
 /// Trains `learner` from `progress` to `o.total_steps` on `landers`.
 pub async fn train<L: Landers>(
     learner: &mut Reinforce,
@@ -202,7 +198,7 @@ pub async fn train<L: Landers>(
             .fly(&learner.actor, true, &mut enough)
             .await
             .map_err(TrainError::Landers)?;
-        let landed = landed_fraction(&done);
+        let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
         let learning_rate = learner
             .config
@@ -258,6 +254,7 @@ mod tests {
     use crate::learn::config::ReinforceConfig;
     use crate::learn::policy::ActorKind;
     use crate::learn::reinforce::Actions;
+    use crate::learn::report::Ending;
 
     /// Ten-step episodes to learn from; evaluations whose returns follow a script.
     struct Scripted {
