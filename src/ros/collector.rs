@@ -168,10 +168,6 @@ impl Collector {
         self.progress = bar;
     }
 
-    pub fn landers(&self) -> usize {
-        self.slots.len()
-    }
-
     /// Starts lander `index` over with a reset call (`seed` as Gymnasium's `reset(seed)`).
     pub async fn reset(&mut self, index: usize, seed: Option<u64>) -> Result<(), CollectError> {
         let slot = &mut self.slots[index];
