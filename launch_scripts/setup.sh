@@ -88,7 +88,7 @@ if [ ! -e "$msgs_stamp" ]; then
         && AMENT_PREFIX_PATH="$venv" "$venv/bin/cmake" --build "$build" -j 2 >>"$build.log" 2>&1 \
         && "$venv/bin/cmake" --install "$build" >>"$build.log" 2>&1 \
         || { say "building msgs/ failed; the log is $build.log"; tail -n 20 "$build.log" >&2; exit 1; }
-    "$venv/bin/python" -c 'from lander_msgs.msg import LanderState, ThrustCommand; from lander_msgs.srv import Reset' \
+    "$venv/bin/python" -c 'from lander_msgs.msg import LanderState, ThrustCommand; from lander_msgs.srv import Label, Reset' \
         || { say "lander_msgs built but does not import"; exit 1; }
     touch "$msgs_stamp"
 fi

@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LearnerStats.msg"
   "msg/SimStatus.msg"
   "msg/ThrustCommand.msg"
+  "srv/Label.srv"
   "srv/Reset.srv"
   DEPENDENCIES builtin_interfaces
 )

@@ -10,11 +10,17 @@ use lander::learn::config::{
     Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, GAMMA, LEARNING_RATE, MAX_WEIGHT,
     TARGET_KL,
 };
+use lander::learn::imitation::{
+    CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
+};
 use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
 use lander::learn::trainer::{EvalSchedule, Serve};
 use lander::ros::context::RosEnv;
+use lander::ros::expert_node::{self, ExpertOptions};
+use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
 use lander::ros::learner_node::{self, LearnOptions};
+use lander::ros::recorder::{self, RecordOptions};
 use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, RATE};
 use lander::ros::sim_session::Mode;
 use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
@@ -118,6 +124,16 @@ enum Command {
         #[command(flatten)]
         landers: LandersArgs,
     },
+    /// Gymnasium's heuristic controller as a node: labels states on its service, and with
+    /// --pilot flies the landers (a demonstrator).
+    Expert(ExpertArgs),
+    /// Record the landers' topics (state, thrust, sim_status) into a rosbag2 bag (MCAP).
+    Record(RecordArgs),
+    /// Behaviour cloning: train a policy on the (state, expert action) pairs of bags.
+    Clone(CloneArgs),
+    /// DAgger over topics: fly the policy mixed with the expert, have `lander expert` label
+    /// every visited state, aggregate, retrain, repeat.
+    Dagger(DaggerArgs),
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -202,6 +218,11 @@ struct TrainArgs {
     /// Gradient steps per batch (off-policy reuse of the batch; 1: the tutorial's one step).
     #[arg(long, default_value_t = ReinforceConfig::default().epochs, value_parser = count::<usize>())]
     epochs: usize,
+    /// Gradient steps per epoch: the batch, shuffled, in this many minibatches (1: the whole
+    /// batch at once).
+    #[arg(long, default_value_t = ReinforceConfig::default().minibatches,
+          value_parser = count::<usize>())]
+    minibatches: usize,
     /// Batches each update learns from: this one and the ones before it (1: this one).
     #[arg(long, default_value_t = ReinforceConfig::default().reuse_batches,
           value_parser = count::<usize>())]
@@ -253,6 +274,7 @@ impl TrainArgs {
             steps_per_batch: self.steps_per_batch,
             importance_weights: self.importance_weights,
             epochs: self.epochs,
+            minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,
             max_weight: self.max_weight.0,
             target_kl: self.target_kl.0,
@@ -289,6 +311,10 @@ struct LearnArgs {
     /// Continue the run saved at --policy.
     #[arg(long)]
     resume: bool,
+    /// Start from this policy's actor (a cloned or DAgger policy, or any checkpoint), with a
+    /// fresh critic and optimizer.
+    #[arg(long, conflicts_with = "resume")]
+    init_from: Option<PathBuf>,
     /// CSV log, one row per update (the README lists the columns).
     #[arg(long, default_value = "runs/progress.csv")]
     csv: PathBuf,
@@ -301,6 +327,147 @@ struct LearnArgs {
     /// Which policy to serve: best (the best greedy evaluation's) or latest.
     #[arg(long, value_parser = choice::<Serve>(), default_value = Serve::Best.flag_name())]
     serve: Serve,
+}
+
+/// How behaviour cloning trains (`lander clone`, and each DAgger iteration).
+#[derive(clap::Args, Clone, Debug)]
+struct CloneTrainArgs {
+    /// Passes over the training pairs.
+    #[arg(long, default_value_t = CloneConfig::default().epochs, value_parser = count::<usize>())]
+    epochs: usize,
+    /// Pairs per Adam step.
+    #[arg(long, default_value_t = CloneConfig::default().minibatch, value_parser = count::<usize>())]
+    minibatch: usize,
+    #[arg(long, default_value_t = CLONE_LEARNING_RATE.default,
+          value_parser = float(&CLONE_LEARNING_RATE), help = CLONE_LEARNING_RATE.to_string())]
+    lr: f64,
+    #[arg(long, default_value_t = VALIDATION_FRACTION.default,
+          value_parser = float(&VALIDATION_FRACTION), help = VALIDATION_FRACTION.to_string())]
+    validation_fraction: f64,
+    /// Seeds the network's initial weights, the validation split and the shuffles.
+    #[arg(long, default_value_t = 0)]
+    seed: i64,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+impl CloneTrainArgs {
+    fn config(&self) -> CloneConfig {
+        CloneConfig {
+            epochs: self.epochs,
+            minibatch: self.minibatch,
+            learning_rate: self.lr,
+            validation_fraction: self.validation_fraction,
+        }
+    }
+
+    fn display(&self) -> Display {
+        if self.quiet {
+            Display::Quiet
+        } else {
+            Display::Progress
+        }
+    }
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct ExpertArgs {
+    #[command(flatten)]
+    landers: LandersArgs,
+    /// Fly the landers (otherwise the expert only answers label requests).
+    #[arg(long)]
+    pilot: bool,
+    /// The landers are continuous (what --pilot flies; labels carry both action spaces).
+    #[arg(long)]
+    continuous: bool,
+    /// The labelling service (lander_msgs/srv/Label).
+    #[arg(long, default_value = "/lander/expert/label")]
+    label_service: String,
+    /// As a pilot, fly the episodes of seeds SEED, SEED+1, ... (Gymnasium's reset(seed)),
+    /// one reset each (default: fly on from wherever the landers are).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// As a pilot, stop after this many episodes (default: until Ctrl-C).
+    #[arg(long, value_parser = count::<u64>())]
+    episodes: Option<u64>,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct RecordArgs {
+    #[command(flatten)]
+    landers: LandersArgs,
+    /// The bag to write (a new directory).
+    #[arg(long)]
+    out: PathBuf,
+    /// Stop once this many episodes have ended (default: until Ctrl-C).
+    #[arg(long, value_parser = count::<u64>())]
+    episodes: Option<u64>,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct CloneArgs {
+    /// Bags of demonstrations (from `lander record` or `lander dagger`).
+    #[arg(long, required = true, num_args = 1..)]
+    demos: Vec<PathBuf>,
+    /// Checkpoint to write (POLICY.safetensors and POLICY.json).
+    #[arg(long)]
+    policy: PathBuf,
+    /// Clone a continuous (Gaussian) actor from continuous demonstrations.
+    #[arg(long)]
+    continuous: bool,
+    /// Learn from the first this many pairs, in recording order (default: all).
+    #[arg(long, value_parser = count::<usize>())]
+    max_pairs: Option<usize>,
+    /// CSV log, one row per epoch.
+    #[arg(long, default_value = "runs/clone.csv")]
+    csv: PathBuf,
+    #[command(flatten)]
+    train: CloneTrainArgs,
+}
+
+#[derive(clap::Args, Clone, Debug)]
+struct DaggerArgs {
+    #[command(flatten)]
+    landers: LandersArgs,
+    /// The landers are continuous (Gaussian actor).
+    #[arg(long)]
+    continuous: bool,
+    /// The expert's labelling service.
+    #[arg(long, default_value = "/lander/expert/label")]
+    label_service: String,
+    /// Checkpoint of the latest policy; the one after each iteration is also kept as
+    /// POLICY-<labels>.
+    #[arg(long, default_value = "runs/dagger")]
+    policy: PathBuf,
+    /// The aggregated dataset, written as a bag (a new directory).
+    #[arg(long, default_value = "runs/dagger-bag")]
+    bag: PathBuf,
+    /// Labels in the aggregate at the end of each iteration (increasing totals).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "1000,2000,5000,10000,20000"
+    )]
+    labels: Vec<usize>,
+    #[arg(long, default_value_t = BETA0.default, value_parser = float(&BETA0), help = BETA0.to_string())]
+    beta0: f64,
+    #[arg(long, default_value_t = BETA_DECAY.default, value_parser = float(&BETA_DECAY),
+          help = BETA_DECAY.to_string())]
+    beta_decay: f64,
+    /// Greedy episodes after each iteration, on seeds --eval-seed, --eval-seed + 1, ...
+    #[arg(long, default_value_t = 10)]
+    eval_episodes: u64,
+    #[arg(long, default_value_t = 20_000)]
+    eval_seed: u64,
+    /// Bags whose pairs start the aggregate (a previous run's bag, to resume it).
+    #[arg(long, num_args = 1..)]
+    demos: Vec<PathBuf>,
+    /// CSV log, one row per iteration.
+    #[arg(long, default_value = "runs/dagger.csv")]
+    csv: PathBuf,
+    #[command(flatten)]
+    train: CloneTrainArgs,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -562,6 +729,7 @@ fn learn(a: LearnArgs) -> Result<()> {
         landers: a.landers.landers,
         policy: a.policy,
         resume: a.resume,
+        init_from: a.init_from,
         checkpoint_every: t.checkpoint_every,
         eval: t.eval(),
         csv: Some(a.csv),
@@ -631,6 +799,10 @@ fn main() -> Result<()> {
                 &report,
             )
         }
+        Command::Expert(a) => expert(a),
+        Command::Record(a) => record(a),
+        Command::Clone(a) => clone(a),
+        Command::Dagger(a) => dagger(a),
         Command::Replay { files, profile } => replay(&files, profile),
         Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),
         Command::Bench {
@@ -643,6 +815,107 @@ fn main() -> Result<()> {
             what: Bench::Learn(args),
         } => bench_learn(*args),
     }
+}
+
+async fn ctrl_c() {
+    let _ = tokio::signal::ctrl_c().await;
+}
+
+fn expert(a: ExpertArgs) -> Result<()> {
+    let options = ExpertOptions {
+        namespace: a.landers.namespace,
+        landers: a.landers.landers,
+        pilot: a.pilot,
+        continuous: a.continuous,
+        label_service: a.label_service,
+        seed: a.seed,
+        episodes: a.episodes,
+    };
+    let (runtime, context) = ros_runtime()?;
+    let report = runtime.block_on(expert_node::run(&context, &options, ctrl_c()))?;
+    if options.pilot {
+        print_report("expert pilot", &report)?;
+    }
+    Ok(())
+}
+
+fn record(a: RecordArgs) -> Result<()> {
+    let options = RecordOptions {
+        namespace: a.landers.namespace,
+        landers: a.landers.landers,
+        out: a.out,
+        episodes: a.episodes,
+        patience: std::time::Duration::from_secs(10),
+    };
+    let (runtime, context) = ros_runtime()?;
+    let report = runtime.block_on(recorder::record(&context, &options, ctrl_c()))?;
+    println!(
+        "recorded {} messages, {} episodes ended, into {}",
+        report.messages,
+        report.episodes_ended,
+        report.bag.display()
+    );
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+fn clone(a: CloneArgs) -> Result<()> {
+    tch::set_num_threads(1);
+    let report = imitation::clone(&CloneOptions {
+        demos: a.demos,
+        policy: a.policy,
+        continuous: a.continuous,
+        max_pairs: a.max_pairs,
+        clone: a.train.config(),
+        seed: a.train.seed,
+        csv: Some(a.csv),
+        display: a.train.display(),
+    })?;
+    let last = report.epochs.last().expect("at least one epoch");
+    println!(
+        "cloned {} pairs into {}: train NLL {:.4}, validation NLL {:.4}",
+        report.pairs,
+        report.policy.display(),
+        last.train_nll,
+        last.validation_nll
+    );
+    println!("{}", serde_json::to_string(last)?);
+    Ok(())
+}
+
+fn dagger(a: DaggerArgs) -> Result<()> {
+    let options = DaggerOptions {
+        namespace: a.landers.namespace,
+        landers: a.landers.landers,
+        continuous: a.continuous,
+        label_service: a.label_service,
+        policy: a.policy,
+        bag: a.bag,
+        label_totals: a.labels,
+        beta0: a.beta0,
+        beta_decay: a.beta_decay,
+        clone: a.train.config(),
+        seed: a.train.seed,
+        eval_seeds: (a.eval_seed..a.eval_seed + a.eval_episodes).collect(),
+        demos: a.demos,
+        csv: Some(a.csv),
+        display: a.train.display(),
+    };
+    // Bad options are refused before DDS starts.
+    options.validate()?;
+    tch::set_num_threads(1);
+    let (runtime, context) = ros_runtime()?;
+    let report = runtime.block_on(imitation::dagger(&context, &options, ctrl_c()))?;
+    if report.stopped {
+        eprintln!("stopped; the bag holds every label so far");
+    }
+    println!(
+        "DAgger: {} iterations, bag {}",
+        report.iterations.len(),
+        report.bag.display()
+    );
+    println!("{}", serde_json::to_string(&report)?);
+    Ok(())
 }
 
 fn bench_topics(steps: u64) -> Result<()> {

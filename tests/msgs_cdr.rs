@@ -7,8 +7,8 @@ use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
 use lander::ros::msgs::{
-    LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus, ThrustCommand, Time,
-    OUTCOME_CRASHED,
+    LabelRequest, LabelResponse, LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus,
+    ThrustCommand, Time, OUTCOME_CRASHED,
 };
 use serde::Serialize;
 
@@ -139,6 +139,33 @@ fn messages_match_an_independent_cdr_encoder() {
             };
             (
                 "lander_msgs/srv/Reset_Response",
+                serde_json::to_value(&r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+        {
+            let r = LabelRequest {
+                lander: vec![3, 15],
+                episode: vec![1 << 40 | 9, 2],
+                step: vec![999, 0],
+                observations: (0..16).map(|i| i as f32 * 0.125 - 1.0).collect(),
+            };
+            (
+                "lander_msgs/srv/Label_Request",
+                serde_json::to_value(&r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+        {
+            let r = LabelResponse {
+                lander: vec![3, 15],
+                episode: vec![1 << 40 | 9, 2],
+                step: vec![999, 0],
+                action: vec![2, -1],
+                throttle: vec![0.5, -0.25, 1.0, -1.0],
+            };
+            (
+                "lander_msgs/srv/Label_Response",
                 serde_json::to_value(&r).unwrap(),
                 rust_cdr(&r),
             )

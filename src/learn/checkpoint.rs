@@ -84,6 +84,17 @@ pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
     )
 }
 
+/// The checkpoint `NAME-suffix` beside `NAME` (either file name, or none).
+pub fn with_suffix(path: &Path, suffix: &str) -> PathBuf {
+    let (tensors, _) = paths(path);
+    let stem = tensors.with_extension("");
+    let name = stem
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    stem.with_file_name(format!("{name}-{suffix}"))
+}
+
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     move |source| CheckpointError::Io {
         path: path.to_path_buf(),

@@ -62,6 +62,10 @@ pub struct ReinforceConfig {
     /// Gradient steps per batch.
     #[serde(default = "before_options::one")]
     pub epochs: usize,
+    /// Each epoch's gradient steps: the samples, shuffled, split into this many minibatches
+    /// (1: one step on the whole batch).
+    #[serde(default = "before_options::one")]
+    pub minibatches: usize,
     /// How many batches each update learns from: this one and the ones before it.
     #[serde(default = "before_options::one")]
     pub reuse_batches: usize,
@@ -127,6 +131,7 @@ impl Default for ReinforceConfig {
             steps_per_batch: 6000,
             importance_weights: true,
             epochs: 8,
+            minibatches: 1,
             reuse_batches: 1,
             max_weight: None,
             target_kl: Some(0.02),
@@ -174,6 +179,7 @@ impl ReinforceConfig {
         for (name, value) in [
             ("steps_per_batch", self.steps_per_batch),
             ("epochs", self.epochs),
+            ("minibatches", self.minibatches),
             ("reuse_batches", self.reuse_batches),
         ] {
             if value == 0 {

@@ -4,6 +4,7 @@
 pub mod adam;
 pub mod checkpoint;
 pub mod config;
+pub mod imitation;
 pub mod policy;
 pub mod reinforce;
 pub mod report;

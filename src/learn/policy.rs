@@ -98,19 +98,19 @@ impl Actor {
     /// log π(a | s) from the head's output for s.
     fn log_prob_of(&self, head: &Tensor, actions: &Tensor) -> Tensor {
         match &self.log_std {
-            None => head
-                .log_softmax(-1, Kind::Float)
-                .gather(1, &actions.unsqueeze(1), false)
-                .squeeze_dim(1),
-            Some(log_std) => {
-                let var = (log_std * 2.0).exp();
-                let z = (actions - head).square() / (var * 2.0);
-                (-z - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(
-                    -1,
-                    false,
-                    Kind::Float,
-                )
-            }
+            None => categorical_log_prob(head, actions),
+            Some(log_std) => gaussian_log_prob(head, log_std, actions),
+        }
+    }
+
+    /// −log π(a | s) per sample, for behaviour cloning. The Gaussian's log-std is held (no
+    /// gradient): fitted to a deterministic expert it would shrink without bound, and a
+    /// clone fine-tuned by REINFORCE needs its spread to explore.
+    pub fn imitation_nll(&self, obs: &Tensor, actions: &Tensor) -> Tensor {
+        let head = self.head(obs);
+        match &self.log_std {
+            None => -categorical_log_prob(&head, actions),
+            Some(log_std) => -gaussian_log_prob(&head, &log_std.detach(), actions),
         }
     }
 
@@ -144,6 +144,19 @@ impl Actor {
             (actions, log_probs)
         })
     }
+}
+
+fn categorical_log_prob(logits: &Tensor, actions: &Tensor) -> Tensor {
+    logits
+        .log_softmax(-1, Kind::Float)
+        .gather(1, &actions.unsqueeze(1), false)
+        .squeeze_dim(1)
+}
+
+fn gaussian_log_prob(mean: &Tensor, log_std: &Tensor, actions: &Tensor) -> Tensor {
+    let var = (log_std * 2.0).exp();
+    let z = (actions - mean).square() / (var * 2.0);
+    (-z - log_std - 0.5 * (2.0 * std::f64::consts::PI).ln()).sum_dim_intlist(-1, false, Kind::Float)
 }
 
 /// A state-value network for the learned baseline: obs → 64 → 64 → 1 with tanh, in units of

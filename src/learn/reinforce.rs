@@ -98,7 +98,8 @@ pub struct UpdateStats {
     pub max_weight: f64,
     /// Mean KL divergence of the updated policy from the one the update started from.
     pub kl: f64,
-    /// Gradient steps taken (fewer than `epochs` when `target_kl` stopped them).
+    /// Gradient steps taken (fewer than `epochs` × `minibatches` when `target_kl` stopped
+    /// them).
     pub epochs: usize,
 }
 
@@ -168,6 +169,19 @@ impl Reinforce {
             config,
             optimizer,
             history: VecDeque::new(),
+        }
+    }
+
+    /// Copies `other`'s actor weights into this learner's actor (a warm start: the critic
+    /// and the optimizer stay fresh).
+    pub fn init_actor_from(&mut self, other: &Reinforce) {
+        let source = other.vs.variables();
+        let mut mine = self.vs.variables();
+        for (name, value) in source.iter().filter(|(n, _)| n.starts_with("actor.")) {
+            let var = mine
+                .get_mut(name)
+                .expect("the same actor kind has the same tensors");
+            tch::no_grad(|| var.copy_(value));
         }
     }
 
@@ -246,48 +260,62 @@ impl Reinforce {
             }
         };
         let (mut first_loss, mut max_weight, mut epochs) = (None, 1.0, 0);
-        for epoch in 0..self.config.epochs {
-            let log_prob = self.actor.log_prob(&all.obs, &all.actions);
-            if epoch > 0
-                && self
-                    .config
-                    .target_kl
-                    .is_some_and(|t| approx_kl(&start, &log_prob.detach()) > t)
-            {
-                break;
-            }
-            let weights = if self.config.importance_weights {
-                (log_prob.detach() - &all.behaviour).exp()
-            } else {
-                log_prob.ones_like()
-            };
-            max_weight = weights.max().double_value(&[]);
-            let weights = match self.config.max_weight {
-                Some(c) => weights.clamp_max(c),
-                None => weights,
-            };
-            let policy_loss = -(weights * log_prob * &adv).mean(Kind::Float);
-            let value = policy_loss.double_value(&[]);
-            if !value.is_finite() {
-                return Err(LearnError::NonFiniteLoss(value));
-            }
-            let policy_loss = if self.config.entropy_coef > 0.0 {
-                let entropy = self.actor.entropy(&all.obs).mean(Kind::Float);
-                policy_loss - entropy * self.config.entropy_coef
-            } else {
-                policy_loss
-            };
-            let loss = match &self.critic {
-                None => policy_loss,
-                Some(critic) => {
-                    let target = &all.returns / VALUE_SCALE;
-                    let value_loss = (critic.scaled_value(&all.obs) - target).square();
-                    policy_loss + value_loss.mean(Kind::Float)
+        let n = all.returns.size()[0];
+        let minibatches = self.config.minibatches.min(n as usize) as i64;
+        'epochs: for _ in 0..self.config.epochs {
+            // One minibatch keeps the samples in order: the whole-batch step is unchanged.
+            let order = (minibatches > 1).then(|| Tensor::randperm(n, (Kind::Int64, Device::Cpu)));
+            for m in 0..minibatches {
+                let (lo, hi) = (n * m / minibatches, n * (m + 1) / minibatches);
+                let pick = |t: &Tensor| match &order {
+                    Some(order) => t.index_select(0, &order.narrow(0, lo, hi - lo)),
+                    None => t.shallow_clone(),
+                };
+                let (obs, actions, returns) =
+                    (pick(&all.obs), pick(&all.actions), pick(&all.returns));
+                let (start, behaviour, adv) = (pick(&start), pick(&all.behaviour), pick(&adv));
+                let log_prob = self.actor.log_prob(&obs, &actions);
+                if epochs > 0
+                    && self
+                        .config
+                        .target_kl
+                        .is_some_and(|t| approx_kl(&start, &log_prob.detach()) > t)
+                {
+                    break 'epochs;
                 }
-            };
-            self.optimizer.backward_step(&loss);
-            first_loss.get_or_insert(value);
-            epochs += 1;
+                let weights = if self.config.importance_weights {
+                    (log_prob.detach() - &behaviour).exp()
+                } else {
+                    log_prob.ones_like()
+                };
+                max_weight = weights.max().double_value(&[]);
+                let weights = match self.config.max_weight {
+                    Some(c) => weights.clamp_max(c),
+                    None => weights,
+                };
+                let policy_loss = -(weights * log_prob * &adv).mean(Kind::Float);
+                let value = policy_loss.double_value(&[]);
+                if !value.is_finite() {
+                    return Err(LearnError::NonFiniteLoss(value));
+                }
+                let policy_loss = if self.config.entropy_coef > 0.0 {
+                    let entropy = self.actor.entropy(&obs).mean(Kind::Float);
+                    policy_loss - entropy * self.config.entropy_coef
+                } else {
+                    policy_loss
+                };
+                let loss = match &self.critic {
+                    None => policy_loss,
+                    Some(critic) => {
+                        let target = &returns / VALUE_SCALE;
+                        let value_loss = (critic.scaled_value(&obs) - target).square();
+                        policy_loss + value_loss.mean(Kind::Float)
+                    }
+                };
+                self.optimizer.backward_step(&loss);
+                first_loss.get_or_insert(value);
+                epochs += 1;
+            }
         }
         let kl = tch::no_grad(|| approx_kl(&start, &self.actor.log_prob(&all.obs, &all.actions)));
         if self.config.reuse_batches > 1 {
@@ -561,5 +589,25 @@ mod tests {
             learner.update(&[wrong]),
             Err(LearnError::WrongActions(..))
         ));
+    }
+
+    /// `lander learn --init-from`: the clone's actor, a fresh critic.
+    #[test]
+    fn init_from_copies_the_actor_and_nothing_else() {
+        let obs = Tensor::from_slice(&[0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0]).view([1, 8]);
+        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
+            let source = Reinforce::new(kind, one_step(), 1);
+            let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
+            let critic_before = target.critic.as_ref().unwrap().scaled_value(&obs);
+            target.init_actor_from(&source);
+            let same = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) == 0.0;
+            assert!(same(&target.actor.head(&obs), &source.actor.head(&obs)));
+            assert!(same(
+                &target.actor.entropy(&obs),
+                &source.actor.entropy(&obs)
+            ));
+            let critic_after = target.critic.as_ref().unwrap().scaled_value(&obs);
+            assert!(same(&critic_before, &critic_after));
+        }
     }
 }

@@ -60,7 +60,8 @@ impl ProgressRow {
     }
 }
 
-/// The CSV log: one row per update, flushed at once so a run can be followed live.
+/// A CSV log: one row per update (or epoch, or iteration), by name, flushed at once so a
+/// run can be followed live.
 pub struct CsvLog {
     path: PathBuf,
     /// None once a write failed: the log stops there.
@@ -97,7 +98,7 @@ impl CsvLog {
 
     /// Writes one row. The first failure is returned and ends the log; later rows are
     /// not attempted.
-    pub fn write(&mut self, row: &ProgressRow) -> Result<(), LogError> {
+    pub fn write<R: Serialize>(&mut self, row: &R) -> Result<(), LogError> {
         let Some(writer) = self.writer.as_mut() else {
             return Ok(());
         };
@@ -164,6 +165,16 @@ impl RunLog {
         }
     }
 
+    /// Writes a CSV row; the first failure is reported, and the run goes on without the log.
+    pub fn row<R: Serialize>(&mut self, row: &R) {
+        if let Some(Err(e)) = self.csv.as_mut().map(|csv| csv.write(row)) {
+            let cause = std::error::Error::source(&e).map_or(String::new(), |s| s.to_string());
+            self.warn(&format!(
+                "cannot write the CSV log {e} ({cause}); the run goes on without it"
+            ));
+        }
+    }
+
     /// Clears the bar at the end of training.
     pub fn finish(&self) {
         self.bar.finish_and_clear();
@@ -172,12 +183,7 @@ impl RunLog {
 
 impl TrainingLog for RunLog {
     fn update(&mut self, r: &UpdateRecord, total_steps: u64) {
-        if let Some(Err(e)) = self.csv.as_mut().map(|csv| csv.write(&ProgressRow::new(r))) {
-            let cause = std::error::Error::source(&e).map_or(String::new(), |s| s.to_string());
-            self.warn(&format!(
-                "cannot write the CSV log {e} ({cause}); training goes on without it"
-            ));
-        }
+        self.row(&ProgressRow::new(r));
         let p = &r.progress;
         let mut summary = format!(
             "{:>8}/{total_steps} steps, {:>6.0} steps/s, mean return {:>7.1}, landed {:>3.0}%, lr {:.2e}, max w {:.1}, kl {:.4}",

@@ -109,13 +109,7 @@ pub struct RunOptions {
 
 /// Where the best greedy policy of a run at `policy` is kept: `NAME-best`.
 pub fn best_path(policy: &Path) -> PathBuf {
-    let (tensors, _) = checkpoint::paths(policy);
-    let stem = tensors.with_extension("");
-    let name = stem
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    stem.with_file_name(format!("{name}-best"))
+    checkpoint::with_suffix(policy, "best")
 }
 
 #[derive(Debug, thiserror::Error)]

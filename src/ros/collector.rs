@@ -11,7 +11,7 @@ use super::msgs::{LanderState, OUTCOME_CRASHED, OUTCOME_LANDED};
 use super::setup::{new_node, SetupError};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::report::{Ending, Finished};
-use crate::learn::rollout::{act, ActorAction};
+use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::trainer::Landers;
 
 #[derive(Debug, thiserror::Error)]
@@ -20,6 +20,9 @@ pub enum CollectError {
     Client(#[from] ClientError),
     #[error(transparent)]
     Setup(#[from] SetupError),
+    /// DAgger's labeller failed in a way waiting does not mend.
+    #[error("{0}")]
+    Expert(String),
     #[error(
         "{status_topic} says the lander is {}, but the policy is {actor:?}: {}",
         if *continuous { "continuous" } else { "discrete" },
@@ -50,6 +53,42 @@ pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
     }
 }
 
+/// What chooses the actions for the states waiting on the landers: a policy, the expert's
+/// heuristic (`lander expert`), or DAgger's mix of the two.
+#[allow(async_fn_in_trait)] // used by generics in this crate, never as `dyn` or across threads
+pub trait Pilot {
+    /// The action space it flies, checked against each sim's status.
+    fn kind(&self) -> ActorKind;
+
+    /// One decision per state, in order; `landers[i]` is the lander `states[i]` waits on.
+    async fn decide(
+        &mut self,
+        landers: &[usize],
+        states: &[&LanderState],
+    ) -> Result<Vec<Decision>, CollectError>;
+}
+
+/// An actor's actions, greedy or sampled, in one forward pass.
+pub struct Policy<'a> {
+    pub actor: &'a Actor,
+    pub sample: bool,
+}
+
+impl Pilot for Policy<'_> {
+    fn kind(&self) -> ActorKind {
+        self.actor.kind
+    }
+
+    async fn decide(
+        &mut self,
+        _: &[usize],
+        states: &[&LanderState],
+    ) -> Result<Vec<Decision>, CollectError> {
+        let obs: Vec<[f32; 8]> = states.iter().map(|s| s.observation()).collect();
+        Ok(act(self.actor, &obs, self.sample))
+    }
+}
+
 fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
     let (a, throttle) = match action {
         ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
@@ -68,13 +107,13 @@ impl Slot {
     /// Fails on a status saying the lander reads the other kind of command: the actor's
     /// answers would otherwise all fly as no-ops. The first status that agrees ends the
     /// checking (the status reader is dropped).
-    fn check_action_space(&mut self, actor: &Actor) -> Result<(), CollectError> {
+    fn check_action_space(&mut self, kind: ActorKind) -> Result<(), CollectError> {
         if let Some(status) = self.client.try_status() {
-            if status.continuous != (actor.kind == ActorKind::Gaussian) {
+            if status.continuous != (kind == ActorKind::Gaussian) {
                 return Err(CollectError::ActionSpace {
                     status_topic: self.client.topics().status.clone(),
                     continuous: status.continuous,
-                    actor: actor.kind,
+                    actor: kind,
                 });
             }
             self.client.stop_status();
@@ -180,9 +219,8 @@ impl Collector {
     /// landers at once as there are; what those landers were flying is abandoned.
     pub async fn seeded(
         &mut self,
-        actor: &Actor,
+        pilot: &mut impl Pilot,
         seeds: &[u64],
-        sample: bool,
     ) -> Result<Vec<Finished>, CollectError> {
         let mut done = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(self.slots.len()) {
@@ -192,10 +230,7 @@ impl Collector {
                 active[i] = true;
             }
             let mut all_done = |f: &[Finished]| f.len() >= chunk.len();
-            done.extend(
-                self.run(actor, sample, &mut active, true, &mut all_done)
-                    .await?,
-            );
+            done.extend(self.run(pilot, &mut active, true, &mut all_done).await?);
         }
         Ok(done)
     }
@@ -206,8 +241,7 @@ impl Collector {
     /// ends on an unmarked lander (its last answer was already on its way) is not returned.
     pub async fn run(
         &mut self,
-        actor: &Actor,
-        sample: bool,
+        pilot: &mut impl Pilot,
         active: &mut [bool],
         one_each: bool,
         enough: &mut dyn FnMut(&[Finished]) -> bool,
@@ -216,7 +250,7 @@ impl Collector {
         while !enough(&finished) {
             // Everything already delivered, without waiting.
             for (i, slot) in self.slots.iter_mut().enumerate() {
-                slot.check_action_space(actor)?;
+                slot.check_action_space(pilot.kind())?;
                 while let Some(state) = slot.client.try_next_state()? {
                     if let Some(done) = slot.receive(state, i) {
                         take(done, active, one_each, &mut finished);
@@ -246,12 +280,12 @@ impl Collector {
                 }
                 continue;
             }
-            let obs: Vec<[f32; 8]> = waiting
+            let states: Vec<&LanderState> = waiting
                 .iter()
                 .filter_map(|&i| self.slots[i].stream.waiting())
-                .map(LanderState::observation)
                 .collect();
-            for (&i, decision) in waiting.iter().zip(act(actor, &obs, sample)) {
+            let decisions = pilot.decide(&waiting, &states).await?;
+            for (&i, decision) in waiting.iter().zip(decisions) {
                 let slot = &mut self.slots[i];
                 let state = slot.stream.answered(decision);
                 send(&slot.client, &state, decision.action);
@@ -271,7 +305,8 @@ impl Landers for Collector {
         enough: &mut dyn FnMut(&[Finished]) -> bool,
     ) -> Result<Vec<Finished>, CollectError> {
         let mut all = vec![true; self.slots.len()];
-        self.run(actor, sample, &mut all, false, enough).await
+        self.run(&mut Policy { actor, sample }, &mut all, false, enough)
+            .await
     }
 
     async fn evaluate(
@@ -279,7 +314,11 @@ impl Landers for Collector {
         actor: &Actor,
         seeds: &[u64],
     ) -> Result<Vec<Finished>, CollectError> {
-        let done = self.seeded(actor, seeds, false).await?;
+        let greedy = &mut Policy {
+            actor,
+            sample: false,
+        };
+        let done = self.seeded(greedy, seeds).await?;
         // Their streams now continue the validation seeds': start them over elsewhere.
         for i in 0..seeds.len().min(self.slots.len()) {
             self.reset(i, Some(self.fresh_seed)).await?;

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use super::collector::{lander_topics, CollectError, Collector};
+use super::collector::{lander_topics, CollectError, Collector, Policy};
 use super::setup::SetupError;
 use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
@@ -54,6 +54,8 @@ pub struct LearnOptions {
     /// NAME-best.
     pub policy: PathBuf,
     pub resume: bool,
+    /// Start from this checkpoint's actor (fresh critic and optimizer).
+    pub init_from: Option<PathBuf>,
     pub checkpoint_every: u64,
     pub eval: EvalSchedule,
     pub csv: Option<PathBuf>,
@@ -93,26 +95,32 @@ fn start_or_resume(
     o: &LearnOptions,
 ) -> Result<(Reinforce, Progress, Option<EvalReport>), LearnerError> {
     let kind = ActorKind::for_continuous(o.continuous);
-    if !o.resume {
-        return Ok((
-            Reinforce::new(kind, o.reinforce.clone(), o.seed),
-            Progress::default(),
-            None,
-        ));
-    }
-    let (learner, sidecar) = checkpoint::load(&o.policy)?;
-    if learner.actor.kind != kind {
-        return Err(LearnerError::Options(format!(
+    let check_kind = |learner: &Reinforce, path: &std::path::Path| {
+        if learner.actor.kind == kind {
+            return Ok(());
+        }
+        Err(LearnerError::Options(format!(
             "{} holds a {:?} actor, but the lander is {}",
-            o.policy.display(),
+            path.display(),
             learner.actor.kind,
             if o.continuous {
                 "continuous"
             } else {
                 "discrete"
             }
-        )));
+        )))
+    };
+    if !o.resume {
+        let mut learner = Reinforce::new(kind, o.reinforce.clone(), o.seed);
+        if let Some(path) = &o.init_from {
+            let (from, _) = checkpoint::load(path)?;
+            check_kind(&from, path)?;
+            learner.init_actor_from(&from);
+        }
+        return Ok((learner, Progress::default(), None));
     }
+    let (learner, sidecar) = checkpoint::load(&o.policy)?;
+    check_kind(&learner, &o.policy)?;
     let best = checkpoint::sidecar_if_any(&best_path(&o.policy))?.and_then(|s| s.eval);
     Ok((learner, sidecar.progress, best))
 }
@@ -216,7 +224,11 @@ pub async fn eval(
     }
     let mut collector = Collector::new(context, "evaluator", lander_topics(namespace, landers))?;
     let seeds: Vec<u64> = (seed..seed + episodes).collect();
-    let done = collector.seeded(&learner.actor, &seeds, sample).await?;
+    let pilot = &mut Policy {
+        actor: &learner.actor,
+        sample,
+    };
+    let done = collector.seeded(pilot, &seeds).await?;
     Ok(EvalReport::from_episodes(&done))
 }
 
@@ -234,6 +246,7 @@ mod tests {
             landers: 1,
             policy: "p".into(),
             resume: false,
+            init_from: None,
             checkpoint_every: 10,
             eval: EvalSchedule::off(),
             csv: None,

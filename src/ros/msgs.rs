@@ -227,3 +227,31 @@ impl Message for ResetResponse {}
 pub fn reset_service_type() -> ServiceTypeName {
     ServiceTypeName::new("lander_msgs", "Reset")
 }
+
+/// `lander_msgs/srv/Label` request: states keyed by (lander, episode, step).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LabelRequest {
+    pub lander: Vec<u32>,
+    pub episode: Vec<u64>,
+    pub step: Vec<u32>,
+    /// 8 values per state.
+    pub observations: Vec<f32>,
+}
+impl Message for LabelRequest {}
+
+/// `lander_msgs/srv/Label` response: the keys as asked, one discrete action and two
+/// throttles per state.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LabelResponse {
+    pub lander: Vec<u32>,
+    pub episode: Vec<u64>,
+    pub step: Vec<u32>,
+    pub action: Vec<i32>,
+    /// 2 values per state.
+    pub throttle: Vec<f32>,
+}
+impl Message for LabelResponse {}
+
+pub fn label_service_type() -> ServiceTypeName {
+    ServiceTypeName::new("lander_msgs", "Label")
+}

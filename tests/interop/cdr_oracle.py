@@ -26,7 +26,15 @@ for path in sorted((MSGS / "srv").glob("*.srv")):
     types.update(get_types_from_msg(response, f"lander_msgs/msg/{path.stem}_Response"))
 store.register(types)
 
-NUMPY = {"float64": np.float64, "float32": np.float32, "bool": np.bool_, "uint8": np.uint8}
+NUMPY = {
+    "float64": np.float64,
+    "float32": np.float32,
+    "bool": np.bool_,
+    "uint8": np.uint8,
+    "int32": np.int32,
+    "uint32": np.uint32,
+    "uint64": np.uint64,
+}
 
 
 def build(typename, value):

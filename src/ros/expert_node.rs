@@ -1,0 +1,264 @@
+//! `lander expert`: Gymnasium's heuristic controller (the sim core's `heuristic`) as a ROS 2
+//! node that sees the landers only through their topics. One node, `/lander/expert`, in two
+//! roles:
+//! - labeller, always: the service `/lander/expert/label` (`lander_msgs/srv/Label`) answers
+//!   "what would you do here" for a batch of observations keyed by (lander, episode, step),
+//!   in both action spaces at once;
+//! - pilot, with `--pilot`: it flies the landers, as a demonstrator with a joystick would.
+use ros2_client::{Context, ServiceMapping};
+
+use super::client::ClientError;
+use super::collector::{lander_topics, CollectError, Collector, Pilot};
+use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
+use super::qos::{default_qos, lock_step_qos};
+use super::setup::{endpoint, name, SetupError};
+use crate::learn::policy::ActorKind;
+use crate::learn::report::{EvalReport, Finished};
+use crate::learn::rollout::{ActorAction, Decision};
+use crate::sim::action::Action;
+use crate::sim::heuristic::heuristic;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ExpertError {
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error(transparent)]
+    Collect(#[from] CollectError),
+    #[error(transparent)]
+    Client(#[from] ClientError),
+    #[error("{0}")]
+    Options(String),
+}
+
+#[derive(Clone, Debug)]
+pub struct ExpertOptions {
+    pub namespace: String,
+    pub landers: usize,
+    /// Fly the landers (otherwise only label).
+    pub pilot: bool,
+    pub continuous: bool,
+    pub label_service: String,
+    /// As a pilot: fly the episodes of seeds seed, seed + 1, ... (Gymnasium's reset(seed)),
+    /// one reset each (None: fly on from wherever the landers are).
+    pub seed: Option<u64>,
+    /// As a pilot: stop after this many episodes (None: until stopped).
+    pub episodes: Option<u64>,
+}
+
+/// The heuristic as a pilot: the action of the landers' action space.
+pub struct Heuristic {
+    pub kind: ActorKind,
+}
+
+impl Pilot for Heuristic {
+    fn kind(&self) -> ActorKind {
+        self.kind
+    }
+
+    async fn decide(
+        &mut self,
+        _: &[usize],
+        states: &[&LanderState],
+    ) -> Result<Vec<Decision>, CollectError> {
+        let continuous = self.kind == ActorKind::Gaussian;
+        Ok(states
+            .iter()
+            .map(|s| Decision {
+                action: match heuristic(&s.observation(), continuous) {
+                    Action::Discrete(a) => ActorAction::Discrete(a),
+                    Action::Continuous([main, lateral]) => {
+                        ActorAction::Continuous([main as f32, lateral as f32])
+                    }
+                },
+                // The heuristic is deterministic.
+                log_prob: 0.0,
+            })
+            .collect())
+    }
+}
+
+/// The expert's answer to a labelling request: every key back, with the heuristic's
+/// discrete action and throttles for its observation. A malformed request (lengths that
+/// disagree, a value that is not finite) is answered with no labels, and the reason.
+pub fn label(request: &LabelRequest) -> Result<LabelResponse, String> {
+    let n = request.step.len();
+    if request.lander.len() != n || request.episode.len() != n {
+        return Err(format!(
+            "{} landers, {} episodes and {} steps: the keys must come in threes",
+            request.lander.len(),
+            request.episode.len(),
+            n
+        ));
+    }
+    if request.observations.len() != 8 * n {
+        return Err(format!(
+            "{} observation values for {n} states (8 each)",
+            request.observations.len()
+        ));
+    }
+    if request.observations.iter().any(|v| !v.is_finite()) {
+        return Err("an observation value is NaN or infinite".into());
+    }
+    let mut response = LabelResponse {
+        lander: request.lander.clone(),
+        episode: request.episode.clone(),
+        step: request.step.clone(),
+        action: Vec::with_capacity(n),
+        throttle: Vec::with_capacity(2 * n),
+    };
+    for obs in request.observations.chunks_exact(8) {
+        let obs: [f32; 8] = obs.try_into().expect("chunks of 8");
+        let Action::Discrete(a) = heuristic(&obs, false) else {
+            unreachable!("discrete heuristic")
+        };
+        let Action::Continuous([main, lateral]) = heuristic(&obs, true) else {
+            unreachable!("continuous heuristic")
+        };
+        response.action.push(a as i32);
+        response.throttle.extend([main as f32, lateral as f32]);
+    }
+    Ok(response)
+}
+
+/// Runs the expert until `stop` resolves (or, as a pilot with `episodes`, until they are
+/// flown). Returns the pilot's episodes (empty as a labeller only).
+pub async fn run(
+    context: &Context,
+    o: &ExpertOptions,
+    stop: impl std::future::Future<Output = ()>,
+) -> Result<EvalReport, ExpertError> {
+    if o.landers == 0 || o.episodes == Some(0) {
+        return Err(ExpertError::Options(
+            "landers and episodes must be at least 1".into(),
+        ));
+    }
+    let topics = if o.pilot {
+        lander_topics(&o.namespace, o.landers)
+    } else {
+        Vec::new()
+    };
+    let mut collector = Collector::new(context, "expert", topics)?;
+    // Requests are read best effort, like every lock-step endpoint (a killed client must
+    // not stall the expert's writes for RustDDS's 50 s lease); answers go out reliable, so
+    // rclpy's default clients match them too.
+    let server = endpoint(
+        || format!("the service {}", o.label_service),
+        collector
+            .node_mut()
+            .create_server::<LabelRequest, LabelResponse>(
+                ServiceMapping::Enhanced,
+                &name(&o.label_service)?,
+                &label_service_type(),
+                lock_step_qos(),
+                default_qos(),
+            ),
+    )?;
+    let labelling = async {
+        let mut refused = 0u64;
+        loop {
+            let Ok((id, request)) = server.async_receive_request().await else {
+                continue; // undecodable: nothing to answer
+            };
+            let response = label(&request).unwrap_or_else(|reason| {
+                refused += 1;
+                if refused <= 3 {
+                    eprintln!("warning: a label request was refused: {reason}");
+                }
+                LabelResponse::default()
+            });
+            // A lost answer is asked again.
+            let _ = server.send_response(id, response);
+        }
+    };
+    let piloting = async {
+        if !o.pilot {
+            return std::future::pending().await;
+        }
+        let pilot = &mut Heuristic {
+            kind: ActorKind::for_continuous(o.continuous),
+        };
+        let mut flown: Vec<Finished> = Vec::new();
+        let mut active = vec![true; o.landers];
+        let enough = |flown: &[Finished]| o.episodes.is_some_and(|n| flown.len() as u64 >= n);
+        while !enough(&flown) {
+            match o.seed {
+                // One reset per episode, as many at once as there are landers.
+                Some(seed) => {
+                    let next = seed + flown.len() as u64;
+                    let left = o
+                        .episodes
+                        .map_or(o.landers as u64, |n| n - flown.len() as u64);
+                    let seeds: Vec<u64> = (next..next + left.min(o.landers as u64)).collect();
+                    flown.extend(collector.seeded(pilot, &seeds).await?);
+                }
+                None => {
+                    let want = o.episodes.map_or(1, |n| n as usize - flown.len());
+                    let done = collector
+                        .run(pilot, &mut active, false, &mut |f: &[Finished]| {
+                            f.len() >= want
+                        })
+                        .await?;
+                    flown.extend(done);
+                }
+            }
+        }
+        Ok::<_, ExpertError>(flown)
+    };
+    tokio::select! {
+        flown = piloting => Ok(EvalReport::from_episodes(&flown?)),
+        _ = labelling => unreachable!("the labeller runs until stopped"),
+        _ = stop => Ok(EvalReport::default()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn labels_are_the_heuristic_in_both_action_spaces_with_the_keys_back() {
+        let falling = [0.0, 0.5, 0.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+        let tilted = [0.3, 0.8, 0.1, -0.1, 0.3, 0.2, 0.0, 0.0];
+        let request = LabelRequest {
+            lander: vec![0, 5],
+            episode: vec![3, 9],
+            step: vec![10, 0],
+            observations: [falling, tilted].concat(),
+        };
+        let r = label(&request).unwrap();
+        assert_eq!(
+            (r.lander, r.episode, r.step),
+            (vec![0, 5], vec![3, 9], vec![10, 0])
+        );
+        for (i, obs) in [falling, tilted].iter().enumerate() {
+            assert_eq!(heuristic(obs, false), Action::Discrete(r.action[i] as i64));
+            let Action::Continuous(t) = heuristic(obs, true) else {
+                panic!()
+            };
+            assert_eq!(
+                [r.throttle[2 * i], r.throttle[2 * i + 1]],
+                [t[0] as f32, t[1] as f32]
+            );
+        }
+    }
+
+    #[test]
+    fn malformed_label_requests_are_refused_with_the_reason() {
+        let ok = LabelRequest {
+            lander: vec![0],
+            episode: vec![1],
+            step: vec![2],
+            observations: vec![0.0; 8],
+        };
+        assert!(label(&ok).is_ok());
+        let mut short = ok.clone();
+        short.observations.pop();
+        assert!(label(&short).unwrap_err().contains("7 observation values"));
+        let mut keys = ok.clone();
+        keys.episode.push(4);
+        assert!(label(&keys).is_err());
+        let mut nan = ok;
+        nan.observations[3] = f32::NAN;
+        assert!(label(&nan).unwrap_err().contains("NaN"));
+    }
+}

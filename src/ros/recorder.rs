@@ -1,0 +1,221 @@
+//! `lander record`: a lander's topics (state, thrust, sim_status; every lander of a
+//! `--landers N` sim) into a rosbag2 bag (`bag.rs`), as `ros2 bag record` would, until
+//! Ctrl-C or until `--episodes` have ended. Readers are best effort like every lock-step
+//! endpoint: a killed recorder never stalls the sim's writers.
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::pin::Pin;
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use futures::stream::{select_all, Stream, StreamExt};
+use ros2_client::{Context, Node, NodeOptions, Subscription};
+
+use super::bag::{BagError, BagType, BagWriter};
+use super::client::LanderTopics;
+use super::collector::lander_topics;
+use super::msgs::{LanderState, SimStatus, ThrustCommand};
+use super::qos::{default_qos, lock_step_qos};
+use super::setup::{endpoint, name, new_node, SetupError};
+use crate::learn::policy::ActorKind;
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    #[error("no status on {topic} for {seconds} s: is `lander sim` running on this domain?")]
+    NoSim { topic: String, seconds: u64 },
+    #[error("{0}")]
+    Options(String),
+}
+
+#[derive(Clone, Debug)]
+pub struct RecordOptions {
+    pub namespace: String,
+    pub landers: usize,
+    pub out: PathBuf,
+    /// Stop once this many episodes have ended (None: until stopped).
+    pub episodes: Option<u64>,
+    /// How long to wait for the first sim status (it names the action space).
+    pub patience: Duration,
+}
+
+/// What a recording holds.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct RecordReport {
+    pub bag: PathBuf,
+    pub messages: u64,
+    pub episodes_ended: u64,
+}
+
+enum Received {
+    State(LanderState),
+    Command(ThrustCommand),
+    Status(SimStatus),
+}
+
+/// One message, its topic and type.
+type Item = (String, BagType, Received);
+
+fn now_ns() -> u64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
+struct Readers {
+    topics: LanderTopics,
+    states: Subscription<LanderState>,
+    commands: Subscription<ThrustCommand>,
+    status: Subscription<SimStatus>,
+}
+
+fn readers(node: &mut Node, topics: LanderTopics) -> Result<Readers, SetupError> {
+    let qos = default_qos();
+    let reader = |node: &mut Node, t: &str, type_name| {
+        let topic = endpoint(
+            || format!("the topic {t}"),
+            node.create_topic(&name(t)?, type_name, &qos),
+        )?;
+        Ok::<_, SetupError>(topic)
+    };
+    let state = reader(node, &topics.state, LanderState::type_name())?;
+    let command = reader(node, &topics.command, ThrustCommand::type_name())?;
+    let status = reader(node, &topics.status, SimStatus::type_name())?;
+    Ok(Readers {
+        states: endpoint(
+            || format!("a reader of {}", topics.state),
+            node.create_subscription(&state, Some(lock_step_qos())),
+        )?,
+        commands: endpoint(
+            || format!("a reader of {}", topics.command),
+            node.create_subscription(&command, Some(lock_step_qos())),
+        )?,
+        status: endpoint(
+            || format!("a reader of {}", topics.status),
+            node.create_subscription(&status, Some(lock_step_qos())),
+        )?,
+        topics,
+    })
+}
+
+fn write(bag: &mut BagWriter, (topic, ty, message): &Item, time: u64) -> Result<(), BagError> {
+    match message {
+        Received::State(m) => bag.write(topic, *ty, m, time),
+        Received::Command(m) => bag.write(topic, *ty, m, time),
+        Received::Status(m) => bag.write(topic, *ty, m, time),
+    }
+}
+
+/// Records until `stop` resolves or `o.episodes` have ended; the bag is closed (complete
+/// and readable) either way.
+pub async fn record(
+    context: &Context,
+    o: &RecordOptions,
+    stop: impl std::future::Future<Output = ()>,
+) -> Result<RecordReport, RecordError> {
+    if o.landers == 0 || o.episodes == Some(0) {
+        return Err(RecordError::Options(
+            "landers and episodes must be at least 1".into(),
+        ));
+    }
+    if o.out.exists() {
+        return Err(BagError::Exists(o.out.clone()).into());
+    }
+    let mut node = new_node(context, "/lander", "recorder", NodeOptions::new())?;
+    let all: Vec<Readers> = lander_topics(&o.namespace, o.landers)
+        .into_iter()
+        .map(|t| readers(&mut node, t))
+        .collect::<Result<_, _>>()?;
+    let mut streams: Vec<Pin<Box<dyn Stream<Item = Item> + '_>>> = Vec::new();
+    for r in &all {
+        let t = &r.topics;
+        let (state, command, status) = (t.state.clone(), t.command.clone(), t.status.clone());
+        streams.push(Box::pin(r.states.async_stream().filter_map(move |m| {
+            let item = m
+                .ok()
+                .map(|(m, _)| (state.clone(), BagType::State, Received::State(m)));
+            async move { item }
+        })));
+        streams.push(Box::pin(r.commands.async_stream().filter_map(move |m| {
+            let item = m
+                .ok()
+                .map(|(m, _)| (command.clone(), BagType::Command, Received::Command(m)));
+            async move { item }
+        })));
+        streams.push(Box::pin(r.status.async_stream().filter_map(move |m| {
+            let item = m
+                .ok()
+                .map(|(m, _)| (status.clone(), BagType::Status, Received::Status(m)));
+            async move { item }
+        })));
+    }
+    let mut messages = select_all(streams);
+    tokio::pin!(stop);
+    // Until a status names the action space, messages wait here.
+    let mut early: Vec<(Item, u64)> = Vec::new();
+    let deadline = tokio::time::sleep(o.patience);
+    tokio::pin!(deadline);
+    let kind = loop {
+        tokio::select! {
+            Some(item) = messages.next() => {
+                let status = match &item.2 {
+                    Received::Status(s) => Some(s.continuous),
+                    _ => None,
+                };
+                early.push((item, now_ns()));
+                if let Some(continuous) = status {
+                    break ActorKind::for_continuous(continuous);
+                }
+            }
+            _ = &mut deadline => {
+                return Err(RecordError::NoSim {
+                    topic: all[0].topics.status.clone(),
+                    seconds: o.patience.as_secs(),
+                });
+            }
+            _ = &mut stop => {
+                return Err(RecordError::Options("stopped before any sim status arrived: nothing recorded".into()));
+            }
+        }
+    };
+    let mut bag = BagWriter::create(&o.out, kind)?;
+    eprintln!(
+        "recording {} {} lander(s) into {}",
+        o.landers,
+        if kind == ActorKind::Gaussian {
+            "continuous"
+        } else {
+            "discrete"
+        },
+        o.out.display()
+    );
+    let mut ended: HashSet<(String, u64)> = HashSet::new();
+    let mut take = |bag: &mut BagWriter, item: &Item, time: u64| -> Result<bool, BagError> {
+        write(bag, item, time)?;
+        if let (topic, _, Received::State(s)) = item {
+            if s.is_last() {
+                ended.insert((topic.clone(), s.episode));
+            }
+        }
+        Ok(o.episodes.is_some_and(|n| ended.len() as u64 >= n))
+    };
+    let mut done = false;
+    for (item, time) in &early {
+        done |= take(&mut bag, item, *time)?;
+    }
+    while !done {
+        tokio::select! {
+            Some(item) = messages.next() => done = take(&mut bag, &item, now_ns())?,
+            _ = &mut stop => break,
+        }
+    }
+    let messages = bag.message_count();
+    let episodes_ended = ended.len() as u64;
+    Ok(RecordReport {
+        bag: bag.finish()?,
+        messages,
+        episodes_ended,
+    })
+}
