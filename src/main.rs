@@ -61,6 +61,15 @@ fn choice<T: Choice + Clone + Send + Sync>() -> impl TypedValueParser<Value = T>
         .try_map(|s| T::from_name(&s).ok_or("not one of the possible values"))
 }
 
+/// How a run shows its progress, from `--quiet`.
+fn display(quiet: bool) -> Display {
+    if quiet {
+        Display::Quiet
+    } else {
+        Display::Progress
+    }
+}
+
 /// A count of at least one.
 fn count<T: TryFrom<u64> + Clone + Send + Sync + 'static>() -> RangedU64ValueParser<T> {
     RangedU64ValueParser::new().range(1..)
@@ -288,11 +297,7 @@ impl TrainArgs {
     }
 
     fn display(&self) -> Display {
-        if self.quiet {
-            Display::Quiet
-        } else {
-            Display::Progress
-        }
+        display(self.quiet)
     }
 }
 
@@ -363,11 +368,7 @@ impl CloneTrainArgs {
     }
 
     fn display(&self) -> Display {
-        if self.quiet {
-            Display::Quiet
-        } else {
-            Display::Progress
-        }
+        display(self.quiet)
     }
 }
 

@@ -325,6 +325,16 @@ mod tests {
         Reinforce::new(kind, config, 7)
     }
 
+    /// Enough epochs at a high rate for the toy problems.
+    fn quick() -> CloneConfig {
+        CloneConfig {
+            epochs: 40,
+            minibatch: 32,
+            learning_rate: 1e-2,
+            ..CloneConfig::default()
+        }
+    }
+
     /// Observations whose right action is obvious: action = the index of the largest of
     /// the first four values.
     fn toy(kind: ActorKind, n: usize) -> Demos {
@@ -364,16 +374,10 @@ mod tests {
         // generator is shared by the tests running in parallel here.)
         let a = {
             let mut l = learner(ActorKind::Categorical);
-            let config = CloneConfig {
-                epochs: 40,
-                minibatch: 32,
-                learning_rate: 1e-2,
-                ..CloneConfig::default()
-            };
             behaviour_cloning(
                 &mut l,
                 &toy(ActorKind::Categorical, 400),
-                &config,
+                &quick(),
                 &mut |_| {},
             )
             .unwrap()
@@ -389,14 +393,8 @@ mod tests {
     #[test]
     fn the_gaussian_clone_fits_the_mean_and_keeps_its_spread() {
         let mut l = learner(ActorKind::Gaussian);
-        let config = CloneConfig {
-            epochs: 40,
-            minibatch: 32,
-            learning_rate: 1e-2,
-            ..CloneConfig::default()
-        };
         let demos = toy(ActorKind::Gaussian, 400);
-        behaviour_cloning(&mut l, &demos, &config, &mut |_| {}).unwrap();
+        behaviour_cloning(&mut l, &demos, &quick(), &mut |_| {}).unwrap();
         let (obs, actions) = demos.tensors();
         let (greedy, _) = l.actor.greedy(&obs);
         let error = (greedy - actions).abs().max().double_value(&[]);
