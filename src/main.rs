@@ -4,7 +4,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use lander::learn::config::{
     Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, GAMMA, LEARNING_RATE, MAX_WEIGHT,
@@ -21,6 +21,7 @@ use lander::ros::expert_node::{self, ExpertOptions};
 use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
 use lander::ros::learner_node::{self, LearnOptions};
 use lander::ros::recorder::{self, RecordOptions};
+use lander::ros::ros_args::{self, Flags, Mapping, RosArgs};
 use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, RATE};
 use lander::ros::sim_session::Mode;
 use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
@@ -169,7 +170,9 @@ struct LanderArgs {
           value_parser = float(&TURBULENCE_POWER), help = TURBULENCE_POWER.to_string())]
     turbulence_power: f64,
     /// How rapier solves each step: default, or exact (Box2D's own solve in free flight).
-    #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
+    /// (`--physics-profile` is the same: the sim node's parameter is `physics_profile`.)
+    #[arg(long, alias = "physics-profile", value_parser = choice::<PhysicsProfile>(),
+          default_value = PhysicsProfile::Default.flag_name())]
     profile: PhysicsProfile,
 }
 
@@ -195,6 +198,17 @@ struct LandersArgs {
     /// How many landers to drive at once (one batched forward pass per step).
     #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
     landers: usize,
+    /// This node's name, in NAMESPACE (default: the subcommand's own, e.g. learner).
+    #[arg(long)]
+    node_name: Option<String>,
+}
+
+impl LandersArgs {
+    fn node_name(&self, default: &str) -> String {
+        self.node_name
+            .clone()
+            .unwrap_or_else(|| default.to_string())
+    }
 }
 
 /// What a training run learns with, over topics or in-process.
@@ -726,6 +740,7 @@ fn learn(a: LearnArgs) -> Result<()> {
         total_steps: t.total_steps,
         seed: a.seed,
         continuous: t.continuous,
+        node_name: a.landers.node_name("learner"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
         policy: a.policy,
@@ -752,8 +767,92 @@ fn learn(a: LearnArgs) -> Result<()> {
     )
 }
 
+/// A node subcommand's ROS identity: its node name by default, and the names `-r` remaps.
+fn ros_mapping(command: &str) -> Option<Mapping<'_>> {
+    let (node, remaps): (&str, &[(&str, &str)]) = match command {
+        "sim" => (
+            "sim",
+            &[
+                ("state", "--state-topic"),
+                ("thrust", "--command-topic"),
+                ("sim_status", "--status-topic"),
+                ("reset", "--reset-service"),
+            ],
+        ),
+        "learn" => ("learner", &[("lander/learner/stats", "--stats-topic")]),
+        "control" => ("controller", &[]),
+        "eval" => ("evaluator", &[]),
+        "expert" => ("expert", &[("lander/expert/label", "--label-service")]),
+        "dagger" => ("dagger", &[("lander/expert/label", "--label-service")]),
+        "record" => ("recorder", &[]),
+        _ => return None,
+    };
+    Some(Mapping {
+        command,
+        namespace: "/lander",
+        node,
+        remaps,
+    })
+}
+
+/// A subcommand's flags, read from clap.
+struct ClapFlags<'a>(&'a clap::Command);
+
+impl ClapFlags<'_> {
+    fn arg(&self, long: &str) -> Option<&clap::Arg> {
+        self.0.get_arguments().find(|a| {
+            a.get_long() == Some(long) || a.get_all_aliases().is_some_and(|all| all.contains(&long))
+        })
+    }
+}
+
+impl Flags for ClapFlags<'_> {
+    fn kind(&self, long: &str) -> Option<bool> {
+        self.arg(long)
+            .map(|a| matches!(a.get_action(), clap::ArgAction::SetTrue))
+    }
+
+    /// ROS parameters spell choices with underscores (`real_time`), the flags with dashes.
+    fn spelling(&self, long: &str, value: String) -> String {
+        let choices = self
+            .arg(long)
+            .map(|a| a.get_possible_values())
+            .unwrap_or_default();
+        let dashed = value.replace('_', "-");
+        if !choices.iter().any(|c| c.matches(&value, false))
+            && choices.iter().any(|c| c.matches(&dashed, false))
+        {
+            dashed
+        } else {
+            value
+        }
+    }
+}
+
+/// The command line, with a `--ros-args` section (as `ros2 run` and `ros2 launch` pass it)
+/// turned into the flags it means, placed right after the subcommand: they are checked even
+/// when `--help` follows, and flags given outside `--ros-args` win over them.
+fn command_line() -> Result<Cli> {
+    let (mut argv, ros) = ros_args::split(std::env::args().collect())?;
+    let mut command = Cli::command().mut_subcommands(|s| s.args_override_self(true));
+    if ros != RosArgs::default() {
+        let name = argv.get(1).cloned().unwrap_or_default();
+        let mapping = ros_mapping(&name)
+            .with_context(|| format!("--ros-args: `lander {name}` is not a node"))?;
+        let sub = command
+            .find_subcommand(&name)
+            .expect("every mapped name is a subcommand");
+        let flags = ros_args::to_flags(&ros, &mapping, &ClapFlags(sub))?;
+        argv.splice(2..2, flags);
+    }
+    let matches = command
+        .try_get_matches_from_mut(argv)
+        .unwrap_or_else(|e| e.exit());
+    Ok(Cli::from_arg_matches(&matches)?)
+}
+
 fn main() -> Result<()> {
-    match Cli::parse().command {
+    match command_line()?.command {
         Command::Sim(args) => sim(args),
         Command::Learn(args) => learn(args),
         Command::Control {
@@ -767,8 +866,11 @@ fn main() -> Result<()> {
             let report = runtime.block_on(learner_node::control(
                 &context,
                 &loaded,
-                &landers.namespace,
-                landers.landers,
+                (
+                    &landers.namespace,
+                    landers.landers,
+                    &landers.node_name("controller"),
+                ),
                 episodes,
             ))?;
             print_report("controller", &report)
@@ -786,7 +888,11 @@ fn main() -> Result<()> {
             let report = runtime.block_on(learner_node::eval(
                 &context,
                 &learner,
-                (&landers.namespace, landers.landers),
+                (
+                    &landers.namespace,
+                    landers.landers,
+                    &landers.node_name("evaluator"),
+                ),
                 episodes,
                 seed,
                 sample,
@@ -824,6 +930,7 @@ async fn ctrl_c() {
 
 fn expert(a: ExpertArgs) -> Result<()> {
     let options = ExpertOptions {
+        node_name: a.landers.node_name("expert"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
         pilot: a.pilot,
@@ -842,6 +949,7 @@ fn expert(a: ExpertArgs) -> Result<()> {
 
 fn record(a: RecordArgs) -> Result<()> {
     let options = RecordOptions {
+        node_name: a.landers.node_name("recorder"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
         out: a.out,
@@ -886,6 +994,7 @@ fn clone(a: CloneArgs) -> Result<()> {
 
 fn dagger(a: DaggerArgs) -> Result<()> {
     let options = DaggerOptions {
+        node_name: a.landers.node_name("dagger"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
         continuous: a.continuous,
@@ -968,6 +1077,18 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `-p NAME:=VALUE` and parameter files reach every parameter the sim node declares.
+    #[test]
+    fn every_sim_parameter_has_a_flag_for_ros_args() {
+        let cli = Cli::command();
+        let sim = ClapFlags(cli.find_subcommand("sim").unwrap());
+        for p in &lander::ros::sim_node::PARAMETERS {
+            assert!(sim.kind(&p.name.replace('_', "-")).is_some(), "{}", p.name);
+        }
+        assert_eq!(sim.spelling("mode", "real_time".into()), "real-time");
+        assert_eq!(sim.spelling("gravity", "-9.5".into()), "-9.5");
+    }
 
     /// `--target-kl` had no default on the command line, so `lander learn` ran without the
     /// KL stop that `ReinforceConfig::default()` has (and diverged over topics).

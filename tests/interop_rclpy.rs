@@ -209,3 +209,37 @@ fn e_bad_commands_are_refused_and_counted() {
         "{r}"
     );
 }
+
+/// `ros2 run`/`ros2 launch` pass ROS's own arguments: the namespace, node name, a topic
+/// remap, a parameter and a parameters file all take effect.
+#[test]
+fn i_ros_args_remap_and_set_parameters() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("params.yaml");
+    std::fs::write(
+        &file,
+        "/**:\n  ros__parameters:\n    enable_wind: true\n    seed: 12\n",
+    )
+    .unwrap();
+    let args = format!(
+        "--ros-args -r __ns:=/moon -r __node:=sim2 -r state:=obs -p gravity:=-9.0 --params-file {} --log-level debug",
+        file.display()
+    );
+    let r = with_sim(&args, "remapped.py", "", 46);
+    assert!(
+        r["nodes"]
+            .as_array()
+            .unwrap()
+            .contains(&serde_json::json!(["sim2", "/moon"])),
+        "{r}"
+    );
+    assert_eq!(
+        r["topics"]["/moon/obs"],
+        serde_json::json!(["lander_msgs/msg/LanderState"])
+    );
+    assert!(r["topics"].get("/moon/thrust").is_some(), "{r}");
+    assert!(r["topics"].get("/lander/state").is_none(), "{r}");
+    assert_eq!(r["gravity"], -9.0);
+    assert_eq!(r["enable_wind"], true);
+    assert_eq!(r["seed"], 12);
+}

@@ -157,7 +157,7 @@ fn take(done: Finished, active: &mut [bool], one_each: bool, finished: &mut Vec<
 /// data replay the validation seeds' random streams.
 pub const FRESH_SEEDS: u64 = 1 << 32;
 
-/// One ROS node (`/lander/<name>`) with the endpoints of every lander it drives.
+/// One ROS node (`/lander/<name>` by default) with the endpoints of every lander it drives.
 pub struct Collector {
     // Declared before the node: endpoints go first.
     slots: Vec<Slot>,
@@ -169,14 +169,15 @@ pub struct Collector {
 }
 
 impl Collector {
+    /// The node `namespace/name` with the endpoints of the landers on `topics`.
     pub fn new(
         context: &Context,
-        name: &str,
+        (namespace, name): (&str, &str),
         topics: Vec<LanderTopics>,
     ) -> Result<Self, CollectError> {
         let mut node = new_node(
             context,
-            "/lander",
+            namespace,
             name,
             NodeOptions::new().enable_rosout(true),
         )?;

@@ -34,6 +34,7 @@ pub enum ExpertError {
 pub struct ExpertOptions {
     pub namespace: String,
     pub landers: usize,
+    pub node_name: String,
     /// Fly the landers (otherwise only label).
     pub pilot: bool,
     pub continuous: bool,
@@ -137,7 +138,8 @@ pub async fn run(
     } else {
         Vec::new()
     };
-    let mut collector = Collector::new(context, "expert", topics)?;
+    let node = (o.namespace.as_str(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, topics)?;
     // Requests are read best effort, like every lock-step endpoint (a killed client must
     // not stall the expert's writes for RustDDS's 50 s lease); answers go out reliable, so
     // rclpy's default clients match them too.

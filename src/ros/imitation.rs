@@ -126,6 +126,7 @@ pub fn clone(o: &CloneOptions) -> Result<CloneReport, ImitationNodeError> {
 pub struct DaggerOptions {
     pub namespace: String,
     pub landers: usize,
+    pub node_name: String,
     pub continuous: bool,
     pub label_service: String,
     pub policy: PathBuf,
@@ -373,7 +374,8 @@ pub async fn dagger(
     let total = *o.label_totals.last().expect("validated");
     let mut log = RunLog::new(csv, o.display, total as u64);
     let topics = lander_topics(&o.namespace, o.landers);
-    let mut collector = Collector::new(context, "dagger", topics.clone())?;
+    let node = (o.namespace.as_str(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, topics.clone())?;
     collector.set_progress_bar(log.bar());
     let client = endpoint(
         || format!("a client of {}", o.label_service),
@@ -499,6 +501,7 @@ mod tests {
         DaggerOptions {
             namespace: "/lander".into(),
             landers: 4,
+            node_name: "dagger".into(),
             continuous: false,
             label_service: "/lander/expert/label".into(),
             policy: "p".into(),

@@ -50,6 +50,8 @@ pub struct LearnOptions {
     pub continuous: bool,
     pub namespace: String,
     pub landers: usize,
+    /// The learner's node name (in `namespace`).
+    pub node_name: String,
     /// Checkpoint path (NAME.safetensors + NAME.json); the best greedy policy goes to
     /// NAME-best.
     pub policy: PathBuf,
@@ -135,7 +137,8 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
         .as_deref()
         .map(|p| CsvLog::open(p, o.resume))
         .transpose()?;
-    let mut collector = Collector::new(context, "learner", lander_topics(&o.namespace, o.landers))?;
+    let node = (o.namespace.as_str(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, lander_topics(&o.namespace, o.landers))?;
     let run = RunLog::new(csv, o.display, o.total_steps);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
@@ -194,8 +197,7 @@ async fn serve(
 pub async fn control(
     context: &Context,
     (learner, _): &(Reinforce, Sidecar),
-    namespace: &str,
-    landers: usize,
+    (namespace, landers, node): (&str, usize, &str),
     episodes: Option<u64>,
 ) -> Result<EvalReport, LearnerError> {
     if landers == 0 || episodes == Some(0) {
@@ -203,7 +205,8 @@ pub async fn control(
             "landers and episodes must be at least 1".into(),
         ));
     }
-    let mut collector = Collector::new(context, "controller", lander_topics(namespace, landers))?;
+    let topics = lander_topics(namespace, landers);
+    let mut collector = Collector::new(context, (namespace, node), topics)?;
     serve(&mut collector, &learner.actor, episodes, None).await
 }
 
@@ -212,7 +215,7 @@ pub async fn control(
 pub async fn eval(
     context: &Context,
     learner: &Reinforce,
-    (namespace, landers): (&str, usize),
+    (namespace, landers, node): (&str, usize, &str),
     episodes: u64,
     seed: u64,
     sample: bool,
@@ -222,7 +225,8 @@ pub async fn eval(
             "episodes and landers must be at least 1".into(),
         ));
     }
-    let mut collector = Collector::new(context, "evaluator", lander_topics(namespace, landers))?;
+    let topics = lander_topics(namespace, landers);
+    let mut collector = Collector::new(context, (namespace, node), topics)?;
     let seeds: Vec<u64> = (seed..seed + episodes).collect();
     let pilot = &mut Policy {
         actor: &learner.actor,
@@ -244,6 +248,7 @@ mod tests {
             continuous: false,
             namespace: "/lander".into(),
             landers: 1,
+            node_name: "learner".into(),
             policy: "p".into(),
             resume: false,
             init_from: None,

@@ -13,6 +13,7 @@ pub mod msgs;
 pub mod parameters;
 pub mod qos;
 pub mod recorder;
+pub mod ros_args;
 pub mod setup;
 pub mod sim_node;
 pub mod sim_session;

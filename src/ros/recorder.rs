@@ -34,6 +34,7 @@ pub enum RecordError {
 pub struct RecordOptions {
     pub namespace: String,
     pub landers: usize,
+    pub node_name: String,
     pub out: PathBuf,
     /// Stop once this many episodes have ended (None: until stopped).
     pub episodes: Option<u64>,
@@ -123,7 +124,7 @@ pub async fn record(
     if o.out.exists() {
         return Err(BagError::Exists(o.out.clone()).into());
     }
-    let mut node = new_node(context, "/lander", "recorder", NodeOptions::new())?;
+    let mut node = new_node(context, &o.namespace, &o.node_name, NodeOptions::new())?;
     let all: Vec<Readers> = lander_topics(&o.namespace, o.landers)
         .into_iter()
         .map(|t| readers(&mut node, t))
