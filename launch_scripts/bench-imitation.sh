@@ -9,7 +9,8 @@
 #   finetune  REINFORCE from the 20k-label DAgger policy (`lander learn --init-from`, 200k
 #             steps; by default --lr 0.001 --eval-every 5: a policy that already lands is
 #             fine-tuned gently), its served policy evaluated the same way.
-# Prints a table and, last, one JSON line. Usage: launch_scripts/bench-imitation.sh
+# Prints a table and, last, one JSON line; the figure (greedy mean return against labels,
+# behaviour cloning, DAgger and the expert) goes to imitation.svg in the folder it names. Usage: launch_scripts/bench-imitation.sh
 # [BUDGETS (default "1000 2000 5000 10000 20000 50000")] [FINETUNE LEARN FLAGS...]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -99,6 +100,18 @@ print(f"(results in {out})")
 print("wall time: " + ", ".join(f"{p} {s:.1f} s" for p, s in wall.items()) + f"; total {sum(wall.values()):.1f} s")
 reach = [r["labels"] for r in rows
          if r["dagger"]["mean_return"] >= 0.95 * expert["mean_return"] and r["dagger"]["landed"] >= 0.95]
+import csv
+for name, key in (("behaviour cloning", "bc"), ("DAgger", "dagger")):
+    with open(f"{out}/{name}.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["labels", "mean_return", "landed"])
+        for r in rows:
+            w.writerow([r["labels"], r[key]["mean_return"], r[key]["landed"]])
+with open(f"{out}/expert.csv", "w", newline="") as f:
+    w = csv.writer(f)
+    w.writerow(["labels", "mean_return"])
+    for b in (budgets[0], budgets[-1]):
+        w.writerow([b, expert["mean_return"]])
 print(json.dumps({
     "expert": expert, "rows": rows, "finetune": finetune, "wall_s": wall,
     "total_wall_s": round(sum(wall.values()), 1),
@@ -106,3 +119,6 @@ print(json.dumps({
     "finetune_beats_expert": finetune["mean_return"] >= expert["mean_return"],
 }))
 PY
+target/release/lander plot "$out/behaviour cloning.csv" "$out/DAgger.csv" "$out/expert.csv" --x labels --log-x \
+    --out "$out/imitation.svg" --title "greedy mean return on seeds 10000..10099" >&2
+echo "figure: $out/imitation.svg" >&2

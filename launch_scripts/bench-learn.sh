@@ -4,7 +4,9 @@
 # served policy (the best greedy one, POLICY-best) on seeds 10000..10099, greedy and
 # sampled. Prints per seed the batch mean return around 100k, 200k, 400k, 600k and 800k
 # steps, the batch landed fraction at the end, the training wall time (greedy evaluations
-# during training included) and both evaluations; last line JSON with the medians.
+# during training included) and both evaluations; last line JSON with the medians. The
+# learning curves (batch mean return against env steps, one line per seed) go to
+# curve.svg beside the runs' CSVs, whose folder the script names.
 # Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)] [LEARN FLAGS...]
 # e.g. launch_scripts/bench-learn.sh "0" 800000 --continuous (the flag reaches the sim too).
 set -euo pipefail
@@ -44,6 +46,14 @@ for seed in $seeds; do
         done
     ' bench "$out" "$seed" "$total" "$landers" "${sim_flags[*]:-}" "$@"
 done
+curves=()
+for seed in $seeds; do
+    cp "$out/progress-$seed.csv" "$out/seed-$seed.csv"
+    curves+=("$out/seed-$seed.csv")
+done
+target/release/lander plot "${curves[@]}" --smooth 3 --out "$out/curve.svg" \
+    --title "batch mean return, $landers landers over topics" >&2
+echo "runs, curves and figure in $out" >&2
 python3 - "$out" "$total" $seeds <<'PY'
 import csv, json, statistics, sys
 out, total, seeds = sys.argv[1], int(sys.argv[2]), sys.argv[3:]

@@ -4,11 +4,15 @@
 //! - [`sim`]: the simulation core (no ROS, no torch).
 //! - [`learn`]: the learning core (works on episodes, no ROS).
 //! - [`local`]: in-process landers for the learning core (benchmarks and tuning, no ROS).
+//! - [`plot`]: learning curves from run CSVs (SVG, PNG).
+//! - [`render`]: episodes drawn as Gymnasium draws them, into an animated GIF.
 //! - [`ros`]: the ROS 2 nodes, thin adapters over both cores.
 //! - [`spec`]: options' names, defaults and ranges, shared by the cores, the CLI and the nodes.
 
 pub mod learn;
 pub mod local;
+pub mod plot;
+pub mod render;
 pub mod ros;
 pub mod sim;
 pub mod spec;

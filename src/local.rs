@@ -27,7 +27,8 @@ pub struct LocalLanders {
     building: Vec<EpisodeBuilder>,
 }
 
-fn action(a: ActorAction) -> Action {
+/// The simulator's action for an actor's.
+pub fn action(a: ActorAction) -> Action {
     match a {
         ActorAction::Discrete(a) => Action::Discrete(a),
         ActorAction::Continuous([main, side]) => Action::Continuous([main as f64, side as f64]),

@@ -16,6 +16,7 @@ use lander::learn::imitation::{
 use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
 use lander::learn::trainer::{EvalSchedule, Serve};
+use lander::plot;
 use lander::ros::context::RosEnv;
 use lander::ros::expert_node::{self, ExpertOptions};
 use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
@@ -30,6 +31,20 @@ use lander::sim::rng::NumpyRng;
 use lander::sim::scenario::RecordedEpisode;
 use lander::sim::{Action, LanderConfig, LunarLander, PhysicsProfile};
 use lander::spec::{Choice, FloatSpec};
+
+/// Prints a line of the command's output. A reader that went away (`lander eval | head -1`)
+/// ends the command quietly instead of a panic about a broken pipe.
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write;
+        if let Err(e) = writeln!(std::io::stdout(), $($arg)*) {
+            if e.kind() == std::io::ErrorKind::BrokenPipe {
+                std::process::exit(0);
+            }
+            panic!("writing to stdout failed: {e}");
+        }
+    }};
+}
 
 /// A flag that takes a number in `spec`'s range.
 fn float(spec: &'static FloatSpec) -> impl TypedValueParser<Value = f64> {
@@ -144,6 +159,53 @@ enum Command {
     /// DAgger over topics: fly the policy mixed with the expert, have `lander expert` label
     /// every visited state, aggregate, retrain, repeat.
     Dagger(DaggerArgs),
+    /// Draw episodes as Gymnasium's rgb_array render does, into an animated GIF (50 fps).
+    Render {
+        /// A saved policy, flown greedily.
+        #[arg(
+            long,
+            required_unless_present = "heuristic",
+            conflicts_with = "heuristic"
+        )]
+        policy: Option<PathBuf>,
+        /// Gymnasium's heuristic flies instead of a policy.
+        #[arg(long)]
+        heuristic: bool,
+        /// Episodes use seeds SEED, SEED+1, ... (Gymnasium's reset(seed)).
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        #[arg(long, default_value_t = 1, value_parser = count::<u64>())]
+        episodes: u64,
+        #[command(flatten)]
+        lander: LanderArgs,
+        /// The animation: a .gif.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Draw learning curves from run CSVs (one line per file) as SVG or PNG.
+    Plot {
+        /// CSV files with a header row (`lander learn`'s --csv, `lander dagger`'s, ...).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The figure: .svg or .png.
+        #[arg(long)]
+        out: PathBuf,
+        /// Column for the x axis.
+        #[arg(long, default_value = "env_steps")]
+        x: String,
+        /// Column for the y axis.
+        #[arg(long, default_value = "mean_return")]
+        y: String,
+        /// Trailing mean over this many rows (1: none).
+        #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
+        smooth: usize,
+        /// Title (default: Y against X).
+        #[arg(long)]
+        title: Option<String>,
+        /// A logarithmic x axis.
+        #[arg(long)]
+        log_x: bool,
+    },
     /// Benchmarks.
     Bench {
         #[command(subcommand)]
@@ -573,10 +635,10 @@ fn replay(files: &[PathBuf], profile: PhysicsProfile) -> Result<()> {
             episodes += 1;
             same += (report.outcome == report.gym_outcome) as usize;
             max_err = max_err.max(report.free_flight_max_err);
-            println!("{}", serde_json::to_string(&report)?);
+            out!("{}", serde_json::to_string(&report)?);
         }
     }
-    println!(
+    out!(
         "{}",
         serde_json::json!({
             "episodes": episodes,
@@ -589,18 +651,28 @@ fn replay(files: &[PathBuf], profile: PhysicsProfile) -> Result<()> {
 }
 
 fn fidelity_table(episodes: u64, profile: PhysicsProfile) -> Result<()> {
-    println!(
+    out!(
         "{:<27} {:>15} {:>13} {:>8} {:>13} {:>13}",
-        "policy (seeds 0..N)", "mean return", "std", ">=200", "landed", "mean length"
+        "policy (seeds 0..N)",
+        "mean return",
+        "std",
+        ">=200",
+        "landed",
+        "mean length"
     );
-    println!(
+    out!(
         "{:<27} {:>15} {:>13} {:>8} {:>13} {:>13}",
-        "", "ours / gym", "ours / gym", "ours", "ours / gym", "ours / gym"
+        "",
+        "ours / gym",
+        "ours / gym",
+        "ours",
+        "ours / gym",
+        "ours / gym"
     );
     let mut rows = Vec::new();
     for variant in &VARIANTS {
         let s = fidelity::run_variant(variant, episodes, profile);
-        println!(
+        out!(
             "{:<27} {:>7.1} /{:>6.1} {:>6.1} /{:>5.1} {:>7.0}% {:>5.0}% /{:>4.0}% {:>6.0} /{:>5.0}",
             s.name,
             s.mean_return,
@@ -615,7 +687,7 @@ fn fidelity_table(episodes: u64, profile: PhysicsProfile) -> Result<()> {
         );
         rows.push(s);
     }
-    println!(
+    out!(
         "{}",
         serde_json::json!({ "episodes": episodes, "profile": profile.name(), "rows": rows })
     );
@@ -640,7 +712,7 @@ fn bench_sim(steps: u64) -> Result<()> {
             env.step(Action::Discrete(rng.integers(0, 4)))?;
         }
         let rate = steps as f64 / start.elapsed().as_secs_f64();
-        println!(
+        out!(
             "profile {:<8} {:>10.0} steps/s ({steps} steps, {episodes} episodes, resets included)",
             profile.name(),
             rate
@@ -651,7 +723,7 @@ fn bench_sim(steps: u64) -> Result<()> {
         };
         figures.insert(key, rate.round().into());
     }
-    println!("{}", serde_json::Value::Object(figures));
+    out!("{}", serde_json::Value::Object(figures));
     Ok(())
 }
 
@@ -712,7 +784,7 @@ fn sim(args: SimArgs) -> Result<()> {
 }
 
 fn print_report(what: &str, r: &EvalReport) -> Result<()> {
-    println!(
+    out!(
         "{what}: {} episodes, mean return {:.1} (std {:.1}), landed {:.0}%, crashed {:.0}%, truncated {:.0}%, mean length {:.0}",
         r.episodes,
         r.mean_return,
@@ -722,7 +794,7 @@ fn print_report(what: &str, r: &EvalReport) -> Result<()> {
         100.0 * r.truncated,
         r.mean_length
     );
-    println!("{}", serde_json::to_string(r)?);
+    out!("{}", serde_json::to_string(r)?);
     Ok(())
 }
 
@@ -910,6 +982,43 @@ fn main() -> Result<()> {
         Command::Record(a) => record(a),
         Command::Clone(a) => clone(a),
         Command::Dagger(a) => dagger(a),
+        Command::Render {
+            policy,
+            heuristic: _,
+            seed,
+            episodes,
+            lander,
+            out,
+        } => render(policy.as_deref(), seed, episodes, &lander.config(), &out),
+        Command::Plot {
+            files,
+            out,
+            x,
+            y,
+            smooth,
+            title,
+            log_x,
+        } => {
+            let words = |c: &str| c.replace('_', " ");
+            let series = files
+                .iter()
+                .map(|f| {
+                    let mut s = plot::read_series(f, &x, &y)?;
+                    s.points = plot::smooth(&s.points, smooth);
+                    Ok(s)
+                })
+                .collect::<Result<Vec<_>, plot::PlotError>>()?;
+            let figure = plot::Figure {
+                title: title.unwrap_or_else(|| format!("{} against {}", words(&y), words(&x))),
+                x_label: words(&x),
+                y_label: words(&y),
+                series,
+                log_x,
+            };
+            plot::draw(&figure, &out)?;
+            out!("wrote {}", out.display());
+            Ok(())
+        }
         Command::Replay { files, profile } => replay(&files, profile),
         Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),
         Command::Bench {
@@ -922,6 +1031,58 @@ fn main() -> Result<()> {
             what: Bench::Learn(args),
         } => bench_learn(*args),
     }
+}
+
+fn render(
+    policy: Option<&std::path::Path>,
+    seed: u64,
+    episodes: u64,
+    config: &LanderConfig,
+    out: &std::path::Path,
+) -> Result<()> {
+    use lander::learn::policy::ActorKind;
+    use lander::render::{render_episodes, Pilot};
+    tch::set_num_threads(1);
+    let loaded = policy.map(lander::learn::checkpoint::load).transpose()?;
+    if let (Some(path), Some((learner, _))) = (policy, &loaded) {
+        let continuous = learner.actor.kind == ActorKind::Gaussian;
+        if continuous != config.continuous {
+            anyhow::bail!(
+                "{} holds a {} policy: {}",
+                path.display(),
+                if continuous {
+                    "continuous (Gaussian)"
+                } else {
+                    "discrete (categorical)"
+                },
+                if continuous {
+                    "add --continuous"
+                } else {
+                    "drop --continuous"
+                }
+            );
+        }
+    }
+    let pilot = match &loaded {
+        Some((learner, _)) => Pilot::Policy(&learner.actor),
+        None => Pilot::Heuristic,
+    };
+    let mut env = LunarLander::new(*config, seed)?;
+    let seeds: Vec<u64> = (seed..seed + episodes).collect();
+    let rendered = render_episodes(&mut env, &pilot, &seeds, out)?;
+    for r in &rendered {
+        out!(
+            "seed {}: {} steps, return {:.1}, {:?} ({} frames)",
+            r.seed,
+            r.steps,
+            r.total_reward,
+            r.outcome,
+            r.frames
+        );
+    }
+    out!("wrote {}", out.display());
+    out!("{}", serde_json::to_string(&rendered)?);
+    Ok(())
 }
 
 async fn ctrl_c() {
@@ -958,13 +1119,13 @@ fn record(a: RecordArgs) -> Result<()> {
     };
     let (runtime, context) = ros_runtime()?;
     let report = runtime.block_on(recorder::record(&context, &options, ctrl_c()))?;
-    println!(
+    out!(
         "recorded {} messages, {} episodes ended, into {}",
         report.messages,
         report.episodes_ended,
         report.bag.display()
     );
-    println!("{}", serde_json::to_string(&report)?);
+    out!("{}", serde_json::to_string(&report)?);
     Ok(())
 }
 
@@ -981,14 +1142,14 @@ fn clone(a: CloneArgs) -> Result<()> {
         display: a.train.display(),
     })?;
     let last = report.epochs.last().expect("at least one epoch");
-    println!(
+    out!(
         "cloned {} pairs into {}: train NLL {:.4}, validation NLL {:.4}",
         report.pairs,
         report.policy.display(),
         last.train_nll,
         last.validation_nll
     );
-    println!("{}", serde_json::to_string(last)?);
+    out!("{}", serde_json::to_string(last)?);
     Ok(())
 }
 
@@ -1019,18 +1180,18 @@ fn dagger(a: DaggerArgs) -> Result<()> {
     if report.stopped {
         eprintln!("stopped; the bag holds every label so far");
     }
-    println!(
+    out!(
         "DAgger: {} iterations, bag {}",
         report.iterations.len(),
         report.bag.display()
     );
-    println!("{}", serde_json::to_string(&report)?);
+    out!("{}", serde_json::to_string(&report)?);
     Ok(())
 }
 
 fn bench_topics(steps: u64) -> Result<()> {
     let f = lander::ros::bench::bench_topics(steps)?;
-    println!(
+    out!(
         "lock-step over DDS: {:.0} steps/s (round trip median {:.0} µs, p99 {:.0} µs); \
          in-process: {:.0} steps/s; ratio {:.4}",
         f.steps_per_s,
@@ -1039,7 +1200,7 @@ fn bench_topics(steps: u64) -> Result<()> {
         f.in_process_steps_per_s,
         f.ratio
     );
-    println!("{}", serde_json::to_string(&f)?);
+    out!("{}", serde_json::to_string(&f)?);
     Ok(())
 }
 
@@ -1064,10 +1225,10 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
     let mut runs = Vec::new();
     for &seed in &a.seeds {
         let run = lander::local::bench_run(&options, seed, &a.out.join(seed.to_string()))?;
-        println!("{}", run.summary());
+        out!("{}", run.summary());
         runs.push(run);
     }
-    println!(
+    out!(
         "{}",
         serde_json::to_string(&lander::local::BenchSummary::new(runs))?
     );

@@ -184,6 +184,16 @@ impl Backend {
         }
     }
 
+    /// Each leg's origin and angle, `[legs[0], legs[1]]`.
+    pub fn leg_poses(&self) -> [(DVec2, f64); 2] {
+        match self {
+            Backend::Box2d { island, .. } => {
+                [1, 2].map(|i| (island.bodies[i].origin(), island.bodies[i].a))
+            }
+            Backend::Rapier(world) => world.leg_poses(),
+        }
+    }
+
     /// Each leg's contact flag (none while Box2D's island flies: it has no ground).
     pub fn leg_contact(&self) -> [bool; 2] {
         match self {

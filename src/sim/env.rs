@@ -204,6 +204,17 @@ impl LunarLander {
         self.wind
     }
 
+    /// What a picture of the lander shows now, in metres (`scene.rs`).
+    pub fn scene(&self) -> super::scene::Scene {
+        let k = self.backend.kinematics();
+        super::scene::Scene::new(
+            &self.terrain,
+            (k.origin, self.angle),
+            self.backend.leg_poses(),
+            self.backend.leg_contact(),
+        )
+    }
+
     pub fn pose(&self) -> LanderPose {
         let k = self.backend.kinematics();
         LanderPose {

@@ -16,6 +16,7 @@ pub mod heuristic;
 mod physics;
 pub mod rng;
 pub mod scenario;
+pub mod scene;
 pub mod terrain;
 mod wind;
 

@@ -462,6 +462,14 @@ impl LanderWorld {
         self.body_contact |= self.lander_touches_ground();
     }
 
+    /// Each leg's origin and angle (a leg's centre of mass is its origin).
+    pub fn leg_poses(&self) -> [(DVec2, f64); 2] {
+        self.legs.map(|h| {
+            let rb = &self.world.bodies[h];
+            (rb.translation().as_dvec2(), rb.rotation().angle() as f64)
+        })
+    }
+
     /// Each leg's contact flag, as Gymnasium's observation has it.
     pub fn leg_contact(&self) -> [bool; 2] {
         self.leg_contact
