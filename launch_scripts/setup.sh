@@ -51,14 +51,15 @@ if [ "$(cat "$torch_dir/build-version" 2>/dev/null)" != "2.13.0" ] || [ ! -e "$t
 fi
 say "libtorch ready in .libtorch/torch"
 
-# --- Real ROS 2 (Kilted rclpy on Fast DDS) for the interop tests, and lander_msgs in it -------
+# --- Real ROS 2 (Kilted rclpy on Fast DDS, visualization_msgs) for the interop tests, and
+# lander_msgs in it ----------------------------------------------------------------------
 # PyPI's ros-kilted-* wheels need no ROS install; the build-tool wheels are not declared as
 # dependencies, so they are listed here.
 venv=${LANDER_VENV:-"$root/.venv"}
 ros_wheels=('ros-kilted-rclpy[fastrtps]' ros-kilted-std-msgs ros-kilted-rosgraph-msgs
     ros-kilted-rosidl-default-generators ros-kilted-rosidl-core-generators ros-kilted-ament-cmake
     ros-kilted-ament-cmake-include-directories ros-kilted-ament-cmake-ros-core
-    ros-kilted-ament-package catkin_pkg cmake rosbags safetensors)
+    ros-kilted-ament-package ros-kilted-visualization-msgs catkin_pkg cmake rosbags safetensors)
 # The interpreter's exact version is part of the stamp: another interpreter rebuilds the venv.
 py_full=$("$python" -c 'import sys; print(sys.version.split()[0])')
 venv_stamp="$venv/.lander-ros-$( (printf '%s\n' "${ros_wheels[@]}"; echo "$py_full") | sha256sum | cut -c1-16)"

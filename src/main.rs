@@ -23,7 +23,7 @@ use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
 use lander::ros::learner_node::{self, LearnOptions};
 use lander::ros::recorder::{self, RecordOptions};
 use lander::ros::ros_args::{self, Flags, Mapping, RosArgs};
-use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, RATE};
+use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
 use lander::ros::sim_session::Mode;
 use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use lander::sim::fidelity::{self, VARIANTS};
@@ -571,6 +571,15 @@ struct SimArgs {
     status_topic: String,
     #[arg(long, default_value = "reset")]
     reset_service: String,
+    /// visualization_msgs/MarkerArray for RViz and Foxglove (frame "map", metres).
+    #[arg(long, default_value = "markers")]
+    markers_topic: String,
+    /// No markers.
+    #[arg(long)]
+    no_markers: bool,
+    #[arg(long, default_value_t = MARKERS_HZ.default, value_parser = float(&MARKERS_HZ),
+          help = MARKERS_HZ.to_string())]
+    markers_hz: f64,
     #[arg(long, default_value_t = RATE.default, value_parser = float(&RATE), help = RATE.to_string())]
     rate: f64,
     #[arg(long, default_value_t = COMMAND_TIMEOUT.default, value_parser = float(&COMMAND_TIMEOUT),
@@ -745,6 +754,9 @@ fn sim(args: SimArgs) -> Result<()> {
         rate_hz: args.rate,
         command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
         publish_clock: i == 0,
+        markers_topic: (!args.no_markers).then(|| args.markers_topic.clone()),
+        markers_hz: args.markers_hz,
+        index: i,
         ..Default::default()
     };
     // Bad options are refused before DDS starts.
@@ -849,6 +861,7 @@ fn ros_mapping(command: &str) -> Option<Mapping<'_>> {
                 ("thrust", "--command-topic"),
                 ("sim_status", "--status-topic"),
                 ("reset", "--reset-service"),
+                ("markers", "--markers-topic"),
             ],
         ),
         "learn" => ("learner", &[("lander/learner/stats", "--stats-topic")]),

@@ -243,3 +243,47 @@ fn i_ros_args_remap_and_set_parameters() {
     assert_eq!(r["enable_wind"], true);
     assert_eq!(r["seed"], 12);
 }
+
+/// RViz/Foxglove: the markers of a seeded episode, in frame "map", the body outline where
+/// the state puts the lander (to 1e-4 m), the flame shown while the main engine fires.
+#[test]
+fn j_markers_follow_the_lander() {
+    let r = with_sim("", "markers.py", "", 47);
+    let matched = r["matched"].as_array().unwrap();
+    assert!(!matched.is_empty(), "{r}");
+    // The lander polygon in pixels (divide by 30 for metres), as Gymnasium's LANDER_POLY.
+    let poly = [
+        (-14.0, 17.0),
+        (-17.0, 0.0),
+        (-17.0, -10.0),
+        (17.0, -10.0),
+        (17.0, 0.0),
+        (14.0, 17.0),
+    ];
+    for m in matched {
+        assert_eq!(m["frame"], "map");
+        assert_eq!(m["ns"], "/lander");
+        let (x, y) = (
+            m["position"][0].as_f64().unwrap(),
+            m["position"][1].as_f64().unwrap(),
+        );
+        let a = m["angle"].as_f64().unwrap();
+        let outline = m["outline"].as_array().unwrap();
+        assert_eq!(outline.len(), 7, "a closed line strip: {m}");
+        for (i, (px, py)) in poly.iter().enumerate() {
+            let (lx, ly) = (px / 30.0, py / 30.0);
+            let ex = x + lx * a.cos() - ly * a.sin();
+            let ey = y + lx * a.sin() + ly * a.cos();
+            let (gx, gy) = (
+                outline[i][0].as_f64().unwrap(),
+                outline[i][1].as_f64().unwrap(),
+            );
+            assert!(
+                (gx - ex).abs() < 1e-4 && (gy - ey).abs() < 1e-4,
+                "vertex {i}: {m}"
+            );
+        }
+        let fired = m["main_engine"].as_f64().unwrap() > 0.0;
+        assert_eq!(m["flame_action"] == 0, fired, "{m}");
+    }
+}

@@ -6,6 +6,7 @@ use std::io::Write;
 use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
+use lander::ros::markers::markers;
 use lander::ros::msgs::{
     LabelRequest, LabelResponse, LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus,
     ThrustCommand, Time, OUTCOME_CRASHED,
@@ -141,6 +142,37 @@ fn messages_match_an_independent_cdr_encoder() {
                 "lander_msgs/srv/Reset_Response",
                 serde_json::to_value(&r).unwrap(),
                 rust_cdr(&r),
+            )
+        },
+        {
+            // A real scene's markers: every field of Marker, nested and sequences included.
+            let mut env = lander::sim::LunarLander::new(Default::default(), 2).unwrap();
+            let step = env.step(lander::sim::Action::Discrete(3)).unwrap();
+            let state = LanderState::new(
+                Time::default(),
+                1,
+                1,
+                env.observation(),
+                &env.pose(),
+                Some(&step),
+            );
+            let mut m = markers(
+                &env.scene(),
+                &state,
+                Time {
+                    sec: 3,
+                    nanosec: 40,
+                },
+                "/lander_1",
+                1,
+            );
+            m.markers[0].text = "moon".into();
+            m.markers[0].mesh_file.data = vec![1, 2, 3];
+            m.markers[0].texture.format = "png".into();
+            (
+                "visualization_msgs/msg/MarkerArray",
+                serde_json::to_value(&m).unwrap(),
+                rust_cdr(&m),
             )
         },
         {

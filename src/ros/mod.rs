@@ -9,6 +9,7 @@ pub mod episode_stream;
 pub mod expert_node;
 pub mod imitation;
 pub mod learner_node;
+pub mod markers;
 pub mod msgs;
 pub mod parameters;
 pub mod qos;

@@ -14,8 +14,10 @@ use ros2_client::{
 };
 
 use super::context::RosEnv;
+use super::markers;
 use super::msgs::{
-    reset_service_type, Clock, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
+    reset_service_type, Clock, LanderState, MarkerArray, ResetRequest, ResetResponse, SimStatus,
+    ThrustCommand,
 };
 use super::parameters::{self, ParamKind, ParamSpec, ParameterServices};
 use super::qos::{clock_qos, default_qos, lock_step_qos};
@@ -46,7 +48,22 @@ pub struct SimNodeOptions {
     pub resend_after: Duration,
     /// Publish `/clock`. One clock per graph: of several landers, only the first does.
     pub publish_clock: bool,
+    /// `visualization_msgs/MarkerArray` topic (None: no markers).
+    pub markers_topic: Option<String>,
+    /// At most this many marker arrays a second, whatever the step rate.
+    pub markers_hz: f64,
+    /// This lander's place among the process's landers: its markers are shifted by
+    /// `index * LANDER_SPACING` metres in x.
+    pub index: usize,
 }
+
+/// Marker arrays a second at most.
+pub const MARKERS_HZ: FloatSpec = FloatSpec {
+    name: "markers_hz",
+    description: "Marker arrays a second at most, however fast the sim steps",
+    default: 30.0,
+    range: Range::Above(0.0),
+};
 
 /// Real-time steps per second.
 pub const RATE: FloatSpec = FloatSpec {
@@ -80,6 +97,9 @@ impl Default for SimNodeOptions {
             command_timeout: Duration::from_secs_f64(COMMAND_TIMEOUT.default),
             resend_after: Duration::from_millis(200),
             publish_clock: true,
+            markers_topic: Some("markers".into()),
+            markers_hz: MARKERS_HZ.default,
+            index: 0,
         }
     }
 }
@@ -90,6 +110,7 @@ impl SimNodeOptions {
         self.lander.validate()?;
         RATE.check(self.rate_hz)?;
         COMMAND_TIMEOUT.check(self.command_timeout.as_secs_f64())?;
+        MARKERS_HZ.check(self.markers_hz)?;
         if self.resend_after.is_zero() {
             return Err(SimNodeError::ResendAfter);
         }
@@ -227,13 +248,26 @@ impl RateLimited {
     }
 }
 
+/// The markers' writer and how often it may write.
+struct MarkerOutput {
+    writer: Publisher<MarkerArray>,
+    period: Duration,
+    last: std::cell::Cell<Option<Instant>>,
+    ns: String,
+    index: usize,
+}
+
 struct Outputs {
     state: Publisher<LanderState>,
     clock: Option<Publisher<Clock>>,
+    markers: Option<MarkerOutput>,
 }
 
 impl Outputs {
-    fn publish(&self, node: &Node, states: &[LanderState]) {
+    /// Publishes `states` (the last is the session's current one) and, when their period
+    /// has passed, the markers of the current scene: in lock-step at 10k steps a second the
+    /// markers stay at `markers_hz`, one array of the newest scene.
+    fn publish(&self, node: &Node, states: &[LanderState], session: &SimSession) {
         for s in states {
             if let Err(e) = self.state.publish(s.clone()) {
                 rosout!(*node, LogLevel::Error, "publishing the state failed: {e:?}");
@@ -241,6 +275,15 @@ impl Outputs {
         }
         if let (Some(clock), Some(last)) = (&self.clock, states.last()) {
             let _ = clock.publish(Clock { clock: last.stamp });
+        }
+        if let Some(m) = &self.markers {
+            let now = Instant::now();
+            if m.last.get().is_none_or(|t| now - t >= m.period) {
+                m.last.set(Some(now));
+                let state = session.current();
+                let array = markers::markers(&session.scene(), state, state.stamp, &m.ns, m.index);
+                let _ = m.writer.publish(array);
+            }
         }
     }
 }
@@ -290,12 +333,29 @@ pub async fn run_in(
     } else {
         None
     };
+    let markers = match &options.markers_topic {
+        None => None,
+        Some(t) => {
+            let markers_topic = topic(&node, t, MarkerArray::type_name(), &qos)?;
+            Some(MarkerOutput {
+                writer: endpoint(
+                    || format!("a writer of {t}"),
+                    node.create_publisher::<MarkerArray>(&markers_topic, None),
+                )?,
+                period: Duration::from_secs_f64(1.0 / options.markers_hz),
+                last: std::cell::Cell::new(None),
+                ns: options.namespace.clone(),
+                index: options.index,
+            })
+        }
+    };
     let outputs = Outputs {
         state: endpoint(
             || format!("a writer of {}", options.state_topic),
             node.create_publisher::<LanderState>(&state_topic, None),
         )?,
         clock,
+        markers,
     };
     let status = endpoint(
         || format!("a writer of {}", options.status_topic),
@@ -331,7 +391,7 @@ pub async fn run_in(
         },
         context.domain_id()
     );
-    outputs.publish(&node, std::slice::from_ref(session.current()));
+    outputs.publish(&node, std::slice::from_ref(session.current()), &session);
 
     let mut command_stream = Box::pin(commands.async_stream());
     let mut housekeeping = tokio::time::interval(Duration::from_millis(10));
@@ -366,7 +426,7 @@ pub async fn run_in(
                 }
                 let verdict = match mode {
                     Mode::LockStep => session.command_lock_step(&cmd).map(|states| {
-                        outputs.publish(&node, &states);
+                        outputs.publish(&node, &states, &session);
                         last_progress = Instant::now();
                     }),
                     Mode::RealTime => session.command_real_time(&cmd),
@@ -388,7 +448,7 @@ pub async fn run_in(
             }
             _ = real_time.tick(), if mode == Mode::RealTime => {
                 let states = session.tick_real_time(timeout_steps);
-                outputs.publish(&node, &states);
+                outputs.publish(&node, &states, &session);
             }
             _ = housekeeping.tick() => {
                 let set = parameters.serve(&node);
@@ -406,12 +466,12 @@ pub async fn run_in(
                 }
                 while let Ok(Some((id, req))) = reset.receive_request() {
                     let state = session.reset(req.use_seed.then_some(req.seed)).clone();
-                    outputs.publish(&node, std::slice::from_ref(&state));
+                    outputs.publish(&node, std::slice::from_ref(&state), &session);
                     let _ = reset.send_response(id, ResetResponse { state });
                     last_progress = Instant::now();
                 }
                 if mode == Mode::LockStep && last_progress.elapsed() >= options.resend_after {
-                    outputs.publish(&node, std::slice::from_ref(session.current()));
+                    outputs.publish(&node, std::slice::from_ref(session.current()), &session);
                     last_progress = Instant::now();
                 }
                 if last_status.elapsed() >= Duration::from_millis(500) {

@@ -100,6 +100,11 @@ impl SimSession {
         Ok(s)
     }
 
+    /// What a picture of the lander shows now.
+    pub fn scene(&self) -> crate::sim::scene::Scene {
+        self.env.scene()
+    }
+
     pub fn current(&self) -> &LanderState {
         &self.current
     }

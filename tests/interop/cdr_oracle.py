@@ -1,4 +1,5 @@
-"""Independent CDR encoder for lander_msgs: rosbags parses msgs/*.msg and serialises.
+"""Independent CDR encoder for lander_msgs (rosbags parses msgs/*.msg) and the standard
+messages the nodes publish (rosbags' own definitions, e.g. visualization_msgs/MarkerArray).
 
 Reads JSON lines {"type": "lander_msgs/msg/LanderState", "value": {...}} on stdin (field names
 as in the .msg files) and prints the little-endian CDR bytes (with the 4-byte encapsulation
@@ -46,9 +47,12 @@ def build(typename, value):
             fields[name] = v
         elif kind == 2:  # nested message
             fields[name] = build(detail, v)
-        else:  # array or sequence of base type
+        else:  # array or sequence: of messages, or of a base type
             inner = detail[0]
-            fields[name] = np.array(v, dtype=NUMPY[inner[1][0]])
+            if inner[0] == 2:
+                fields[name] = [build(inner[1], item) for item in v]
+            else:
+                fields[name] = np.array(v, dtype=NUMPY[inner[1][0]])
     return cls(**fields)
 
 
