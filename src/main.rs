@@ -162,15 +162,18 @@ enum Command {
     /// Draw episodes as Gymnasium's rgb_array render does, into an animated GIF (50 fps).
     Render {
         /// A saved policy, flown greedily.
-        #[arg(
-            long,
-            required_unless_present = "heuristic",
-            conflicts_with = "heuristic"
-        )]
+        #[arg(long, required_unless_present_any = ["heuristic", "bag"],
+              conflicts_with_all = ["heuristic", "bag"])]
         policy: Option<PathBuf>,
         /// Gymnasium's heuristic flies instead of a policy.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "bag")]
         heuristic: bool,
+        /// Render a recorded run instead: the markers a bag holds for --namespace.
+        #[arg(long)]
+        bag: Option<PathBuf>,
+        /// With --bag: which lander's markers (NAMESPACE/markers).
+        #[arg(long, default_value = "/lander", requires = "bag")]
+        namespace: String,
         /// Episodes use seeds SEED, SEED+1, ... (Gymnasium's reset(seed)).
         #[arg(long, default_value_t = 0)]
         seed: u64,
@@ -480,6 +483,9 @@ struct RecordArgs {
     /// Stop once this many episodes have ended (default: until Ctrl-C).
     #[arg(long, value_parser = count::<u64>())]
     episodes: Option<u64>,
+    /// The learner's statistics, recorded beside the landers' topics.
+    #[arg(long, default_value = "/lander/learner/stats")]
+    stats_topic: String,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -996,12 +1002,26 @@ fn main() -> Result<()> {
         Command::Clone(a) => clone(a),
         Command::Dagger(a) => dagger(a),
         Command::Render {
+            bag: Some(bag),
+            namespace,
+            out,
+            ..
+        } => {
+            let frames = lander::render::render_bag(&bag, &namespace, &out)?;
+            out!(
+                "wrote {} ({frames} frames from {})",
+                out.display(),
+                bag.display()
+            );
+            Ok(())
+        }
+        Command::Render {
             policy,
-            heuristic: _,
             seed,
             episodes,
             lander,
             out,
+            ..
         } => render(policy.as_deref(), seed, episodes, &lander.config(), &out),
         Command::Plot {
             files,
@@ -1128,6 +1148,7 @@ fn record(a: RecordArgs) -> Result<()> {
         landers: a.landers.landers,
         out: a.out,
         episodes: a.episodes,
+        stats_topic: a.stats_topic,
         patience: std::time::Duration::from_secs(10),
     };
     let (runtime, context) = ros_runtime()?;

@@ -14,7 +14,9 @@ use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::learn::policy::Actor;
 use crate::learn::rollout::act;
-use crate::sim::action::Thrust;
+use crate::ros::bag::{read_markers, BagError};
+use crate::ros::markers::id;
+use crate::ros::msgs::{MarkerArray, Point, MARKER_ADD};
 use crate::sim::heuristic::heuristic;
 use crate::sim::scene::Scene;
 use crate::sim::{LunarLander, Outcome, SimError, SCALE, VIEWPORT_H, VIEWPORT_W};
@@ -51,6 +53,85 @@ pub enum RenderError {
     Format(PathBuf),
     #[error(transparent)]
     Sim(#[from] SimError),
+    #[error(transparent)]
+    Bag(#[from] BagError),
+    #[error("{path}: marker array {index} does not hold the sim node's scene (terrain, flags, body, legs)")]
+    NotAScene { path: PathBuf, index: usize },
+}
+
+/// The scene and flames a marker array of the sim node shows, the lander's x shift
+/// (`--landers N`) taken off. None if a part is missing or malformed.
+pub fn scene_from_markers(m: &MarkerArray) -> Option<(Scene, Vec<[DVec2; 3]>)> {
+    let points = |id: i32| m.markers.iter().find(|k| k.id == id).map(|k| &k.points);
+    let shift = points(id::TERRAIN)?.first()?.x;
+    let at = |q: &Point| DVec2::new(q.x - shift, q.y);
+    let fixed = |id: i32, n: usize| -> Option<Vec<DVec2>> {
+        let p = points(id)?;
+        (p.len() == n).then(|| p.iter().map(at).collect())
+    };
+    let terrain = fixed(id::TERRAIN, crate::sim::terrain::CHUNKS)?;
+    let poles = fixed(id::POLES, 4)?;
+    let pennants = fixed(id::PENNANTS, 6)?;
+    let outline = fixed(id::BODY_OUTLINE, 7)?;
+    // Each leg is a fan of two triangles: corners 0, 1, 2 and 0, 2, 3.
+    let leg = |k: usize| -> Option<[DVec2; 4]> {
+        let t = fixed(id::LEGS[k], 6)?;
+        Some([t[0], t[1], t[2], t[5]])
+    };
+    let touching = |k: usize| {
+        m.markers
+            .iter()
+            .find(|x| x.id == id::LEGS[k])
+            .is_some_and(|x| x.color.g > x.color.r)
+    };
+    let flames = m
+        .markers
+        .iter()
+        .find(|k| k.id == id::FLAMES && k.action == MARKER_ADD)
+        .map(|k| {
+            k.points
+                .chunks_exact(3)
+                .map(|t| [at(&t[0]), at(&t[1]), at(&t[2])])
+                .collect()
+        })
+        .unwrap_or_default();
+    let body: [DVec2; 6] = outline[..6].try_into().ok()?;
+    let scene = Scene {
+        terrain: terrain.try_into().ok()?,
+        flags: [
+            (
+                [poles[0], poles[1]],
+                [pennants[0], pennants[1], pennants[2]],
+            ),
+            (
+                [poles[2], poles[3]],
+                [pennants[3], pennants[4], pennants[5]],
+            ),
+        ],
+        origin: body.iter().sum::<DVec2>() / 6.0,
+        angle: 0.0,
+        body,
+        legs: [leg(0)?, leg(1)?],
+        legs_contact: [touching(0), touching(1)],
+    };
+    Some((scene, flames))
+}
+
+/// Renders the markers a bag recorded for the lander in `namespace`, a frame per marker
+/// array, each shown as long as it lasted in the recording. Returns the frame count.
+pub fn render_bag(bag: &Path, namespace: &str, out: &Path) -> Result<usize, RenderError> {
+    let arrays = read_markers(bag, namespace)?;
+    let mut frames = Vec::with_capacity(arrays.len());
+    for (index, (time, m)) in arrays.iter().enumerate() {
+        let (scene, flames) = scene_from_markers(m).ok_or_else(|| RenderError::NotAScene {
+            path: bag.to_path_buf(),
+            index,
+        })?;
+        let next = arrays.get(index + 1).map_or(*time, |(t, _)| *t);
+        let centiseconds = ((next - time) / 10_000_000).clamp(FRAME_CENTISECONDS as u64, 1000);
+        frames.push((scene, flames, centiseconds as u16));
+    }
+    write_gif(frames.iter().map(|(s, f, d)| (draw(s, f), *d)), out)
 }
 
 /// Who flies the rendered episodes.
@@ -95,7 +176,7 @@ pub fn render_episodes(
                 total_reward: 0.0,
                 outcome: None,
             });
-            return Some(draw(&env.scene(), &Thrust::default()));
+            return Some((draw(&env.scene(), &[]), FRAME_CENTISECONDS));
         };
         if env.is_done() {
             done.push(current.take().expect("an episode in flight"));
@@ -112,7 +193,11 @@ pub fn render_episodes(
                 ep.frames += 1;
                 ep.total_reward += step.reward;
                 ep.outcome = step.outcome;
-                return Some(draw(&env.scene(), &step.thrust));
+                let scene = env.scene();
+                return Some((
+                    draw(&scene, &scene.flames(&step.thrust)),
+                    FRAME_CENTISECONDS,
+                ));
             }
             Err(e) => {
                 failure = Some(e);
@@ -180,8 +265,8 @@ fn outline(pixmap: &mut Pixmap, points: &[DVec2], rgb: [u8; 3]) {
     }
 }
 
-/// One frame: the scene, with the flames of `thrust` (the step that led here).
-pub fn draw(scene: &Scene, thrust: &Thrust) -> Pixmap {
+/// One frame: the scene, with `flames` (triangles, as `Scene::flames` makes them).
+pub fn draw(scene: &Scene, flames: &[[DVec2; 3]]) -> Pixmap {
     let mut pixmap = Pixmap::new(WIDTH.into(), HEIGHT.into()).expect("600 × 400 is a valid size");
     pixmap.fill(Color::WHITE);
     let top = VIEWPORT_H / SCALE;
@@ -193,8 +278,8 @@ pub fn draw(scene: &Scene, thrust: &Thrust) -> Pixmap {
             BLACK,
         );
     }
-    for flame in scene.flames(thrust) {
-        fill(&mut pixmap, &flame, FLAME);
+    for flame in flames {
+        fill(&mut pixmap, flame, FLAME);
     }
     for part in std::iter::once(&scene.body[..]).chain(scene.legs.iter().map(|l| &l[..])) {
         fill(&mut pixmap, part, LANDER);
@@ -222,9 +307,12 @@ fn indexed(pixmap: &Pixmap) -> Vec<u8> {
         .collect()
 }
 
-/// Writes the frames as an animated GIF at 50 fps (2 centiseconds a frame), looping.
+/// A state's frame lasts 2 centiseconds: 50 fps, Gymnasium's metadata["render_fps"].
+pub const FRAME_CENTISECONDS: u16 = 2;
+
+/// Writes the frames (each with how many centiseconds it shows) as an animated GIF, looping.
 pub fn write_gif(
-    frames: impl IntoIterator<Item = Pixmap>,
+    frames: impl IntoIterator<Item = (Pixmap, u16)>,
     out: &Path,
 ) -> Result<usize, RenderError> {
     if out.extension().is_none_or(|e| e != "gif") {
@@ -252,12 +340,12 @@ pub fn write_gif(
             .set_repeat(gif::Repeat::Infinite)
             .map_err(gif_error)?;
         let mut count = 0;
-        for pixmap in frames {
+        for (pixmap, delay) in frames {
             let frame = gif::Frame {
                 width: WIDTH,
                 height: HEIGHT,
                 buffer: indexed(&pixmap).into(),
-                delay: 2,
+                delay,
                 ..gif::Frame::default()
             };
             encoder.write_frame(&frame).map_err(gif_error)?;
@@ -281,6 +369,7 @@ pub fn write_gif(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::action::Thrust;
     use crate::sim::{Action, LanderConfig, LunarLander};
 
     fn colour_at(pixmap: &Pixmap, (x, y): (f32, f32)) -> [u8; 3] {
@@ -299,7 +388,7 @@ mod tests {
             side: 0.0,
             direction: 0.0,
         };
-        let frame = draw(&scene, &thrust);
+        let frame = draw(&scene, &scene.flames(&thrust));
         // Sky above the ground, ground below it, the lander at its origin.
         assert_eq!(colour_at(&frame, (50.0, 5.0)), BLACK);
         assert_eq!(colour_at(&frame, (300.0, 395.0)), WHITE);
@@ -315,6 +404,39 @@ mod tests {
         assert!(indexed(&frame)
             .iter()
             .all(|&i| (i as usize) < PALETTE.len()));
+    }
+
+    #[test]
+    fn a_recorded_marker_array_gives_back_the_scene() {
+        use crate::ros::markers::markers;
+        use crate::ros::msgs::{LanderState, Time};
+        let mut env = LunarLander::new(LanderConfig::default(), 8).unwrap();
+        let mut step = env.step(Action::Discrete(2)).unwrap();
+        for _ in 0..30 {
+            step = env.step(Action::Discrete(1)).unwrap();
+        }
+        let state = LanderState::new(
+            Time::default(),
+            1,
+            31,
+            env.observation(),
+            &env.pose(),
+            Some(&step),
+        );
+        let scene = env.scene();
+        let (back, flames) =
+            scene_from_markers(&markers(&scene, &state, Time::default(), "/l", 2)).unwrap();
+        let close =
+            |a: &[DVec2], b: &[DVec2]| a.iter().zip(b).all(|(p, q)| (*p - *q).length() < 1e-9);
+        assert!(close(&back.terrain, &scene.terrain) && close(&back.body, &scene.body));
+        for k in 0..2 {
+            assert!(close(&back.legs[k], &scene.legs[k]));
+            assert!(close(&back.flags[k].1, &scene.flags[k].1));
+        }
+        assert_eq!(back.legs_contact, scene.legs_contact);
+        let thrust = crate::ros::markers::thrust_of(&state);
+        assert_eq!(flames.len(), scene.flames(&thrust).len());
+        assert!(scene_from_markers(&MarkerArray::default()).is_none());
     }
 
     #[test]

@@ -4,7 +4,7 @@
 mod common;
 
 use common::{result_json, run_isolated};
-use lander::ros::msgs::{LanderState, SimStatus, ThrustCommand};
+use lander::ros::msgs::{LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand};
 use serde::de::DeserializeOwned;
 
 /// Every message of the bag's MCAP file, decoded by this crate, as rosbags prints them.
@@ -25,6 +25,8 @@ fn our_messages(mcap: &std::path::Path) -> Vec<String> {
                 "lander_msgs/msg/LanderState" => decode::<LanderState>(&m.data),
                 "lander_msgs/msg/ThrustCommand" => decode::<ThrustCommand>(&m.data),
                 "lander_msgs/msg/SimStatus" => decode::<SimStatus>(&m.data),
+                "lander_msgs/msg/LearnerStats" => decode::<LearnerStats>(&m.data),
+                "visualization_msgs/msg/MarkerArray" => decode::<MarkerArray>(&m.data),
                 other => panic!("unexpected type {other}"),
             };
             serde_json::json!({ "topic": m.channel.topic, "type": ty, "msg": msg }).to_string()
@@ -49,8 +51,11 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
              \"$LANDER\" record --landers 2 --out {d}/demos > {d}/record.txt 2> {d}/record.err & rec=$!\n\
              for _ in $(seq 600); do grep -q recording {d}/record.err 2>/dev/null && break; sleep 0.05; done\n\
              timeout 120 \"$LANDER\" expert --pilot --landers 2 --seed 300 --episodes 4 > {d}/expert.txt\n\
+             timeout 120 \"$LANDER\" learn --landers 2 --total-steps 1000 --steps-per-batch 500 --eval-every 0 \
+                 --serve-episodes 1 --policy {d}/p --csv {d}/p.csv --quiet > /dev/null\n\
              kill -INT $rec\n\
              wait $rec\n\
+             timeout 120 \"$LANDER\" render --bag {d}/demos --namespace /lander_0 --out {d}/replay.gif > {d}/render.txt\n\
              (cd \"$INTEROP\" && \"$PY\" read_bag.py {d}/demos > {d}/rosbags.txt)\n\
              {}\n{}\n\
              echo RESULT '{{}}'",
@@ -91,7 +96,7 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
     assert!(ours.len() > 1000, "{} messages", ours.len());
     assert_eq!(meta["message_count"], ours.len());
     let topics = meta["topics"].as_object().unwrap();
-    for t in ["state", "thrust", "sim_status"] {
+    for t in ["state", "thrust", "sim_status", "markers"] {
         for i in 0..2 {
             assert!(
                 topics.contains_key(&format!("/lander_{i}/{t}")),
@@ -99,6 +104,19 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
             );
         }
     }
+    // The learner's statistics are in the bag too.
+    assert_eq!(
+        topics["/lander/learner/stats"][0],
+        "lander_msgs/msg/LearnerStats"
+    );
+    assert!(topics["/lander/learner/stats"][1].as_u64().unwrap() >= 1);
+    // A recorded run renders: one frame per marker array of the lander.
+    let markers = topics["/lander_0/markers"][1].as_u64().unwrap();
+    assert!(
+        read("render.txt").contains(&format!("({markers} frames from")),
+        "{} vs {markers}",
+        read("render.txt")
+    );
     theirs.sort();
     ours.sort();
     assert_eq!(theirs.len(), ours.len());

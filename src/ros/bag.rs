@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use super::msgs::{LanderState, SimStatus, ThrustCommand};
+use super::msgs::{LanderState, MarkerArray, SimStatus, ThrustCommand};
 use crate::learn::imitation::{Demos, Label};
 use crate::learn::policy::ActorKind;
 
@@ -30,7 +30,104 @@ pub enum BagType {
     State,
     Command,
     Status,
+    Stats,
+    Markers,
 }
+
+/// `visualization_msgs/msg/MarkerArray`'s definition with its dependencies (Kilted's, the
+/// comments left out), as rosbag2 stores it.
+const MARKER_ARRAY_MSG: &str = "\
+visualization_msgs/Marker[] markers
+================================================================================
+MSG: visualization_msgs/Marker
+int32 ARROW=0
+int32 CUBE=1
+int32 SPHERE=2
+int32 CYLINDER=3
+int32 LINE_STRIP=4
+int32 LINE_LIST=5
+int32 CUBE_LIST=6
+int32 SPHERE_LIST=7
+int32 POINTS=8
+int32 TEXT_VIEW_FACING=9
+int32 MESH_RESOURCE=10
+int32 TRIANGLE_LIST=11
+int32 ARROW_STRIP=12
+int32 ADD=0
+int32 MODIFY=0
+int32 DELETE=2
+int32 DELETEALL=3
+std_msgs/Header header
+string ns
+int32 id
+int32 type
+int32 action
+geometry_msgs/Pose pose
+geometry_msgs/Vector3 scale
+std_msgs/ColorRGBA color
+builtin_interfaces/Duration lifetime
+bool frame_locked
+geometry_msgs/Point[] points
+std_msgs/ColorRGBA[] colors
+string texture_resource
+sensor_msgs/CompressedImage texture
+visualization_msgs/UVCoordinate[] uv_coordinates
+string text
+string mesh_resource
+visualization_msgs/MeshFile mesh_file
+bool mesh_use_embedded_materials
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: geometry_msgs/Pose
+geometry_msgs/Point position
+geometry_msgs/Quaternion orientation
+================================================================================
+MSG: geometry_msgs/Point
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: geometry_msgs/Quaternion
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1
+================================================================================
+MSG: geometry_msgs/Vector3
+float64 x
+float64 y
+float64 z
+================================================================================
+MSG: std_msgs/ColorRGBA
+float32 r
+float32 g
+float32 b
+float32 a
+================================================================================
+MSG: builtin_interfaces/Duration
+int32 sec
+uint32 nanosec
+================================================================================
+MSG: sensor_msgs/CompressedImage
+std_msgs/Header header
+string format
+uint8[] data
+================================================================================
+MSG: visualization_msgs/UVCoordinate
+float32 u
+float32 v
+================================================================================
+MSG: visualization_msgs/MeshFile
+string filename
+uint8[] data
+";
 
 impl BagType {
     pub fn name(self) -> &'static str {
@@ -38,6 +135,8 @@ impl BagType {
             BagType::State => "lander_msgs/msg/LanderState",
             BagType::Command => "lander_msgs/msg/ThrustCommand",
             BagType::Status => "lander_msgs/msg/SimStatus",
+            BagType::Stats => "lander_msgs/msg/LearnerStats",
+            BagType::Markers => "visualization_msgs/msg/MarkerArray",
         }
     }
 
@@ -50,6 +149,8 @@ impl BagType {
             BagType::State => with_time(include_str!("../../msgs/msg/LanderState.msg")),
             BagType::Command => include_str!("../../msgs/msg/ThrustCommand.msg").to_string(),
             BagType::Status => with_time(include_str!("../../msgs/msg/SimStatus.msg")),
+            BagType::Stats => with_time(include_str!("../../msgs/msg/LearnerStats.msg")),
+            BagType::Markers => MARKER_ARRAY_MSG.to_string(),
         }
     }
 }
@@ -84,6 +185,12 @@ pub enum BagError {
     },
     #[error("{path} has no demonstrations: it needs a lander_msgs/msg/LanderState topic NS/state and a ThrustCommand topic NS/thrust or NS/expert_label beside it (topics: {topics})")]
     NoDemos { path: PathBuf, topics: String },
+    #[error("{path} has no markers on {topic} (its topics: {topics}): record with the sim's markers on, or name the lander with --namespace")]
+    NoMarkers {
+        path: PathBuf,
+        topic: String,
+        topics: String,
+    },
     #[error("{path}: cannot tell the action space (no `lander` metadata record and no SimStatus messages)")]
     NoActionSpace { path: PathBuf },
     #[error("{path} holds {found} demonstrations, but {expected} ones were asked for{hint}")]
@@ -506,6 +613,46 @@ pub fn read_demos(path: &Path, kind: ActorKind) -> Result<Demos, BagError> {
         demos.push(observation, &label);
     }
     Ok(demos)
+}
+
+/// The marker arrays recorded on `NS/markers` (`namespace` NS), with their log times, in
+/// recording order.
+pub fn read_markers(path: &Path, namespace: &str) -> Result<Vec<(u64, MarkerArray)>, BagError> {
+    let file = mcap_file(path)?;
+    let bytes = std::fs::read(&file).map_err(io(&file))?;
+    let corrupt = |source| BagError::Corrupt {
+        path: file.clone(),
+        source,
+    };
+    mcap::read::footer(&bytes).map_err(corrupt)?;
+    let topic = format!("{}/markers", namespace.trim_end_matches('/'));
+    let mut out = Vec::new();
+    let mut topics = Vec::new();
+    for message in mcap::MessageStream::new(&bytes).map_err(corrupt)? {
+        let message = message.map_err(corrupt)?;
+        if !topics.contains(&message.channel.topic) {
+            topics.push(message.channel.topic.clone());
+        }
+        if message.channel.topic == topic {
+            let m: MarkerArray =
+                from_cdr(&message.data).map_err(|reason| BagError::BadMessage {
+                    path: file.clone(),
+                    topic: topic.clone(),
+                    ty: BagType::Markers.name().into(),
+                    reason,
+                })?;
+            out.push((message.log_time, m));
+        }
+    }
+    if out.is_empty() {
+        return Err(BagError::NoMarkers {
+            path: file,
+            topic,
+            topics: topics.join(", "),
+        });
+    }
+    out.sort_by_key(|(t, _)| *t);
+    Ok(out)
 }
 
 /// [`read_demos`] over several bags, in order.

@@ -1,7 +1,8 @@
-//! `lander record`: a lander's topics (state, thrust, sim_status; every lander of a
-//! `--landers N` sim) into a rosbag2 bag (`bag.rs`), as `ros2 bag record` would, until
-//! Ctrl-C or until `--episodes` have ended. Readers are best effort like every lock-step
-//! endpoint: a killed recorder never stalls the sim's writers.
+//! `lander record`: a lander's topics (state, thrust, sim_status and markers; every lander of
+//! a `--landers N` sim) and the learner's statistics into a rosbag2 bag (`bag.rs`), as `ros2
+//! bag record` would, until Ctrl-C or until `--episodes` have ended, so a run can be replayed
+//! in Foxglove or with `ros2 bag play`. Readers are best effort like every lock-step endpoint:
+//! a killed recorder never stalls the sim's writers.
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::pin::Pin;
@@ -13,7 +14,7 @@ use ros2_client::{Context, Node, NodeOptions, Subscription};
 use super::bag::{BagError, BagType, BagWriter};
 use super::client::LanderTopics;
 use super::collector::lander_topics;
-use super::msgs::{LanderState, SimStatus, ThrustCommand};
+use super::msgs::{LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
 use crate::learn::policy::ActorKind;
@@ -38,6 +39,8 @@ pub struct RecordOptions {
     pub out: PathBuf,
     /// Stop once this many episodes have ended (None: until stopped).
     pub episodes: Option<u64>,
+    /// The learner's statistics topic, recorded too.
+    pub stats_topic: String,
     /// How long to wait for the first sim status (it names the action space).
     pub patience: Duration,
 }
@@ -54,6 +57,8 @@ enum Received {
     State(LanderState),
     Command(ThrustCommand),
     Status(SimStatus),
+    Markers(MarkerArray),
+    Stats(LearnerStats),
 }
 
 /// One message, its topic and type.
@@ -70,33 +75,35 @@ struct Readers {
     states: Subscription<LanderState>,
     commands: Subscription<ThrustCommand>,
     status: Subscription<SimStatus>,
+    markers: Subscription<MarkerArray>,
+    markers_topic: String,
+}
+
+/// A best-effort reader of `t` on `node`.
+fn reader<M: 'static>(
+    node: &mut Node,
+    t: &str,
+    type_name: ros2_client::MessageTypeName,
+) -> Result<Subscription<M>, SetupError> {
+    let topic = endpoint(
+        || format!("the topic {t}"),
+        node.create_topic(&name(t)?, type_name, &default_qos()),
+    )?;
+    endpoint(
+        || format!("a reader of {t}"),
+        node.create_subscription(&topic, Some(lock_step_qos())),
+    )
 }
 
 fn readers(node: &mut Node, topics: LanderTopics) -> Result<Readers, SetupError> {
-    let qos = default_qos();
-    let reader = |node: &mut Node, t: &str, type_name| {
-        let topic = endpoint(
-            || format!("the topic {t}"),
-            node.create_topic(&name(t)?, type_name, &qos),
-        )?;
-        Ok::<_, SetupError>(topic)
-    };
-    let state = reader(node, &topics.state, LanderState::type_name())?;
-    let command = reader(node, &topics.command, ThrustCommand::type_name())?;
-    let status = reader(node, &topics.status, SimStatus::type_name())?;
+    let ns = topics.state.rsplit_once('/').map_or("", |(ns, _)| ns);
+    let markers_topic = format!("{ns}/markers");
     Ok(Readers {
-        states: endpoint(
-            || format!("a reader of {}", topics.state),
-            node.create_subscription(&state, Some(lock_step_qos())),
-        )?,
-        commands: endpoint(
-            || format!("a reader of {}", topics.command),
-            node.create_subscription(&command, Some(lock_step_qos())),
-        )?,
-        status: endpoint(
-            || format!("a reader of {}", topics.status),
-            node.create_subscription(&status, Some(lock_step_qos())),
-        )?,
+        states: reader(node, &topics.state, LanderState::type_name())?,
+        commands: reader(node, &topics.command, ThrustCommand::type_name())?,
+        status: reader(node, &topics.status, SimStatus::type_name())?,
+        markers: reader(node, &markers_topic, MarkerArray::type_name())?,
+        markers_topic,
         topics,
     })
 }
@@ -106,6 +113,8 @@ fn write(bag: &mut BagWriter, (topic, ty, message): &Item, time: u64) -> Result<
         Received::State(m) => bag.write(topic, *ty, m, time),
         Received::Command(m) => bag.write(topic, *ty, m, time),
         Received::Status(m) => bag.write(topic, *ty, m, time),
+        Received::Markers(m) => bag.write(topic, *ty, m, time),
+        Received::Stats(m) => bag.write(topic, *ty, m, time),
     }
 }
 
@@ -129,7 +138,16 @@ pub async fn record(
         .into_iter()
         .map(|t| readers(&mut node, t))
         .collect::<Result<_, _>>()?;
+    let stats: Subscription<LearnerStats> =
+        reader(&mut node, &o.stats_topic, LearnerStats::type_name())?;
     let mut streams: Vec<Pin<Box<dyn Stream<Item = Item> + '_>>> = Vec::new();
+    let stats_topic = o.stats_topic.clone();
+    streams.push(Box::pin(stats.async_stream().filter_map(move |m| {
+        let item = m
+            .ok()
+            .map(|(m, _)| (stats_topic.clone(), BagType::Stats, Received::Stats(m)));
+        async move { item }
+    })));
     for r in &all {
         let t = &r.topics;
         let (state, command, status) = (t.state.clone(), t.command.clone(), t.status.clone());
@@ -143,6 +161,13 @@ pub async fn record(
             let item = m
                 .ok()
                 .map(|(m, _)| (command.clone(), BagType::Command, Received::Command(m)));
+            async move { item }
+        })));
+        let markers = r.markers_topic.clone();
+        streams.push(Box::pin(r.markers.async_stream().filter_map(move |m| {
+            let item = m
+                .ok()
+                .map(|(m, _)| (markers.clone(), BagType::Markers, Received::Markers(m)));
             async move { item }
         })));
         streams.push(Box::pin(r.status.async_stream().filter_map(move |m| {

@@ -2,6 +2,7 @@
 types come from the bag's own ros2msg schemas. Prints each message as one JSON line
 (fields by name, keys sorted), then a RESULT line with the bag's metadata."""
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -22,8 +23,11 @@ def plain(value):
         }
     if isinstance(value, np.ndarray):
         return [plain(v) for v in value.tolist()]
+    if isinstance(value, list):
+        return [plain(v) for v in value]
     if isinstance(value, (np.floating, float)):
-        return float(value)
+        # JSON has no NaN: null, as serde_json writes it.
+        return None if math.isnan(value) else float(value)
     if isinstance(value, (np.integer, int)) and not isinstance(value, bool):
         return int(value)
     return value
