@@ -251,6 +251,8 @@ impl RateLimited {
 /// The markers' writer and how often it may write.
 struct MarkerOutput {
     writer: Publisher<MarkerArray>,
+    /// The topic's full name, to ask discovery whether anyone reads it.
+    topic: String,
     period: Duration,
     last: std::cell::Cell<Option<Instant>>,
     ns: String,
@@ -265,8 +267,9 @@ struct Outputs {
 
 impl Outputs {
     /// Publishes `states` (the last is the session's current one) and, when their period
-    /// has passed, the markers of the current scene: in lock-step at 10k steps a second the
-    /// markers stay at `markers_hz`, one array of the newest scene.
+    /// has passed and someone subscribes to them, the markers of the current scene: in
+    /// lock-step at 10k steps a second the markers stay at `markers_hz`, one array of the
+    /// newest scene, and nothing while no one watches.
     fn publish(&self, node: &Node, states: &[LanderState], session: &SimSession) {
         for s in states {
             if let Err(e) = self.state.publish(s.clone()) {
@@ -280,6 +283,9 @@ impl Outputs {
             let now = Instant::now();
             if m.last.get().is_none_or(|t| now - t >= m.period) {
                 m.last.set(Some(now));
+                if node.subscription_count(&m.topic) == 0 {
+                    return;
+                }
                 let state = session.current();
                 let array = markers::markers(&session.scene(), state, state.stamp, &m.ns, m.index);
                 let _ = m.writer.publish(array);
@@ -337,11 +343,17 @@ pub async fn run_in(
         None => None,
         Some(t) => {
             let markers_topic = topic(&node, t, MarkerArray::type_name(), &qos)?;
+            let full = if t.starts_with('/') {
+                t.clone()
+            } else {
+                format!("{}/{t}", options.namespace.trim_end_matches('/'))
+            };
             Some(MarkerOutput {
                 writer: endpoint(
                     || format!("a writer of {t}"),
                     node.create_publisher::<MarkerArray>(&markers_topic, None),
                 )?,
+                topic: full,
                 period: Duration::from_secs_f64(1.0 / options.markers_hz),
                 last: std::cell::Cell::new(None),
                 ns: options.namespace.clone(),
