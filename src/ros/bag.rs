@@ -472,6 +472,22 @@ fn mcap_file(path: &Path) -> Result<PathBuf, BagError> {
     }
 }
 
+fn corrupt(file: &Path) -> impl Fn(mcap::McapError) -> BagError + Copy + '_ {
+    move |source| BagError::Corrupt {
+        path: file.to_path_buf(),
+        source,
+    }
+}
+
+/// A bag's MCAP file and its bytes, once its summary is found: a bag cut short (a killed
+/// writer, a truncated copy) has none, since the summary is written last.
+fn open(path: &Path) -> Result<(PathBuf, Vec<u8>), BagError> {
+    let file = mcap_file(path)?;
+    let bytes = std::fs::read(&file).map_err(io(&file))?;
+    mcap::read::footer(&bytes).map_err(corrupt(&file))?;
+    Ok((file, bytes))
+}
+
 /// One namespace's states and expert actions, by (episode, step).
 #[derive(Default)]
 struct Lander {
@@ -488,15 +504,8 @@ type RecordingOrder = (u64, usize, u64, u32);
 /// an actor of `kind`. A state is paired with the command that answered it (the expert's,
 /// when it flew) or, in DAgger's bags, with the expert's label on `NS/expert_label`.
 pub fn read_demos(path: &Path, kind: ActorKind) -> Result<Demos, BagError> {
-    let file = mcap_file(path)?;
-    let bytes = std::fs::read(&file).map_err(io(&file))?;
-    let corrupt = |source| BagError::Corrupt {
-        path: file.clone(),
-        source,
-    };
-    // The summary is written last: a bag cut short (a killed writer, a truncated copy)
-    // has none.
-    mcap::read::footer(&bytes).map_err(corrupt)?;
+    let (file, bytes) = open(path)?;
+    let corrupt = corrupt(&file);
     let mut space = None;
     for record in mcap::read::LinearReader::new(&bytes).map_err(corrupt)? {
         if let mcap::records::Record::Metadata(m) = record.map_err(corrupt)? {
@@ -618,13 +627,8 @@ pub fn read_demos(path: &Path, kind: ActorKind) -> Result<Demos, BagError> {
 /// The marker arrays recorded on `NS/markers` (`namespace` NS), with their log times, in
 /// recording order.
 pub fn read_markers(path: &Path, namespace: &str) -> Result<Vec<(u64, MarkerArray)>, BagError> {
-    let file = mcap_file(path)?;
-    let bytes = std::fs::read(&file).map_err(io(&file))?;
-    let corrupt = |source| BagError::Corrupt {
-        path: file.clone(),
-        source,
-    };
-    mcap::read::footer(&bytes).map_err(corrupt)?;
+    let (file, bytes) = open(path)?;
+    let corrupt = corrupt(&file);
     let topic = format!("{}/markers", namespace.trim_end_matches('/'));
     let mut out = Vec::new();
     let mut topics = Vec::new();
