@@ -51,8 +51,11 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
              \"$LANDER\" record --landers 2 --out {d}/demos > {d}/record.txt 2> {d}/record.err & rec=$!\n\
              for _ in $(seq 600); do grep -q recording {d}/record.err 2>/dev/null && break; sleep 0.05; done\n\
              timeout 120 \"$LANDER\" expert --pilot --landers 2 --seed 300 --episodes 4 > {d}/expert.txt\n\
-             timeout 120 \"$LANDER\" learn --landers 2 --total-steps 1000 --steps-per-batch 500 --eval-every 0 \
+             \"$LANDER\" sim --namespace /other --no-markers & other=$!\n\
+             trap 'kill $sim $other 2>/dev/null || true' EXIT\n\
+             timeout 120 \"$LANDER\" learn --namespace /other --total-steps 1000 --steps-per-batch 500 --eval-every 0 \
                  --serve-episodes 1 --policy {d}/p --csv {d}/p.csv --quiet > /dev/null\n\
+             kill $other\n\
              kill -INT $rec\n\
              wait $rec\n\
              timeout 120 \"$LANDER\" render --bag {d}/demos --namespace /lander_0 --out {d}/replay.gif > {d}/render.txt\n\
@@ -104,7 +107,8 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
             );
         }
     }
-    // The learner's statistics are in the bag too.
+    // The statistics of a learner (flying a sim of its own, so the demonstrations stay the
+    // expert's) are in the bag too.
     assert_eq!(
         topics["/lander/learner/stats"][0],
         "lander_msgs/msg/LearnerStats"
