@@ -251,15 +251,8 @@ fn j_markers_follow_the_lander() {
     let r = with_sim("", "markers.py", "", 47);
     let matched = r["matched"].as_array().unwrap();
     assert!(!matched.is_empty(), "{r}");
-    // The lander polygon in pixels (divide by 30 for metres), as Gymnasium's LANDER_POLY.
-    let poly = [
-        (-14.0, 17.0),
-        (-17.0, 0.0),
-        (-17.0, -10.0),
-        (17.0, -10.0),
-        (17.0, 0.0),
-        (14.0, 17.0),
-    ];
+    // Gymnasium's LANDER_POLY, in pixels (SCALE of them a metre).
+    let (poly, scale) = (lander::sim::LANDER_POLY, lander::sim::SCALE);
     for m in matched {
         assert_eq!(m["frame"], "map");
         assert_eq!(m["ns"], "/lander");
@@ -271,7 +264,7 @@ fn j_markers_follow_the_lander() {
         let outline = m["outline"].as_array().unwrap();
         assert_eq!(outline.len(), 7, "a closed line strip: {m}");
         for (i, (px, py)) in poly.iter().enumerate() {
-            let (lx, ly) = (px / 30.0, py / 30.0);
+            let (lx, ly) = (px / scale, py / scale);
             let ex = x + lx * a.cos() - ly * a.sin();
             let ey = y + lx * a.sin() + ly * a.cos();
             let (gx, gy) = (
