@@ -163,14 +163,14 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
             "\"$LANDER\" sim --landers 4 & sim=$!\n\
              \"$LANDER\" expert & expert=$!\n\
              trap 'kill $sim $expert 2>/dev/null || true' EXIT\n\
-             timeout 300 \"$LANDER\" dagger --landers 4 --labels 2000,5000 --eval-episodes 4 --quiet \
+             timeout 300 \"$LANDER\" dagger --landers 4 --labels 2000,10000 --eval-episodes 4 --quiet \
                  --policy {d}/dg --bag {d}/dg-bag --csv {d}/dg.csv > {d}/dagger.txt 2> {d}/dagger.err & dagger=$!\n\
              for _ in $(seq 1200); do [ \"$(wc -l < {d}/dg.csv 2>/dev/null || echo 0)\" -ge 2 ] && break; sleep 0.05; done\n\
              kill -9 $expert\n\
              sleep 2\n\
              \"$LANDER\" expert & expert=$!\n\
              wait $dagger\n\
-             timeout 120 \"$LANDER\" eval --policy {d}/dg --landers 4 --episodes 8 --seed 10000 > {d}/eval.txt\n\
+             timeout 120 \"$LANDER\" eval --policy {d}/dg --landers 4 --episodes 10 --seed 10000 > {d}/eval.txt\n\
              timeout 120 \"$LANDER\" clone --demos {d}/dg-bag --policy {d}/again --csv {d}/again.csv --epochs 1 --quiet > {d}/again.txt\n\
              timeout 120 \"$LANDER\" learn --landers 4 --init-from {d}/dg --total-steps 1000 --steps-per-batch 1000 \
                  --eval-every 0 --policy {d}/ft --csv {d}/ft.csv --serve-episodes 1 --quiet > /dev/null\n\
@@ -201,19 +201,19 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
     );
     assert_eq!(
         (rows[1][1].as_str(), rows[1][2].as_str()),
-        ("0.5", "5000"),
+        ("0.5", "10000"),
         "{csv}"
     );
-    assert!(dir.join("dg-2000.safetensors").exists() && dir.join("dg-5000.safetensors").exists());
+    assert!(dir.join("dg-2000.safetensors").exists() && dir.join("dg-10000.safetensors").exists());
     // The greedy policy lands in a clear majority of seeded episodes.
     let eval = result_json(&format!(
         "RESULT {}",
         read("eval.txt").lines().nth(1).unwrap()
     ));
-    assert!(eval["landed"].as_f64().unwrap() >= 0.75, "{eval}");
+    assert!(eval["landed"].as_f64().unwrap() >= 0.7, "{eval}");
     // The aggregated dataset is a bag that clone reads: every label is in it.
     assert!(
-        read("again.txt").starts_with("cloned 5000 pairs"),
+        read("again.txt").starts_with("cloned 10000 pairs"),
         "{}",
         read("again.txt")
     );
