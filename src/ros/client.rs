@@ -46,6 +46,14 @@ impl LanderTopics {
     }
 }
 
+impl LanderTopics {
+    /// Another topic of the lander's namespace (its state topic's).
+    pub fn beside(&self, leaf: &str) -> String {
+        let ns = self.state.rsplit_once('/').map_or("", |(ns, _)| ns);
+        format!("{ns}/{leaf}")
+    }
+}
+
 /// One lander's endpoints, on a node that may serve several landers (the node must outlive
 /// them).
 pub struct LanderClient {

@@ -14,7 +14,9 @@ use tch::{Device, Kind, Tensor};
 use super::bag::{read_all, BagError, BagType, BagWriter};
 use super::client::LanderTopics;
 use super::collector::{lander_topics, CollectError, Collector, Pilot};
-use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState, ThrustCommand};
+use super::msgs::{
+    label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
+};
 use super::qos::lock_step_qos;
 use super::setup::{endpoint, name, SetupError};
 use crate::learn::checkpoint::{self, CheckpointError, Progress};
@@ -271,11 +273,6 @@ struct Mixed<'a> {
     bag_error: Option<BagError>,
 }
 
-fn expert_label_topic(topics: &LanderTopics) -> String {
-    let ns = topics.state.rsplit_once('/').map_or("", |(ns, _)| ns);
-    format!("{ns}/expert_label")
-}
-
 impl Pilot for Mixed<'_> {
     fn kind(&self) -> ActorKind {
         self.actor.kind
@@ -310,9 +307,7 @@ impl Pilot for Mixed<'_> {
             }
             if keep && self.bag_error.is_none() {
                 let topics = &self.topics[landers[i]];
-                let time = std::time::SystemTime::now()
-                    .duration_since(std::time::UNIX_EPOCH)
-                    .map_or(0, |d| d.as_nanos() as u64);
+                let time = wall_clock_nanos();
                 let command = ThrustCommand {
                     episode: states[i].episode,
                     step: states[i].step,
@@ -324,7 +319,7 @@ impl Pilot for Mixed<'_> {
                     .write(&topics.state, BagType::State, states[i], time)
                     .and_then(|()| {
                         self.bag.write(
-                            &expert_label_topic(topics),
+                            &topics.beside("expert_label"),
                             BagType::Command,
                             &command,
                             time,

@@ -14,6 +14,13 @@ pub struct Time {
     pub nanosec: u32,
 }
 
+/// Nanoseconds since the Unix epoch, by the wall clock (0 before it).
+pub fn wall_clock_nanos() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos() as u64)
+}
+
 impl Time {
     pub fn from_nanos(nanos: u64) -> Self {
         Time {

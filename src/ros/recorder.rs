@@ -6,7 +6,7 @@
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::pin::Pin;
-use std::time::{Duration, SystemTime, UNIX_EPOCH};
+use std::time::Duration;
 
 use futures::stream::{select_all, Stream, StreamExt};
 use ros2_client::{Context, Node, NodeOptions, Subscription};
@@ -14,7 +14,9 @@ use ros2_client::{Context, Node, NodeOptions, Subscription};
 use super::bag::{BagError, BagType, BagWriter};
 use super::client::LanderTopics;
 use super::collector::lander_topics;
-use super::msgs::{LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand};
+use super::msgs::{
+    wall_clock_nanos, LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand,
+};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
 use crate::learn::policy::ActorKind;
@@ -64,12 +66,6 @@ enum Received {
 /// One message, its topic and type.
 type Item = (String, BagType, Received);
 
-fn now_ns() -> u64 {
-    SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos() as u64)
-}
-
 struct Readers {
     topics: LanderTopics,
     states: Subscription<LanderState>,
@@ -96,8 +92,7 @@ fn reader<M: 'static>(
 }
 
 fn readers(node: &mut Node, topics: LanderTopics) -> Result<Readers, SetupError> {
-    let ns = topics.state.rsplit_once('/').map_or("", |(ns, _)| ns);
-    let markers_topic = format!("{ns}/markers");
+    let markers_topic = topics.beside("markers");
     Ok(Readers {
         states: reader(node, &topics.state, LanderState::type_name())?,
         commands: reader(node, &topics.command, ThrustCommand::type_name())?,
@@ -190,7 +185,7 @@ pub async fn record(
                     Received::Status(s) => Some(s.continuous),
                     _ => None,
                 };
-                early.push((item, now_ns()));
+                early.push((item, wall_clock_nanos()));
                 if let Some(continuous) = status {
                     break ActorKind::for_continuous(continuous);
                 }
@@ -233,7 +228,7 @@ pub async fn record(
     }
     while !done {
         tokio::select! {
-            Some(item) = messages.next() => done = take(&mut bag, &item, now_ns())?,
+            Some(item) = messages.next() => done = take(&mut bag, &item, wall_clock_nanos())?,
             _ = &mut stop => break,
         }
     }

@@ -1,10 +1,8 @@
 //! A training run's records on ROS: every update's `LearnerStats` on the statistics topic,
 //! beside the console and CSV of [`RunLog`]. A failed publish is reported once.
-use std::time::{SystemTime, UNIX_EPOCH};
-
 use ros2_client::{Node, Publisher};
 
-use super::msgs::{LearnerStats, Time};
+use super::msgs::{wall_clock_nanos, LearnerStats, Time};
 use super::qos::default_qos;
 use super::setup::{endpoint, name, SetupError};
 use crate::learn::checkpoint::Progress;
@@ -13,10 +11,7 @@ use crate::learn::run_log::RunLog;
 use crate::learn::trainer::{TrainingLog, UpdateRecord};
 
 fn wall_time() -> Time {
-    let now = SystemTime::now()
-        .duration_since(UNIX_EPOCH)
-        .unwrap_or_default();
-    Time::from_nanos(now.as_nanos() as u64)
+    Time::from_nanos(wall_clock_nanos())
 }
 
 pub struct StatsLog {
