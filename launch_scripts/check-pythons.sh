@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Checks that setup.sh works with a CPython other than the default python3: builds msgs/
-# into a throwaway venv with it and imports lander_msgs there, and that an unsupported
+# into a throwaway venv with it and imports lander_msgs and lander_gym there, and that an unsupported
 # interpreter is refused with a message. Skipped, saying why, where the machine has no
 # other interpreter. Called by test.sh (CI).
 set -euo pipefail
@@ -36,4 +36,4 @@ if [ -z "$other" ]; then
 fi
 venv="$root/.build/venv-check-$(version "$other")"
 PYTHON=$other LANDER_VENV=$venv bash launch_scripts/setup.sh
-"$venv/bin/python" -c 'import sys; from lander_msgs.msg import LanderState; from lander_msgs.srv import Reset; print("check-pythons: lander_msgs imports in Python", sys.version.split()[0])'
+"$venv/bin/python" -c 'import sys; from lander_msgs.msg import LanderState; from lander_msgs.srv import Reset; import lander_gym; print("check-pythons: lander_msgs and lander_gym import in Python", sys.version.split()[0])'

@@ -2,22 +2,9 @@
 //! test in its own network namespace and DDS domain.
 mod common;
 
-use common::{result_json, run_isolated};
+use common::with_sim;
 use lander::sim::{Action, LanderConfig, LunarLander};
 use serde_json::Value;
-
-/// Starts `lander sim ARGS`, runs the python `script ARGS`, stops the sim.
-fn with_sim(sim_args: &str, script: &str, script_args: &str, domain: u16) -> Value {
-    let out = run_isolated(
-        &format!(
-            "\"$LANDER\" sim {sim_args} & sim=$!\n\
-             trap 'kill $sim 2>/dev/null || true' EXIT\n\
-             cd \"$INTEROP\" && timeout 120 \"$PY\" {script} {script_args}"
-        ),
-        domain,
-    );
-    result_json(&out)
-}
 
 fn obs(v: &Value) -> Vec<f32> {
     v.as_array()

@@ -81,6 +81,7 @@ fn messages_match_an_independent_cdr_encoder() {
                 continuous: true,
                 steps_total: 17,
                 commands_applied: 19,
+                commands_repeated: 41,
                 rejected_stale: 23,
                 rejected_future: 29,
                 rejected_other_episode: 31,

@@ -10,6 +10,9 @@ bool continuous
 # Physics steps since the node started.
 uint64 steps_total
 uint64 commands_applied
+# Lock-step: commands repeating the one applied last (its answer was lost, and the commander
+# resent it). Not applied again: the states it led to are published again.
+uint64 commands_repeated
 # Commands refused, by reason. None of them stops the node.
 # answers a state older than the current one
 uint64 rejected_stale

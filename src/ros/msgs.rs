@@ -172,6 +172,7 @@ pub struct SimStatus {
     pub continuous: bool,
     pub steps_total: u64,
     pub commands_applied: u64,
+    pub commands_repeated: u64,
     pub rejected_stale: u64,
     pub rejected_future: u64,
     pub rejected_other_episode: u64,

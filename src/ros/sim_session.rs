@@ -60,6 +60,7 @@ impl Rejection {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
     pub applied: u64,
+    pub repeated: u64,
     pub stale: u64,
     pub future: u64,
     pub other_episode: u64,
@@ -78,6 +79,10 @@ pub struct SimSession {
     current: LanderState,
     /// Real-time: the newest valid command and when (sim steps) it arrived.
     held: Option<(ThrustCommand, u64)>,
+    /// Lock-step: the (episode, step) the last applied command answered, and the states it
+    /// led to, published again if the same command comes again (its answer was lost). None
+    /// after a reset through the service: those states are no longer current.
+    last_answer: Option<((u64, u32), Vec<LanderState>)>,
     counters: Counters,
     publishers: BTreeSet<[u8; 16]>,
 }
@@ -93,6 +98,7 @@ impl SimSession {
             steps_total: 0,
             current: LanderState::default(),
             held: None,
+            last_answer: None,
             counters: Counters::default(),
             publishers: BTreeSet::new(),
         };
@@ -144,6 +150,7 @@ impl SimSession {
     /// [`Self::seed_next_reset`] if one is pending, else continues the random stream, unless the options
     /// changed, which starts a stream seeded by the episode id). Returns the new first state.
     pub fn reset(&mut self, seed: Option<u64>) -> &LanderState {
+        self.last_answer = None;
         let pending = self.next_seed.take();
         let seed = seed.or(pending);
         if self.next_config != *self.env.config() {
@@ -200,6 +207,14 @@ impl SimSession {
         &mut self,
         cmd: &ThrustCommand,
     ) -> Result<Vec<LanderState>, Rejection> {
+        if let Some((key, states)) = &self.last_answer {
+            if *key == (cmd.episode, cmd.step) {
+                // Still stale, but resent because its answer was lost: answer it again.
+                self.counters.stale += 1;
+                self.counters.repeated += 1;
+                return Ok(states.clone());
+            }
+        }
         if cmd.episode != self.current.episode {
             return self.reject(Rejection::OtherEpisode);
         }
@@ -212,6 +227,7 @@ impl SimSession {
         match self.advance(self.action(cmd)) {
             Ok(states) => {
                 self.counters.applied += 1;
+                self.last_answer = Some(((cmd.episode, cmd.step), states.clone()));
                 Ok(states)
             }
             Err(_) => self.reject(Rejection::InvalidAction),
@@ -257,6 +273,7 @@ impl SimSession {
             continuous: self.env.config().continuous,
             steps_total: self.steps_total,
             commands_applied: self.counters.applied,
+            commands_repeated: self.counters.repeated,
             rejected_stale: self.counters.stale,
             rejected_future: self.counters.future,
             rejected_other_episode: self.counters.other_episode,
@@ -286,6 +303,9 @@ mod tests {
         assert_eq!((first.episode, first.step), (1, 0));
         let states = s.command_lock_step(&answer(&first, 2)).unwrap();
         assert_eq!(states[0].step, 1);
+        // The same answer again is not applied again.
+        assert_eq!(s.command_lock_step(&answer(&first, 2)), Ok(states));
+        s.command_lock_step(&answer(s.current(), 0)).unwrap();
         assert_eq!(
             s.command_lock_step(&answer(&first, 2)),
             Err(Rejection::Stale)
@@ -299,18 +319,55 @@ mod tests {
         let bad = answer(s.current(), 7);
         assert_eq!(s.command_lock_step(&bad), Err(Rejection::InvalidAction));
         // Nothing refused moved the lander.
-        assert_eq!(s.current().step, 1);
+        assert_eq!(s.current().step, 2);
         let c = s.counters();
         assert_eq!(
             (
                 c.applied,
+                c.repeated,
                 c.stale,
                 c.future,
                 c.other_episode,
                 c.invalid_action
             ),
-            (1, 1, 1, 1, 1)
+            (2, 1, 2, 1, 1, 1)
         );
+    }
+
+    /// Regression: a lost state left a resending commander waiting for the sim's 200 ms
+    /// re-publish, and a lost last state of an episode for ever (the sim re-published only
+    /// the next episode's first state, which does not answer the resent command).
+    #[test]
+    fn a_resent_command_gets_its_answer_again_even_an_episodes_last() {
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        let mut answered = (s.current().clone(), Vec::new());
+        while s.current().episode == 1 {
+            let asked = s.current().clone();
+            answered = (
+                asked.clone(),
+                s.command_lock_step(&answer(&asked, 0)).unwrap(),
+            );
+        }
+        let (last_asked, last_answer) = answered;
+        assert_eq!(
+            last_answer.len(),
+            2,
+            "the last state and the next episode's first"
+        );
+        assert!(last_answer[0].terminated);
+        assert_eq!((last_answer[1].episode, last_answer[1].step), (2, 0));
+        assert_eq!(
+            s.command_lock_step(&answer(&last_asked, 0)),
+            Ok(last_answer)
+        );
+        assert_eq!(s.counters().repeated, 1);
+        // After a reset through the service, those states are not current: refused.
+        s.reset(Some(3));
+        assert_eq!(
+            s.command_lock_step(&answer(&last_asked, 0)),
+            Err(Rejection::OtherEpisode)
+        );
+        assert_eq!(s.counters().repeated, 1);
     }
 
     #[test]

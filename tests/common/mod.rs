@@ -96,3 +96,18 @@ pub fn result_json(stdout: &str) -> serde_json::Value {
         .unwrap_or_else(|| panic!("no RESULT line in:\n{stdout}"));
     serde_json::from_str(line).expect("RESULT is JSON")
 }
+
+/// Starts `lander sim SIM_ARGS`, runs the python `tests/interop/SCRIPT SCRIPT_ARGS` (with the
+/// venv's `lander_gym` importable), stops the sim; the script's RESULT JSON.
+#[allow(dead_code)]
+pub fn with_sim(sim_args: &str, script: &str, script_args: &str, domain: u16) -> serde_json::Value {
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim {sim_args} & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             cd \"$INTEROP\" && timeout 120 \"$PY\" {script} {script_args}"
+        ),
+        domain,
+    );
+    result_json(&out)
+}

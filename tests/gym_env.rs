@@ -1,0 +1,230 @@
+//! The Python package `lander_gym` (python/, installed into the venv by setup.sh) against the
+//! sim node: Gymnasium's API checker, seeded episodes against the core's own, the vector
+//! env's autoreset, resend on lost datagrams, and the bad cases. Each test in its own network
+//! namespace and DDS domain.
+mod common;
+
+use common::{result_json, run_isolated, with_sim};
+use lander::sim::{Action, LanderConfig, LunarLander, Observation};
+use serde_json::Value;
+
+fn obs(v: &Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}
+
+fn same(core: Observation, python: &Value, what: &str) {
+    assert_eq!(obs(python), core.to_vec(), "{what}");
+}
+
+#[test]
+fn check_env_passes_for_discrete_and_continuous() {
+    let out = run_isolated(
+        "\"$LANDER\" sim --namespace /d & d=$!\n\
+         \"$LANDER\" sim --namespace /c --continuous & c=$!\n\
+         trap 'kill $d $c 2>/dev/null || true' EXIT\n\
+         cd \"$INTEROP\" && timeout 120 \"$PY\" gym_check.py",
+        71,
+    );
+    let r = result_json(&out);
+    for ns in ["/d", "/c"] {
+        assert_eq!(r[ns]["warnings"], serde_json::json!([]), "{ns}: {r}");
+    }
+    assert_eq!(r["/d"]["action_space"], "Discrete(4)");
+    assert!(
+        r["/c"]["action_space"]
+            .as_str()
+            .unwrap()
+            .starts_with("Box(-1.0, 1.0, (2,)"),
+        "{r}"
+    );
+}
+
+/// The Python env's episodes are the core's: the first states of seeded resets, a whole
+/// seeded episode (observations, rewards, its end), the unseeded episode after it (the one
+/// Gymnasium's reset() would give), and an env made with other physics.
+fn seeded_episodes_match_the_core(continuous: bool, drop: bool, domain: u16) -> Value {
+    let sim = if continuous { "--continuous" } else { "" };
+    let flags = format!(
+        "{} {}",
+        if continuous { "--continuous" } else { "" },
+        if drop { "--drop" } else { "" }
+    );
+    let r = with_sim(sim, "gym_seeds.py", &flags, domain);
+    let config = LanderConfig {
+        continuous,
+        ..Default::default()
+    };
+    for f in r["first"].as_array().unwrap() {
+        let seed = f["seed"].as_u64().unwrap();
+        let core = LunarLander::new(config, seed).unwrap();
+        same(core.observation(), &f["obs"], &format!("seed {seed}"));
+    }
+    let e = &r["episode"];
+    let mut core = LunarLander::new(config, e["seed"].as_u64().unwrap()).unwrap();
+    same(core.observation(), &e["obs"][0], "step 0");
+    let actions = e["actions"].as_array().unwrap();
+    let mut last = None;
+    for (i, a) in actions.iter().enumerate() {
+        let action = if continuous {
+            let t = obs(a);
+            Action::Continuous([t[0] as f64, t[1] as f64])
+        } else {
+            Action::Discrete(a.as_i64().unwrap())
+        };
+        let step = core.step(action).unwrap();
+        same(
+            step.observation,
+            &e["obs"][i + 1],
+            &format!("step {}", i + 1),
+        );
+        assert_eq!(
+            e["rewards"][i].as_f64().unwrap(),
+            step.reward,
+            "step {}",
+            i + 1
+        );
+        last = Some(step);
+    }
+    let last = last.unwrap();
+    assert_eq!(e["end"]["terminated"], last.terminated);
+    assert_eq!(e["end"]["truncated"], last.truncated);
+    assert!(core.is_done());
+    let outcome = e["infos"].as_array().unwrap().last().unwrap()["outcome"].clone();
+    assert!(outcome == "landed" || outcome == "crashed", "{outcome}");
+    assert!(
+        r["after_end"].as_str().unwrap().contains("reset()"),
+        "{}",
+        r["after_end"]
+    );
+    // reset() after the end: Gymnasium's next unseeded episode.
+    same(
+        core.reset(None),
+        &r["next_obs"],
+        "the unseeded next episode",
+    );
+    // gravity -5 with wind 10: the parameters took effect from that reset.
+    let other = LanderConfig {
+        continuous,
+        gravity: -5.0,
+        enable_wind: true,
+        wind_power: 10.0,
+        ..Default::default()
+    };
+    let mut core = LunarLander::new(other, 3).unwrap();
+    let noop = if continuous {
+        Action::Continuous([0.0, 0.0])
+    } else {
+        Action::Discrete(0)
+    };
+    let states = r["other_physics"].as_array().unwrap();
+    same(core.observation(), &states[0], "other physics, step 0");
+    for (i, s) in states.iter().enumerate().skip(1) {
+        same(
+            core.step(noop).unwrap().observation,
+            s,
+            &format!("other physics, step {i}"),
+        );
+    }
+    r
+}
+
+#[test]
+fn seeded_discrete_episodes_match_the_core() {
+    let r = seeded_episodes_match_the_core(false, false, 72);
+    assert_eq!(r["dropped"]["commands"], 0);
+}
+
+/// Every 5th command and every 7th state lost: the env resends, and the episode is still
+/// the core's step for step (nothing applied twice, nothing skipped).
+#[test]
+fn continuous_episodes_survive_lost_datagrams() {
+    let r = seeded_episodes_match_the_core(true, true, 73);
+    assert!(r["dropped"]["commands"].as_u64().unwrap() > 10, "{r}");
+    assert!(r["dropped"]["states"].as_u64().unwrap() > 10, "{r}");
+}
+
+#[test]
+fn vector_env_seeds_and_autoresets_like_gymnasium() {
+    let r = with_sim("--landers 3", "gym_vector.py", "", 74);
+    assert_eq!(r["autoreset_mode"], "AutoresetMode.NEXT_STEP");
+    let steps = r["steps"].as_array().unwrap();
+    let mut cores: Vec<LunarLander> = (0..3)
+        .map(|i| LunarLander::new(LanderConfig::default(), 10 + i).unwrap())
+        .collect();
+    for (i, core) in cores.iter().enumerate() {
+        same(
+            core.observation(),
+            &steps[0]["obs"][i],
+            &format!("lander {i}"),
+        );
+    }
+    let mut episodes = [0u32; 3];
+    let mut ended_last_step = [false; 3];
+    for (t, s) in steps.iter().enumerate().skip(1) {
+        for (i, core) in cores.iter_mut().enumerate() {
+            let what = format!("lander {i}, vector step {t}");
+            if ended_last_step[i] {
+                // Next-step autoreset: the first state of the next (unseeded) episode,
+                // reward 0, not ended, and the action not flown.
+                same(core.reset(None), &s["obs"][i], &what);
+                assert_eq!(s["rewards"][i], 0.0, "{what}");
+                assert_eq!(s["terminations"][i], false, "{what}");
+                assert_eq!(
+                    s["episode_ids"][i].as_u64().unwrap(),
+                    steps[t - 1]["episode_ids"][i].as_u64().unwrap() + 1,
+                    "{what}"
+                );
+                episodes[i] += 1;
+                ended_last_step[i] = false;
+                continue;
+            }
+            let step = core.step(Action::Discrete(0)).unwrap();
+            same(step.observation, &s["obs"][i], &what);
+            assert_eq!(s["rewards"][i].as_f64().unwrap(), step.reward, "{what}");
+            assert_eq!(s["terminations"][i], step.terminated, "{what}");
+            assert_eq!(s["truncations"][i], step.truncated, "{what}");
+            ended_last_step[i] = step.terminated || step.truncated;
+        }
+    }
+    assert!(episodes.iter().all(|&n| n >= 1), "{episodes:?}");
+}
+
+#[test]
+fn bad_cases_are_clear_errors() {
+    let out = run_isolated(
+        "\"$LANDER\" sim --namespace /d & d=$!\n\
+         \"$LANDER\" sim --namespace /c --continuous & c=$!\n\
+         \"$LANDER\" sim --namespace /rt --mode real-time & rt=$!\n\
+         trap 'kill $d $c $rt 2>/dev/null || true' EXIT\n\
+         cd \"$INTEROP\" && timeout 120 \"$PY\" gym_bad.py",
+        75,
+    );
+    let r = result_json(&out);
+    let error = |case: &str, kind: &str, says: &str| {
+        assert_eq!(r[case]["error"], kind, "{case}: {r}");
+        let message = r[case]["message"].as_str().unwrap();
+        assert!(message.contains(says), "{case}: {message}");
+    };
+    error("no_sim", "SimNotFound", "/nobody");
+    let waited = r["no_sim"]["seconds"].as_f64().unwrap();
+    assert!((1.5..10.0).contains(&waited), "{waited}");
+    error("other_action_space", "ActionSpaceMismatch", "continuous");
+    error("real_time", "NotLockStep", "real_time");
+    error("gravity", "ValueError", "gravity");
+    error("render_mode", "ValueError", "render_mode");
+    error("vector_missing_lander", "SimNotFound", "/d_0");
+    error("step_before_reset", "ResetNeeded", "reset()");
+    error("action_7", "ValueError", "not 7");
+    error("action_float", "ValueError", "1.5");
+    error("action_vector", "ValueError", "integer");
+    error("unknown_option", "ValueError", "gravty");
+    error("throttle_nan", "ValueError", "finite");
+    error("throttle_shape", "ValueError", "shape");
+    assert_eq!(r["still_flies"], true, "{r}");
+    error("switched_to_real_time", "NotLockStep", "real_time mode");
+    assert_eq!(r["clipped"], 1.0, "{r}");
+}
