@@ -76,7 +76,7 @@ isolated bash -c '
     t=$(now)
     "$lander" learn --landers "$n" --init-from "$out/dagger-20000" --total-steps 200000 \
         --policy "$out/finetune" --csv "$out/finetune.csv" --serve-episodes 1 --quiet "$@" > /dev/null
-    served="$out/finetune-best"; [ -e "$served.json" ] || served="$out/finetune"
+    served="$out/finetune-best"; [ -e "$served.safetensors" ] || served="$out/finetune"
     eval_greedy "$served" "$out/eval-finetune.json"
     phase finetune "$t"
 ' bench "$out" "$landers" "$budgets" "$@"

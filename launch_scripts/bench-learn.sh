@@ -37,7 +37,7 @@ for seed in $seeds; do
         "$lander" learn --landers "$n" --seed "$seed" --total-steps "$total" \
             --policy "$out/policy-$seed" --csv "$out/progress-$seed.csv" --serve-episodes 1 --quiet "$@" >/dev/null
         echo $(( ($(date +%s%N) - start) / 1000000 )) > "$out/wall-$seed"
-        served="$out/policy-$seed-best"; [ -e "$served.json" ] || served="$out/policy-$seed"
+        served="$out/policy-$seed-best"; [ -e "$served.safetensors" ] || served="$out/policy-$seed"
         for mode in greedy sampled; do
             flag=""; [ "$mode" = sampled ] && flag="--sample"
             # shellcheck disable=SC2086

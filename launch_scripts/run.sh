@@ -18,4 +18,4 @@ isolated bash -c '
     trap "kill $sim 2>/dev/null || true" EXIT
     "$lander" learn --landers "$n" --serve-episodes 20 "$@"
 ' run "$landers" "$@"
-echo "policy: runs/policy.safetensors (+ runs/policy.json), log: runs/progress.csv" >&2
+echo "policy: runs/policy.safetensors, log: runs/progress.csv" >&2

@@ -303,6 +303,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
             eval: o.eval.clone(),
             best: None,
         },
+        std::future::pending(),
     ))?;
     let train_wall_s = start.elapsed().as_secs_f64();
     log.run.finish();

@@ -785,9 +785,9 @@ fn sim(args: SimArgs) -> Result<()> {
         );
     }
     local.block_on(&runtime, async {
-        // Until Ctrl-C, or until a node fails: then the others stop too.
+        // Until SIGINT or SIGTERM, or until a node fails: then the others stop too.
         let first = tokio::select! {
-            _ = tokio::signal::ctrl_c() => None,
+            _ = stop_signal() => None,
             Some(ended) = nodes.join_next() => Some(ended),
         };
         let _ = stop.send(true);
@@ -849,12 +849,15 @@ fn learn(a: LearnArgs) -> Result<()> {
     let (runtime, context) = ros_runtime()?;
     let report = runtime.block_on(async {
         tch::set_num_threads(a.train.torch_threads);
-        learner_node::learn(&context, &options).await
+        learner_node::learn(&context, &options, stop_signal()).await
     })?;
-    print_report(
-        &format!("served policy ({}, greedy)", a.serve.name()),
-        &report,
-    )
+    match report {
+        Some(report) => print_report(
+            &format!("served policy ({}, greedy)", a.serve.name()),
+            &report,
+        ),
+        None => Ok(()),
+    }
 }
 
 /// A node subcommand's ROS identity: its node name by default, and the names `-r` remaps.
@@ -1118,8 +1121,19 @@ fn render(
     Ok(())
 }
 
-async fn ctrl_c() {
-    let _ = tokio::signal::ctrl_c().await;
+/// Completes on SIGINT (Ctrl-C) or SIGTERM (what `kill`, systemd and `ros2 launch` send):
+/// every long-running subcommand ends cleanly on either.
+async fn stop_signal() {
+    use tokio::signal::unix::{signal, SignalKind};
+    match signal(SignalKind::terminate()) {
+        Ok(mut term) => tokio::select! {
+            _ = tokio::signal::ctrl_c() => {}
+            _ = term.recv() => {}
+        },
+        Err(_) => {
+            let _ = tokio::signal::ctrl_c().await;
+        }
+    }
 }
 
 fn expert(a: ExpertArgs) -> Result<()> {
@@ -1134,7 +1148,7 @@ fn expert(a: ExpertArgs) -> Result<()> {
         episodes: a.episodes,
     };
     let (runtime, context) = ros_runtime()?;
-    let report = runtime.block_on(expert_node::run(&context, &options, ctrl_c()))?;
+    let report = runtime.block_on(expert_node::run(&context, &options, stop_signal()))?;
     if options.pilot {
         print_report("expert pilot", &report)?;
     }
@@ -1152,7 +1166,7 @@ fn record(a: RecordArgs) -> Result<()> {
         patience: std::time::Duration::from_secs(10),
     };
     let (runtime, context) = ros_runtime()?;
-    let report = runtime.block_on(recorder::record(&context, &options, ctrl_c()))?;
+    let report = runtime.block_on(recorder::record(&context, &options, stop_signal()))?;
     out!(
         "recorded {} messages, {} episodes ended, into {}",
         report.messages,
@@ -1210,7 +1224,7 @@ fn dagger(a: DaggerArgs) -> Result<()> {
     options.validate()?;
     tch::set_num_threads(1);
     let (runtime, context) = ros_runtime()?;
-    let report = runtime.block_on(imitation::dagger(&context, &options, ctrl_c()))?;
+    let report = runtime.block_on(imitation::dagger(&context, &options, stop_signal()))?;
     if report.stopped {
         eprintln!("stopped; the bag holds every label so far");
     }

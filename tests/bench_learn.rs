@@ -50,7 +50,11 @@ fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
         assert_eq!(r["sampled"]["episodes"], 3, "{r}");
         assert_eq!(r["best_validation"]["episodes"], 2, "{r}");
         let seed = r["seed"].to_string();
-        assert!(out.path().join(&seed).join("policy-best.json").exists());
+        assert!(out
+            .path()
+            .join(&seed)
+            .join("policy-best.safetensors")
+            .exists());
         assert!(out.path().join(&seed).join("progress.csv").exists());
     }
     assert!(summary["median_greedy_mean_return"].is_f64());

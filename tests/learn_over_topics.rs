@@ -19,7 +19,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 {d}/echo.ready > {d}/stats.txt) & echo_pid=$!\n\
              for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
              timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
-             cp {d}/p.json {d}/first.json\n\
+             cp {d}/p.safetensors {d}/first.safetensors\n\
              timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
@@ -56,7 +56,9 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     );
     // A greedy evaluation every second update (and after the last), empty otherwise.
     assert!(rows[0][10].is_none() && rows[1][10].is_some(), "{csv}");
-    let best: checkpoint::Sidecar = serde_json::from_str(&read("p-best.json")).unwrap();
+    let best = checkpoint::sidecar_if_any(&dir.join("p-best"))
+        .unwrap()
+        .unwrap();
     let best_eval = best
         .eval
         .expect("the best checkpoint records its evaluation");
@@ -64,7 +66,9 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let evaluated: Vec<f64> = rows.iter().filter_map(|r| r[10]).collect();
     assert!(evaluated.contains(&best_eval.mean_return), "{evaluated:?}");
     assert!(evaluated.iter().all(|&m| m <= best_eval.mean_return));
-    let first: checkpoint::Sidecar = serde_json::from_str(&read("first.json")).unwrap();
+    let first = checkpoint::sidecar_if_any(&dir.join("first"))
+        .unwrap()
+        .unwrap();
     assert!(first.progress.env_steps >= 3000);
 
     // Resumed: the same run goes on (steps and updates continue, the CSV is appended).
@@ -133,11 +137,6 @@ fn result_line(out: &str) -> serde_json::Value {
 fn corrupt_checkpoint_is_a_clear_error() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    std::fs::write(
-        dir.join("p.json"),
-        "{ \"format\": \"lander-policy/1\", \"actor\": 3 }",
-    )
-    .unwrap();
     std::fs::write(dir.join("p.safetensors"), b"garbage").unwrap();
     // The checkpoint is read before DDS starts; isolated anyway, so a regression could not
     // reach the network.
@@ -150,7 +149,7 @@ fn corrupt_checkpoint_is_a_clear_error() {
     );
     assert_eq!(result_json(&out), "failed", "{out}");
     let err = out;
-    assert!(err.contains("is not a lander checkpoint sidecar"), "{err}");
+    assert!(err.contains("is not a readable safetensors file"), "{err}");
 }
 
 /// A discrete learner on continuous landers used to fly no-ops for the whole run, silently.

@@ -1,9 +1,13 @@
-//! Policy checkpoints: `NAME.safetensors` (the actor's tensors, names in `policy.rs`, and
-//! Adam's moments of each, `adam.m.NAME` and `adam.v.NAME`; loadable with Python's
-//! `safetensors` package) beside `NAME.json` (format, actor kind, hyperparameters, progress,
-//! tensor shapes). Both are written to a temporary file and renamed, so a crash never leaves
-//! a half-written checkpoint. Checkpoints without moments (older ones) load with fresh ones.
-use std::collections::BTreeMap;
+//! Policy checkpoints: one file, `NAME.safetensors`, with the actor's tensors (names in
+//! `policy.rs`) and Adam's moments of each (`adam.m.NAME`, `adam.v.NAME`), and in the
+//! header's `__metadata__`, under `lander`, the sidecar: format, actor kind,
+//! hyperparameters, progress, tensor shapes (loadable with Python's `safetensors` package).
+//! It is written to a temporary file, fsync'd, renamed over the old one and the directory
+//! fsync'd: a crash at any moment leaves the old checkpoint or the new one, never new tensors
+//! with an old sidecar. Older checkpoints load too: two files (the sidecar in `NAME.json`
+//! beside the tensors), and without moments (fresh ones).
+use std::collections::{BTreeMap, HashMap};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -16,6 +20,8 @@ use super::reinforce::{Reinforce, UpdateStats};
 use super::report::EvalReport;
 
 pub const FORMAT: &str = "lander-policy/1";
+/// The key of the sidecar in the safetensors header's `__metadata__`.
+const METADATA_KEY: &str = "lander";
 
 /// How far a run has come.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -72,7 +78,8 @@ pub enum CheckpointError {
     Corrupt { path: PathBuf, reason: String },
 }
 
-/// `dir/name.safetensors` and `dir/name.json` for a path given with either extension or none.
+/// `dir/name.safetensors` and the older checkpoints' sidecar `dir/name.json`, for a path given
+/// with either extension or none.
 pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
     let stem = match path.extension().and_then(|e| e.to_str()) {
         Some("safetensors" | "json") => path.with_extension(""),
@@ -102,19 +109,46 @@ fn io(path: &Path) -> impl FnOnce(std::io::Error) -> CheckpointError + '_ {
     }
 }
 
-fn write_atomically(
-    path: &Path,
-    write: impl FnOnce(&Path) -> Result<(), CheckpointError>,
-) -> Result<(), CheckpointError> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(io(dir))?;
-    }
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    write(&tmp)?;
-    std::fs::rename(&tmp, path).map_err(io(path))
+/// Writes `bytes` to `path` so that a crash at any moment leaves the old file or the new one:
+/// a temporary file, fsync'd, renamed over `path`, and the directory fsync'd (the rename).
+fn write_durably(path: &Path, bytes: &[u8]) -> Result<(), CheckpointError> {
+    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        Some(dir) => dir,
+        None => Path::new("."),
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let tmp = path.with_extension("safetensors.tmp");
+    let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+    file.write_all(bytes).map_err(io(&tmp))?;
+    file.sync_all().map_err(io(&tmp))?;
+    std::fs::rename(&tmp, path).map_err(io(path))?;
+    std::fs::File::open(dir)
+        .and_then(|d| d.sync_all())
+        .map_err(io(dir))
+}
+
+/// A safetensors file of f32 tensors with the sidecar in its metadata.
+fn encode(named: &[(String, Tensor)], sidecar: &str) -> Vec<u8> {
+    let data: Vec<(&str, Vec<usize>, Vec<u8>)> = named
+        .iter()
+        .map(|(name, t)| {
+            let values = Vec::<f32>::try_from(t.flatten(0, -1)).expect("f32 tensors");
+            let shape = t.size().iter().map(|&d| d as usize).collect();
+            (
+                name.as_str(),
+                shape,
+                values.iter().flat_map(|v| v.to_le_bytes()).collect(),
+            )
+        })
+        .collect();
+    let views = data.iter().map(|(name, shape, bytes)| {
+        let view =
+            safetensors::tensor::TensorView::new(safetensors::Dtype::F32, shape.clone(), bytes)
+                .expect("the shape matches the data");
+        (*name, view)
+    });
+    let metadata = HashMap::from([(METADATA_KEY.to_string(), sidecar.to_string())]);
+    safetensors::tensor::serialize(views, &Some(metadata)).expect("f32 tensors serialise")
 }
 
 /// Saves the learner's networks, Adam's moments and the run's progress.
@@ -151,31 +185,49 @@ pub fn save_with_eval(
         eval: eval.cloned(),
         tensors: named.iter().map(|(n, t)| (n.clone(), t.size())).collect(),
     };
-    write_atomically(&tensors_path, |tmp| {
-        Tensor::write_safetensors(&named, tmp).map_err(|e| CheckpointError::Corrupt {
-            path: tmp.to_path_buf(),
-            reason: e.to_string(),
-        })
-    })?;
-    write_atomically(&sidecar_path, |tmp| {
-        let text = serde_json::to_string_pretty(&sidecar).expect("sidecar serialises");
-        std::fs::write(tmp, text).map_err(io(tmp))
-    })
+    let text = serde_json::to_string(&sidecar).expect("sidecar serialises");
+    write_durably(&tensors_path, &encode(&named, &text))?;
+    // An older checkpoint's sidecar is stale now (and no longer read: the file's own wins).
+    match std::fs::remove_file(&sidecar_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(&sidecar_path)(e)),
+        _ => Ok(()),
+    }
 }
 
 /// The sidecar of the checkpoint at `path` (either file name, or none), if there is one.
 pub fn sidecar_if_any(path: &Path) -> Result<Option<Sidecar>, CheckpointError> {
-    let (_, sidecar) = paths(path);
-    if !sidecar.exists() {
+    let (tensors, _) = paths(path);
+    if !tensors.exists() {
         return Ok(None);
     }
-    read_sidecar(&sidecar).map(Some)
+    let file = std::fs::read(&tensors).map_err(io(&tensors))?;
+    read_sidecar(path, &file).map(Some)
 }
 
-fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
-    let text = std::fs::read_to_string(path).map_err(io(path))?;
+/// The sidecar in the checkpoint file's metadata, or for an older checkpoint in `NAME.json`.
+fn read_sidecar(path: &Path, file: &[u8]) -> Result<Sidecar, CheckpointError> {
+    let (tensors_path, sidecar_path) = paths(path);
+    let (_, metadata) =
+        safetensors::SafeTensors::read_metadata(file).map_err(|e| CheckpointError::Corrupt {
+            path: tensors_path.clone(),
+            reason: e.to_string(),
+        })?;
+    match metadata
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(METADATA_KEY))
+    {
+        Some(text) => parse_sidecar(&tensors_path, text),
+        None => {
+            let text = std::fs::read_to_string(&sidecar_path).map_err(io(&sidecar_path))?;
+            parse_sidecar(&sidecar_path, &text)
+        }
+    }
+}
+
+fn parse_sidecar(path: &Path, text: &str) -> Result<Sidecar, CheckpointError> {
     let value: serde_json::Value =
-        serde_json::from_str(&text).map_err(|e| CheckpointError::BadSidecar {
+        serde_json::from_str(text).map_err(|e| CheckpointError::BadSidecar {
             path: path.to_path_buf(),
             reason: e.to_string(),
         })?;
@@ -195,8 +247,9 @@ fn read_sidecar(path: &Path) -> Result<Sidecar, CheckpointError> {
 
 /// Loads a checkpoint into a learner with the saved hyperparameters and Adam's moments.
 pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
-    let (tensors_path, sidecar_path) = paths(path);
-    let sidecar = read_sidecar(&sidecar_path)?;
+    let (tensors_path, _) = paths(path);
+    let file = std::fs::read(&tensors_path).map_err(io(&tensors_path))?;
+    let sidecar = read_sidecar(path, &file)?;
     let mut learner = Reinforce::new(sidecar.actor, sidecar.config.clone(), sidecar.seed);
     let mismatch = |reason: String| CheckpointError::Mismatch {
         path: tensors_path.clone(),
@@ -216,14 +269,13 @@ pub fn load(path: &Path) -> Result<(Reinforce, Sidecar), CheckpointError> {
     }
     if sidecar.tensors != actor && sidecar.tensors != with_moments {
         return Err(CheckpointError::Mismatch {
-            path: sidecar_path,
+            path: tensors_path,
             reason: format!(
                 "a {:?} actor has tensors {actor:?} (and their Adam moments), the sidecar lists {:?}",
                 sidecar.actor, sidecar.tensors
             ),
         });
     }
-    let file = std::fs::read(&tensors_path).map_err(io(&tensors_path))?;
     let stored =
         safetensors::SafeTensors::deserialize(&file).map_err(|e| CheckpointError::Corrupt {
             path: tensors_path.clone(),
@@ -328,8 +380,76 @@ mod tests {
                 );
                 assert!(m.allclose(&l, 0.0, 0.0, false), "{name}");
             }
-            assert!(!dir.join("p.json.tmp").exists() && !dir.join("p.safetensors.tmp").exists());
+            assert!(!dir.join("p.json").exists() && !dir.join("p.safetensors.tmp").exists());
         }
+    }
+
+    /// The actor's tensors and Adam's moments, as `save` writes them.
+    fn named(learner: &Reinforce) -> Vec<(String, Tensor)> {
+        let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+        named.extend(learner.optimizer.moments());
+        named.sort_by(|a, b| a.0.cmp(&b.0));
+        named
+    }
+
+    /// The sidecar in a saved checkpoint's metadata.
+    fn sidecar_text(tensors: &Path) -> String {
+        let file = std::fs::read(tensors).unwrap();
+        let (_, metadata) = safetensors::SafeTensors::read_metadata(&file).unwrap();
+        metadata.metadata().as_ref().unwrap()[METADATA_KEY].clone()
+    }
+
+    /// A checkpoint as they were before the sidecar moved into the file: the tensors
+    /// without metadata, the sidecar in `NAME.json`.
+    fn write_two_files(named: &[(String, Tensor)], sidecar: &str, name: &Path) {
+        let (tensors, json) = paths(name);
+        Tensor::write_safetensors(named, &tensors).unwrap();
+        std::fs::write(json, sidecar).unwrap();
+    }
+
+    #[test]
+    fn a_checkpoint_is_one_file_with_its_sidecar_inside() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let learner = trained(ActorKind::Categorical, 1);
+        save(&learner, 7, &Progress::default(), &dir.join("p")).unwrap();
+        let names: Vec<_> = std::fs::read_dir(dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        assert_eq!(names, ["p.safetensors"]);
+        let sidecar: Sidecar =
+            serde_json::from_str(&sidecar_text(&dir.join("p.safetensors"))).unwrap();
+        assert_eq!(sidecar.format, FORMAT);
+        assert_eq!(sidecar_if_any(&dir.join("p")).unwrap(), Some(sidecar));
+        assert_eq!(sidecar_if_any(&dir.join("other")).unwrap(), None);
+    }
+
+    /// Regression (issue 13): the tensors and the sidecar were two files renamed one after
+    /// the other, so a crash between the renames paired new tensors with an old sidecar.
+    #[test]
+    fn older_two_file_checkpoints_load_and_saving_over_one_leaves_one_file() {
+        let tmp = tempfile::tempdir().unwrap();
+        let dir = tmp.path();
+        let learner = trained(ActorKind::Gaussian, 2);
+        let progress = Progress {
+            updates: 2,
+            ..Progress::default()
+        };
+        save(&learner, 7, &progress, &dir.join("new")).unwrap();
+        let text = sidecar_text(&dir.join("new.safetensors"));
+        write_two_files(&named(&learner), &text, &dir.join("old"));
+        let (loaded, sidecar) = load(&dir.join("old")).unwrap();
+        assert_eq!(sidecar.actor, ActorKind::Gaussian);
+        assert_eq!(loaded.optimizer.steps, 2);
+        let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, 8]);
+        assert!(learner
+            .actor
+            .head(&obs)
+            .allclose(&loaded.actor.head(&obs), 0.0, 0.0, false));
+        save(&loaded, 7, &progress, &dir.join("old")).unwrap();
+        assert!(!dir.join("old.json").exists(), "the stale sidecar is gone");
+        load(&dir.join("old")).unwrap();
     }
 
     #[test]
@@ -338,53 +458,63 @@ mod tests {
         let dir = tmp.path();
         let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 1);
         save(&learner, 1, &Progress::default(), &dir.join("p")).unwrap();
-        let (tensors, sidecar) = paths(&dir.join("p"));
+        let (tensors, _) = paths(&dir.join("p"));
 
-        // Truncated tensors.
+        // Truncated.
         let bytes = std::fs::read(&tensors).unwrap();
         std::fs::write(&tensors, &bytes[..bytes.len() / 2]).unwrap();
         assert!(matches!(
             load(&tensors),
             Err(CheckpointError::Corrupt { .. })
         ));
+
+        // A Gaussian sidecar over categorical tensors; not JSON; a future format: in the
+        // file's metadata and in an older checkpoint's NAME.json alike.
         std::fs::write(&tensors, &bytes).unwrap();
-
-        // A Gaussian sidecar over categorical tensors.
-        let good = std::fs::read_to_string(&sidecar).unwrap();
-        std::fs::write(&sidecar, good.replace("\"categorical\"", "\"gaussian\"")).unwrap();
-        assert!(matches!(
-            load(&tensors),
-            Err(CheckpointError::Mismatch { .. })
-        ));
-
-        // Not JSON, a future format, a missing file.
-        std::fs::write(&sidecar, "{ not json").unwrap();
-        assert!(matches!(
-            load(&tensors),
-            Err(CheckpointError::BadSidecar { .. })
-        ));
-        std::fs::write(&sidecar, good.replace(FORMAT, "lander-policy/9")).unwrap();
-        assert!(matches!(
-            load(&tensors),
-            Err(CheckpointError::Format { .. })
-        ));
+        let good = sidecar_text(&tensors);
+        let cases = [
+            good.replace("\"categorical\"", "\"gaussian\""),
+            "{ not json".to_string(),
+            good.replace(FORMAT, "lander-policy/9"),
+        ];
+        for two_files in [false, true] {
+            for (i, text) in cases.iter().enumerate() {
+                let name = dir.join(format!("bad-{two_files}-{i}"));
+                if two_files {
+                    write_two_files(&named(&learner), text, &name);
+                } else {
+                    std::fs::write(paths(&name).0, encode(&named(&learner), text)).unwrap();
+                }
+                let err = load(&name).err().expect("refused");
+                let expected = match i {
+                    0 => matches!(err, CheckpointError::Mismatch { .. }),
+                    1 => matches!(err, CheckpointError::BadSidecar { .. }),
+                    _ => matches!(err, CheckpointError::Format { .. }),
+                };
+                assert!(expected, "case {i}, two files {two_files}: {err}");
+            }
+        }
+        // Missing; tensors without a sidecar anywhere.
         assert!(matches!(
             load(&dir.join("nope")),
             Err(CheckpointError::Io { .. })
         ));
+        Tensor::write_safetensors(&named(&learner), dir.join("bare.safetensors")).unwrap();
+        assert!(matches!(
+            load(&dir.join("bare")),
+            Err(CheckpointError::Io { .. })
+        ));
 
         // NaN weights, NaN moments.
-        std::fs::write(&sidecar, &good).unwrap();
         let nan = Tensor::from_slice(&[f32::NAN; 64]);
         for poisoned in ["actor.l0.bias", "adam.v.actor.l0.bias"] {
-            let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
-            named.extend(learner.optimizer.moments());
+            let mut named = named(&learner);
             for (n, t) in named.iter_mut() {
                 if n == poisoned {
                     *t = nan.shallow_clone();
                 }
             }
-            Tensor::write_safetensors(&named, &tensors).unwrap();
+            std::fs::write(&tensors, encode(&named, &good)).unwrap();
             let err = load(&tensors).err().expect("refused");
             assert!(
                 matches!(err, CheckpointError::Mismatch { .. }),
@@ -399,18 +529,16 @@ mod tests {
         let dir = tmp.path();
         let learner = trained(ActorKind::Categorical, 2);
         save(&learner, 7, &Progress::default(), &dir.join("p")).unwrap();
-        let (tensors, sidecar) = paths(&dir.join("p"));
-        // What checkpoints held before the moments were saved: the actor alone.
+        // What checkpoints held before the moments were saved: the actor alone, two files.
         let actor: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
-        Tensor::write_safetensors(&actor, &tensors).unwrap();
         let mut json: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(&sidecar).unwrap()).unwrap();
+            serde_json::from_str(&sidecar_text(&dir.join("p.safetensors"))).unwrap();
         json["tensors"]
             .as_object_mut()
             .unwrap()
             .retain(|name, _| !name.starts_with("adam."));
-        std::fs::write(&sidecar, json.to_string()).unwrap();
-        let (loaded, _) = load(&tensors).unwrap();
+        write_two_files(&actor, &json.to_string(), &dir.join("p"));
+        let (loaded, _) = load(&dir.join("p")).unwrap();
         assert_eq!(loaded.optimizer.steps, 0);
         for (name, m) in loaded.optimizer.moments() {
             assert_eq!(

@@ -127,6 +127,8 @@ pub enum TrainError<E: std::error::Error + 'static> {
 pub struct RunResult {
     /// The best greedy evaluation, saved at [`best_path`] (None when no evaluation ran).
     pub best: Option<EvalReport>,
+    /// `stop` completed before `total_steps`: the last update's policy is checkpointed.
+    pub stopped: bool,
 }
 
 /// Which policy a run serves after training.
@@ -173,25 +175,40 @@ impl RunResult {
     }
 }
 
-/// Trains `learner` from `progress` to `o.total_steps` on `landers`.
+/// Trains `learner` from `progress` to `o.total_steps` on `landers`, or until `stop`
+/// completes: then the batch in flight is abandoned and the last update's policy saved.
 pub async fn train<L: Landers>(
     learner: &mut Reinforce,
     progress: &mut Progress,
     landers: &mut L,
     log: &mut impl TrainingLog,
     o: &RunOptions,
+    stop: impl std::future::Future<Output = ()>,
 ) -> Result<RunResult, TrainError<L::Error>> {
     let start = Instant::now() - Duration::from_secs_f64(progress.wall_seconds);
     let batch = learner.config.steps_per_batch;
     let mut best = o.best.clone();
+    tokio::pin!(stop);
+    let stopped = |learner: &Reinforce, progress: &Progress, best| {
+        checkpoint::save(learner, o.seed, progress, &o.policy)?;
+        Ok(RunResult {
+            best,
+            stopped: true,
+        })
+    };
     while progress.env_steps < o.total_steps {
         let t = Instant::now();
         let mut enough =
             |done: &[Finished]| done.iter().map(|f| f.episode.len()).sum::<usize>() >= batch;
-        let done = landers
-            .fly(&learner.actor, true, &mut enough)
-            .await
-            .map_err(TrainError::Landers)?;
+        let flown = tokio::select! {
+            biased;
+            _ = &mut stop => None,
+            done = landers.fly(&learner.actor, true, &mut enough) => Some(done),
+        };
+        let Some(done) = flown else {
+            return stopped(learner, progress, best);
+        };
+        let done = done.map_err(TrainError::Landers)?;
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
         let learning_rate = learner
@@ -202,10 +219,15 @@ pub async fn train<L: Landers>(
         progress.record(&update, start.elapsed().as_secs_f64());
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();
         let eval = if o.eval.due(progress, progress.env_steps >= o.total_steps) {
-            let done = landers
-                .evaluate(&learner.actor, &o.eval.seeds)
-                .await
-                .map_err(TrainError::Landers)?;
+            let evaluated = tokio::select! {
+                biased;
+                _ = &mut stop => None,
+                done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
+            };
+            let Some(done) = evaluated else {
+                return stopped(learner, progress, best);
+            };
+            let done = done.map_err(TrainError::Landers)?;
             let report = EvalReport::from_episodes(&done);
             if report.beats(best.as_ref()) {
                 checkpoint::save_with_eval(
@@ -239,7 +261,10 @@ pub async fn train<L: Landers>(
         }
     }
     checkpoint::save(learner, o.seed, progress, &o.policy)?;
-    Ok(RunResult { best })
+    Ok(RunResult {
+        best,
+        stopped: false,
+    })
 }
 
 #[cfg(test)]
@@ -340,8 +365,10 @@ mod tests {
                 &mut landers,
                 &mut log,
                 &o,
+                std::future::pending(),
             ))
             .unwrap();
+        assert!(!result.stopped);
         let means: Vec<f64> = log
             .0
             .iter()
@@ -358,6 +385,64 @@ mod tests {
         assert!(latest.eval.is_none());
         // Every batch crashed: the landed fraction says so beside the mean return.
         assert!(log.0.iter().all(|r| r.landed == 0.0));
+    }
+
+    /// SIGINT/SIGTERM (issue 13): the run ends at once, with the last update's policy saved.
+    #[test]
+    fn a_stop_ends_the_run_with_a_checkpoint_of_the_last_update() {
+        let dir = tempfile::tempdir().unwrap();
+        let config = ReinforceConfig {
+            steps_per_batch: 10,
+            ..Default::default()
+        };
+        let mut learner = Reinforce::new(ActorKind::Categorical, config, 1);
+        let mut landers = Scripted {
+            eval_returns: vec![],
+            evals: 0,
+        };
+        let o = RunOptions {
+            total_steps: 1000,
+            seed: 1,
+            policy: dir.path().join("p"),
+            checkpoint_every: 100,
+            eval: EvalSchedule::off(),
+            best: None,
+        };
+        let mut progress = Progress::default();
+        let updates = std::rc::Rc::new(std::cell::Cell::new(0));
+        struct Counting(std::rc::Rc<std::cell::Cell<u64>>);
+        impl TrainingLog for Counting {
+            fn update(&mut self, record: &UpdateRecord, _: u64) {
+                self.0.set(record.progress.updates);
+            }
+        }
+        let seen = updates.clone();
+        let stop = std::future::poll_fn(move |_| {
+            if seen.get() >= 3 {
+                std::task::Poll::Ready(())
+            } else {
+                std::task::Poll::Pending
+            }
+        });
+        let result = tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap()
+            .block_on(train(
+                &mut learner,
+                &mut progress,
+                &mut landers,
+                &mut Counting(updates),
+                &o,
+                stop,
+            ))
+            .unwrap();
+        assert!(result.stopped);
+        let (_, saved) = checkpoint::load(&o.policy).unwrap();
+        assert_eq!(
+            saved.progress.updates, 3,
+            "no checkpoint was due before the stop"
+        );
+        assert_eq!(saved.progress, progress);
     }
 
     #[test]

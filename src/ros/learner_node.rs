@@ -128,8 +128,13 @@ fn start_or_resume(
 }
 
 /// Trains, checkpoints, then serves the greedy policy (the best one unless `o.serve` says
-/// the latest). Returns the serving report.
-pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, LearnerError> {
+/// the latest) until `stop` completes. Returns the serving report; None when `stop`
+/// completed during training (the last update's policy is checkpointed).
+pub async fn learn(
+    context: &Context,
+    o: &LearnOptions,
+    stop: impl std::future::Future<Output = ()>,
+) -> Result<Option<EvalReport>, LearnerError> {
     o.validate()?;
     let (mut learner, mut progress, best) = start_or_resume(o)?;
     let csv = o
@@ -142,6 +147,7 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
     let run = RunLog::new(csv, o.display, o.total_steps);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
+    tokio::pin!(stop);
     let result = trainer::train(
         &mut learner,
         &mut progress,
@@ -155,17 +161,30 @@ pub async fn learn(context: &Context, o: &LearnOptions) -> Result<EvalReport, Le
             eval: o.eval.clone(),
             best,
         },
+        &mut stop,
     )
     .await?;
     log.run.finish();
+    if result.stopped {
+        log.run.note(&format!(
+            "stopped after {} updates ({} env steps); the policy is saved at {}",
+            progress.updates,
+            progress.env_steps,
+            o.policy.display()
+        ));
+        return Ok(None);
+    }
     let served = result.served(o.serve, learner, &o.policy, &log.run)?;
-    serve(
+    let serving = serve(
         &mut collector,
         &served.actor,
         o.serve_episodes,
         Some((&mut log, &progress)),
-    )
-    .await
+    );
+    tokio::select! {
+        report = serving => report.map(Some),
+        _ = &mut stop => Ok(None),
+    }
 }
 
 /// Serves `actor` greedily on the landers until `episodes` have ended (None: forever),

@@ -9,7 +9,7 @@ from rcl_interfaces.msg import Log
 from lander_msgs.msg import LanderState, SimStatus, ThrustCommand
 from lander_msgs.srv import Reset
 
-from util import call, report, spin_until
+from util import call, report, resend_until, spin_until
 
 rclpy.init()
 node = Node("bad_inputs")
@@ -38,12 +38,14 @@ send(5)              # future
 send(0, episode=e + 100)  # other episode
 send(0, action=7)    # out of range
 send(0, action=-1)   # out of range
-send(0, action=2)    # valid: step 0 -> 1
-spin_until(node, lambda: "state" in latest and latest["state"].episode == e and latest["state"].step == 1,
-           10.0, "step 1 after the valid command")
-send(0)              # stale now
-send(1, action=0, pub=intruder)  # valid, from a second publisher: step 1 -> 2
-spin_until(node, lambda: latest["state"].step == 2, 10.0, "step 2 after the second publisher's command")
+# Valid: step 0 -> 1.
+resend_until(node, lambda: send(0, action=2),
+             lambda: "state" in latest and latest["state"].episode == e and latest["state"].step == 1,
+             10.0, "step 1 after the valid command")
+# Valid, from a second publisher: step 1 -> 2.
+resend_until(node, lambda: send(1, action=0, pub=intruder), lambda: latest["state"].step == 2,
+             10.0, "step 2 after the second publisher's command")
+send(0)              # stale now (older than the command applied last)
 
 # The same through a continuous lander: NaN and infinite throttles.
 params = AsyncParameterClient(node, "/lander/sim")
@@ -55,17 +57,20 @@ e = state.episode
 send(0, throttle=(math.nan, 0.0))
 send(0, throttle=(0.0, math.inf))
 send(0, throttle=(-math.inf, math.nan))
-send(0, throttle=(1.0, 0.0))  # valid
-spin_until(node, lambda: latest["state"].episode == e and latest["state"].step == 1, 10.0,
-           "a continuous step after the NaN throttles")
+resend_until(node, lambda: send(0, throttle=(1.0, 0.0)),  # valid
+             lambda: latest["state"].episode == e and latest["state"].step == 1, 10.0,
+             "a continuous step after the NaN throttles")
 spin_until(node, lambda: "status" in latest and latest["status"].rejected_invalid_action >= 5
-           and latest["status"].commands_applied >= 3, 10.0, "the status to count everything")
+           and latest["status"].commands_applied >= 3
+           and latest["status"].rejected_stale - latest["status"].commands_repeated >= 1,
+           10.0, "the status to count everything")
 spin_until(node, lambda: any("refused" in m.msg for m in logs), 10.0, "a refusal on /rosout")
 s = latest["status"]
 report({
     "rosout_warns": sorted({m.name for m in logs if m.level == Log.WARN and "refused" in m.msg}),
     "applied": s.commands_applied,
-    "stale": s.rejected_stale,
+    # Resent commands (their answer lost) count as stale too; the test sent one stale one.
+    "stale": s.rejected_stale - s.commands_repeated,
     "future": s.rejected_future,
     "other_episode": s.rejected_other_episode,
     "invalid_action": s.rejected_invalid_action,

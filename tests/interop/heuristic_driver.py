@@ -13,18 +13,23 @@ rclpy.init()
 node = Node("heuristic_driver")
 commands = node.create_publisher(ThrustCommand, "/lander/thrust", 10)
 reset = node.create_client(Reset, "/lander/reset")
-episode = {"id": None, "answered": -1, "last": None}
+episode = {"id": None, "answered": -1, "last": None, "command": None}
 
 
 def answer(m):
-    if m.episode != episode["id"] or m.step <= episode["answered"]:
+    if m.episode != episode["id"] or m.step < episode["answered"]:
+        return
+    if m.step == episode["answered"]:
+        # The sim re-published the state this driver answered: the command was lost. Resend
+        # it (the sim answers a repeated command again and does not apply it twice).
+        commands.publish(episode["command"])
         return
     if m.terminated or m.truncated:
         episode["last"] = m
         return
     cmd = ThrustCommand(episode=m.episode, step=m.step, action=heuristic(observation(m)))
     commands.publish(cmd)
-    episode["answered"] = m.step
+    episode.update(answered=m.step, command=cmd)
 
 
 node.create_subscription(LanderState, "/lander/state", answer, 10)
@@ -32,7 +37,7 @@ spin_until(node, lambda: commands.get_subscription_count() > 0, 10.0, "the sim t
 outcomes = []
 for seed in seeds:
     state = call(node, reset, Reset.Request(use_seed=True, seed=seed)).state
-    episode.update(id=state.episode, answered=-1, last=None)
+    episode.update(id=state.episode, answered=-1, last=None, command=None)
     answer(state)
     spin_until(node, lambda: episode["last"] is not None, 60.0, f"the end of seed {seed}")
     last = episode["last"]

@@ -8,7 +8,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from visualization_msgs.msg import MarkerArray
 
-from util import call, report, spin_until
+from util import call, report, resend_until, spin_until
 
 rclpy.init()
 node = Node("marker_probe")
@@ -21,9 +21,10 @@ first = call(node, node.create_client(Reset, "/lander/reset"), Reset.Request(use
 current = first
 for _ in range(30):
     # Main engine, answering each state; markers come at most 30 times a second.
-    commands.publish(ThrustCommand(episode=current.episode, step=current.step, action=2))
+    command = ThrustCommand(episode=current.episode, step=current.step, action=2)
     want = current.step + 1
-    spin_until(node, lambda: any(s.episode == first.episode and s.step == want for s in states.values()), 10.0, f"step {want}")
+    resend_until(node, lambda: commands.publish(command),
+                 lambda: any(s.episode == first.episode and s.step == want for s in states.values()), 10.0, f"step {want}")
     current = next(s for s in states.values() if s.episode == first.episode and s.step == want)
     rclpy.spin_once(node, timeout_sec=0.04)
 spin_until(node, lambda: arrays, 10.0, "a marker array")

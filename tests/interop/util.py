@@ -15,6 +15,19 @@ def spin_until(node: Node, predicate, timeout: float, what: str):
         rclpy.spin_once(node, timeout_sec=0.05)
 
 
+def resend_until(node: Node, send, predicate, timeout: float, what: str, every: float = 0.2):
+    """Calls send() until predicate(), again every `every` seconds: the sim reads commands
+    best effort, so one can be lost (a repeated one it answers again, and does not apply)."""
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise SystemExit(f"timed out after {timeout}s waiting for {what}")
+        send()
+        until = time.monotonic() + every
+        while not predicate() and time.monotonic() < until:
+            rclpy.spin_once(node, timeout_sec=0.02)
+
+
 def call(node: Node, client, request, timeout: float = 10.0):
     """Calls a service once it is available and returns the response."""
     if not client.wait_for_service(timeout_sec=timeout):
