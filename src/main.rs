@@ -594,6 +594,10 @@ struct SimArgs {
     /// Host this many landers, in NAMESPACE_0 .. NAMESPACE_{N-1} (seeds SEED, SEED+1, ...).
     #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
     landers: usize,
+    /// Real-time: take every publisher's commands (by default the first to command an
+    /// episode owns the lander until it is silent for --command-timeout).
+    #[arg(long)]
+    any_commander: bool,
 }
 
 #[derive(Subcommand)]
@@ -763,6 +767,7 @@ fn sim(args: SimArgs) -> Result<()> {
         markers_topic: (!args.no_markers).then(|| args.markers_topic.clone()),
         markers_hz: args.markers_hz,
         index: i,
+        any_commander: args.any_commander,
         ..Default::default()
     };
     // Bad options are refused before DDS starts.

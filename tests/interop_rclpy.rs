@@ -267,3 +267,45 @@ fn j_markers_follow_the_lander() {
         assert_eq!(m["flame_action"] == 0, fired, "{m}");
     }
 }
+
+/// Garbage on the thrust topic (issue 13): random bytes, truncated commands and another
+/// message type under the same name, after every real command. The sim never stops
+/// stepping for the real controller, and counts what does not decode.
+#[test]
+fn k_garbage_on_the_thrust_topic_is_counted_and_survived() {
+    let r = with_sim("", "garbage.py", "", 48);
+    let steps = r["steps"].as_u64().unwrap();
+    assert!(r["outcome"] == 1 || r["outcome"] == 2, "{r}");
+    assert!(steps > 50, "{r}");
+    // Every real command but the resent ones applied once.
+    assert!(r["applied"].as_u64().unwrap() >= steps, "{r}");
+    assert!(r["malformed"].as_u64().unwrap() > 0, "{r}");
+}
+
+/// Real-time ownership (issue 13): a second publisher used to take over a lander
+/// mid-episode. The episode's first commander owns it until silent for the command
+/// timeout; the other's commands are refused and counted, then taken.
+#[test]
+fn l_real_time_lander_obeys_its_episodes_first_commander() {
+    let r = with_sim("--mode real-time", "owner.py", "", 49);
+    let engine = |phase: &str| -> Vec<f64> {
+        r[phase]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let (a, b) = (engine("phase_a"), engine("phase_b"));
+    assert!(a.len() > 20 && b.len() > 20, "{r}");
+    assert!(
+        a.iter().all(|&m| m == 1.0),
+        "A's main engine throughout: {a:?}"
+    );
+    assert!(
+        b.iter().all(|&m| m == 0.0),
+        "B's no-op after A fell silent: {b:?}"
+    );
+    assert!(r["not_owner"].as_u64().unwrap() > 20, "{r}");
+    assert_eq!(r["publishers"], 2, "{r}");
+}

@@ -86,6 +86,8 @@ fn messages_match_an_independent_cdr_encoder() {
                 rejected_future: 29,
                 rejected_other_episode: 31,
                 rejected_invalid_action: 37,
+                rejected_malformed: 43,
+                rejected_not_owner: 47,
                 command_publishers: 2,
             };
             (

@@ -22,5 +22,11 @@ uint64 rejected_future
 uint64 rejected_other_episode
 # discrete action outside 0..3, or a NaN or infinite throttle
 uint64 rejected_invalid_action
+# bytes on the command topic that do not decode as a ThrustCommand (truncated, garbage,
+# another type under the same name)
+uint64 rejected_malformed
+# real-time: from another publisher than the episode's commander, which owns the lander
+# until it has been silent for command_timeout (lander sim --any-commander: none refused)
+uint64 rejected_not_owner
 # Distinct publishers that have sent commands; more than one is logged as a conflict.
 uint32 command_publishers

@@ -177,6 +177,8 @@ pub struct SimStatus {
     pub rejected_future: u64,
     pub rejected_other_episode: u64,
     pub rejected_invalid_action: u64,
+    pub rejected_malformed: u64,
+    pub rejected_not_owner: u64,
     pub command_publishers: u32,
 }
 impl Message for SimStatus {}

@@ -55,6 +55,9 @@ pub struct SimNodeOptions {
     /// This lander's place among the process's landers: its markers are shifted by
     /// `index * LANDER_SPACING` metres in x.
     pub index: usize,
+    /// Real-time: take every publisher's commands, instead of only the episode's first
+    /// commander's until it is silent for `command_timeout`.
+    pub any_commander: bool,
 }
 
 /// Marker arrays a second at most.
@@ -100,6 +103,7 @@ impl Default for SimNodeOptions {
             markers_topic: Some("markers".into()),
             markers_hz: MARKERS_HZ.default,
             index: 0,
+            any_commander: false,
         }
     }
 }
@@ -414,7 +418,8 @@ pub async fn run_in(
         .max(1.0) as u64;
     let mut last_progress = Instant::now();
     let mut last_status = Instant::now();
-    let mut rejected_log: [RateLimited; 5] = std::array::from_fn(|_| RateLimited::new());
+    session.require_owner((!options.any_commander).then_some(timeout_steps));
+    let mut rejected_log: [RateLimited; 6] = std::array::from_fn(|_| RateLimited::new());
     tokio::pin!(shutdown);
 
     loop {
@@ -425,13 +430,15 @@ pub async fn run_in(
                 let (cmd, info) = match received {
                     Ok(m) => m,
                     Err(e) => {
+                        session.note_malformed();
                         if let Some(n) = rejected_log[4].check() {
                             rosout!(node, LogLevel::Warn, "undecodable command ({n} more not logged): {e:?}");
                         }
                         continue;
                     }
                 };
-                if session.note_publisher(info.publisher_gid().to_bytes16()) {
+                let publisher = info.publisher_gid().to_bytes16();
+                if session.note_publisher(publisher) {
                     rosout!(node, LogLevel::Warn,
                         "{} publishers now command this lander on {}: their commands interleave",
                         session.status(mode).command_publishers, options.command_topic);
@@ -441,7 +448,7 @@ pub async fn run_in(
                         outputs.publish(&node, &states, &session);
                         last_progress = Instant::now();
                     }),
-                    Mode::RealTime => session.command_real_time(&cmd),
+                    Mode::RealTime => session.command_real_time(&cmd, publisher),
                 };
                 if let Err(r) = verdict {
                     let slot = match r {
@@ -449,6 +456,7 @@ pub async fn run_in(
                         Rejection::Future => 1,
                         Rejection::OtherEpisode => 2,
                         Rejection::InvalidAction => 3,
+                        Rejection::NotOwner => 5,
                     };
                     if let Some(n) = rejected_log[slot].check() {
                         let cur = session.current();

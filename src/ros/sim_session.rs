@@ -44,6 +44,7 @@ pub enum Rejection {
     Future,
     OtherEpisode,
     InvalidAction,
+    NotOwner,
 }
 
 impl Rejection {
@@ -53,6 +54,9 @@ impl Rejection {
             Rejection::Future => "answers a state not published yet",
             Rejection::OtherEpisode => "answers another episode",
             Rejection::InvalidAction => "has an out-of-range action or a non-finite throttle",
+            Rejection::NotOwner => {
+                "comes from another publisher than the episode's commander, which owns the lander until it is silent for the command timeout"
+            }
         }
     }
 }
@@ -65,6 +69,8 @@ pub struct Counters {
     pub future: u64,
     pub other_episode: u64,
     pub invalid_action: u64,
+    pub malformed: u64,
+    pub not_owner: u64,
 }
 
 pub struct SimSession {
@@ -79,6 +85,11 @@ pub struct SimSession {
     current: LanderState,
     /// Real-time: the newest valid command and when (sim steps) it arrived.
     held: Option<(ThrustCommand, u64)>,
+    /// Real-time: the publisher commanding this episode and when (in steps) it last did.
+    owner: Option<([u8; 16], u64)>,
+    /// Real-time: steps of the owner's silence after which another publisher may take over
+    /// (None: every publisher's commands are taken).
+    owner_timeout: Option<u64>,
     /// Lock-step: the (episode, step) the last applied command answered, and the states it
     /// led to, published again if the same command comes again (its answer was lost). None
     /// after a reset through the service: those states are no longer current.
@@ -98,6 +109,8 @@ impl SimSession {
             steps_total: 0,
             current: LanderState::default(),
             held: None,
+            owner: None,
+            owner_timeout: None,
             last_answer: None,
             counters: Counters::default(),
             publishers: BTreeSet::new(),
@@ -161,12 +174,24 @@ impl SimSession {
         }
         self.episode += 1;
         self.held = None;
+        self.owner = None;
         self.current = self.state_msg(None);
         &self.current
     }
 
     /// Records who sent a command; true if this is a publisher not seen before and there
     /// are now several.
+    /// Real-time: the first publisher to command an episode owns it; others' commands are
+    /// refused until it has been silent for `timeout_steps` (None: anyone's are taken).
+    pub fn require_owner(&mut self, timeout_steps: Option<u64>) {
+        self.owner_timeout = timeout_steps;
+    }
+
+    /// Bytes on the command topic that did not decode as a command.
+    pub fn note_malformed(&mut self) {
+        self.counters.malformed += 1;
+    }
+
     pub fn note_publisher(&mut self, gid: [u8; 16]) -> bool {
         self.publishers.insert(gid) && self.publishers.len() > 1
     }
@@ -185,6 +210,7 @@ impl SimSession {
             Rejection::Future => self.counters.future += 1,
             Rejection::OtherEpisode => self.counters.other_episode += 1,
             Rejection::InvalidAction => self.counters.invalid_action += 1,
+            Rejection::NotOwner => self.counters.not_owner += 1,
         }
         Err(r)
     }
@@ -235,7 +261,16 @@ impl SimSession {
     }
 
     /// Real-time: holds `cmd` as the newest command if it is valid for this episode.
-    pub fn command_real_time(&mut self, cmd: &ThrustCommand) -> Result<(), Rejection> {
+    pub fn command_real_time(
+        &mut self,
+        cmd: &ThrustCommand,
+        publisher: [u8; 16],
+    ) -> Result<(), Rejection> {
+        if let (Some(timeout), Some((owner, last))) = (self.owner_timeout, self.owner) {
+            if owner != publisher && self.steps_total - last < timeout {
+                return self.reject(Rejection::NotOwner).map(drop);
+            }
+        }
         if cmd.episode != self.current.episode {
             return self.reject(Rejection::OtherEpisode).map(drop);
         }
@@ -249,6 +284,7 @@ impl SimSession {
             return self.reject(Rejection::InvalidAction).map(drop);
         }
         self.held = Some((cmd.clone(), self.steps_total));
+        self.owner = Some((publisher, self.steps_total));
         self.counters.applied += 1;
         Ok(())
     }
@@ -278,6 +314,8 @@ impl SimSession {
             rejected_future: self.counters.future,
             rejected_other_episode: self.counters.other_episode,
             rejected_invalid_action: self.counters.invalid_action,
+            rejected_malformed: self.counters.malformed,
+            rejected_not_owner: self.counters.not_owner,
             command_publishers: self.publishers.len() as u32,
         }
     }
@@ -380,7 +418,10 @@ mod tests {
         let mut cmd = answer(s.current(), 0);
         cmd.throttle = [f32::NAN, 0.0];
         assert_eq!(s.command_lock_step(&cmd), Err(Rejection::InvalidAction));
-        assert_eq!(s.command_real_time(&cmd), Err(Rejection::InvalidAction));
+        assert_eq!(
+            s.command_real_time(&cmd, [1; 16]),
+            Err(Rejection::InvalidAction)
+        );
         assert_eq!(s.tick_real_time(25)[0].step, 1);
     }
 
@@ -399,11 +440,48 @@ mod tests {
     #[test]
     fn real_time_holds_then_falls_back_to_noop() {
         let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
-        s.command_real_time(&answer(s.current(), 2)).unwrap();
+        s.command_real_time(&answer(s.current(), 2), [1; 16])
+            .unwrap();
         assert!(s.tick_real_time(3)[0].main_engine > 0.0);
         assert!(s.tick_real_time(3)[0].main_engine > 0.0);
         assert!(s.tick_real_time(3)[0].main_engine > 0.0);
         assert_eq!(s.tick_real_time(3)[0].main_engine, 0.0);
+    }
+
+    /// Issue 13: in real-time mode a second publisher could take over a lander mid-episode.
+    #[test]
+    fn real_time_the_episodes_first_commander_owns_the_lander() {
+        let (a, b) = ([1; 16], [2; 16]);
+        let mut s = SimSession::new(LanderConfig::default(), 0).unwrap();
+        s.require_owner(Some(3));
+        s.command_real_time(&answer(s.current(), 2), a).unwrap();
+        s.tick_real_time(25);
+        assert_eq!(
+            s.command_real_time(&answer(s.current(), 0), b),
+            Err(Rejection::NotOwner)
+        );
+        assert!(
+            s.tick_real_time(25)[0].main_engine > 0.0,
+            "a's command holds"
+        );
+        s.command_real_time(&answer(s.current(), 2), a).unwrap();
+        s.tick_real_time(25);
+        s.tick_real_time(25);
+        s.tick_real_time(25);
+        // a silent for 3 steps: b takes over, and owns it from now on.
+        s.command_real_time(&answer(s.current(), 0), b).unwrap();
+        assert_eq!(s.tick_real_time(25)[0].main_engine, 0.0);
+        assert_eq!(
+            s.command_real_time(&answer(s.current(), 2), a),
+            Err(Rejection::NotOwner)
+        );
+        // A new episode has no owner yet.
+        s.reset(None);
+        s.command_real_time(&answer(s.current(), 2), a).unwrap();
+        assert_eq!(s.counters().not_owner, 2);
+        // Without owners (--any-commander), both are taken.
+        s.require_owner(None);
+        s.command_real_time(&answer(s.current(), 0), b).unwrap();
     }
 
     #[test]

@@ -1,5 +1,6 @@
 """(b) A Python rclpy node flying Gymnasium's heuristic against the sim in lock-step."""
 import sys
+import time
 
 import rclpy
 from rclpy.node import Node
@@ -20,16 +21,21 @@ def answer(m):
     if m.episode != episode["id"] or m.step < episode["answered"]:
         return
     if m.step == episode["answered"]:
-        # The sim re-published the state this driver answered: the command was lost. Resend
-        # it (the sim answers a repeated command again and does not apply it twice).
-        commands.publish(episode["command"])
+        # The sim re-published the state this driver answered (after 200 ms without an
+        # answer): the command was lost. Resend it; the sim answers a repeated command again
+        # and does not apply it twice. Not sooner: a copy of a state arriving within a round
+        # trip (the reset's own, or the sim's answer to a repeat) is no loss, and resending
+        # on it would make the two answer each other for ever.
+        if time.monotonic() - episode["sent_at"] > 0.1:
+            commands.publish(episode["command"])
+            episode["sent_at"] = time.monotonic()
         return
     if m.terminated or m.truncated:
         episode["last"] = m
         return
     cmd = ThrustCommand(episode=m.episode, step=m.step, action=heuristic(observation(m)))
     commands.publish(cmd)
-    episode.update(answered=m.step, command=cmd)
+    episode.update(answered=m.step, command=cmd, sent_at=time.monotonic())
 
 
 node.create_subscription(LanderState, "/lander/state", answer, 10)
