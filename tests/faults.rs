@@ -123,3 +123,136 @@ fn sigint_and_sigterm_end_learn_record_and_sim_cleanly() {
     let demos = lander::ros::bag::read_demos(&dir.join("bag"), ActorKind::Categorical).unwrap();
     assert!(!demos.observations.is_empty());
 }
+
+/// A flood (issue 13): an rclpy node commands one lander of a sim process as fast as it can
+/// publish (up to 20k/s) for 5 s while the learner trains on the other. The sim's memory
+/// stays bounded, the flood is refused and counted, training goes on, both exit cleanly.
+#[test]
+fn a_flood_at_one_lander_leaves_the_sim_bounded_and_the_other_training() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().display();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --landers 2 --no-markers & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             rss() {{ awk '/^VmRSS/ {{print $2}}' /proc/$sim/status; }}\n\
+             rows() {{ cat {d}/p.csv 2>/dev/null | wc -l; }}\n\
+             \"$LANDER\" learn --namespace /lander_1 --total-steps 100000000 --steps-per-batch 1000 \
+                 --eval-every 0 --quiet --policy {d}/p --csv {d}/p.csv > {d}/learn.txt 2>&1 & learner=$!\n\
+             for _ in $(seq 1000); do [ $(rows) -gt 3 ] && break; sleep 0.01; done\n\
+             rss_before=$(rss); rows_before=$(rows)\n\
+             (cd \"$INTEROP\" && timeout 60 \"$PY\" flood.py /lander_0 5 20000 > {d}/flood.txt)\n\
+             rss_after=$(rss); rows_after=$(rows)\n\
+             kill -TERM $learner; learner_status=0; wait $learner || learner_status=$?\n\
+             kill -TERM $sim; sim_status=0; wait $sim || sim_status=$?\n\
+             echo RESULT \"{{\\\"rss_before\\\": $rss_before, \\\"rss_after\\\": $rss_after, \
+                 \\\"rows_before\\\": $rows_before, \\\"rows_after\\\": $rows_after, \
+                 \\\"learner\\\": $learner_status, \\\"sim\\\": $sim_status}}\""
+        ),
+        83,
+    );
+    let r = result_json(&out);
+    let dir = tmp.path();
+    let flood = result_json(&std::fs::read_to_string(dir.join("flood.txt")).unwrap());
+    eprintln!("flood: {flood}; sim and training: {r}");
+    assert_eq!(r["learner"], 0, "{r}");
+    assert_eq!(r["sim"], 0, "{r}");
+    let sent = flood["sent"].as_u64().unwrap();
+    assert!(sent > 5_000, "{flood}");
+    // Best effort: what the sim's socket could not take is dropped before it; the rest is
+    // refused and counted.
+    assert!(flood["refused"].as_u64().unwrap() > 1_000, "{flood}");
+    let (before, after) = (
+        r["rss_before"].as_u64().unwrap(),
+        r["rss_after"].as_u64().unwrap(),
+    );
+    assert!(after < before + 50_000, "sim RSS {before} kB -> {after} kB");
+    assert!(
+        r["rows_after"].as_u64().unwrap() > r["rows_before"].as_u64().unwrap() + 2,
+        "the other lander trained on: {r}"
+    );
+}
+
+/// Two hosts and a cut link (issue 13): the sim in this test's namespace, the learner in a
+/// second one, joined by a veth pair with addresses of their own (10.77.0.1 and .2) inside
+/// the test's private namespace, discovery over the subnet. Training works over the link;
+/// the link is cut for 10 s mid-training and restored: neither process crashes, the learner
+/// says within about a second that the landers went silent and within 2 s of the link's
+/// return that they are back, training goes on, and SIGTERM still ends it with a checkpoint
+/// of its last update.
+#[test]
+fn training_over_a_link_survives_a_10_s_cut() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().display();
+    let out = run_isolated(
+        &format!(
+            "if [ \"$(ip -o link | wc -l)\" != 1 ]; then echo 'RESULT \"skipped: not in a private network namespace\"'; exit 0; fi\n\
+             unshare --net sleep 600 & host_b=$!\n\
+             sim='' learner=''\n\
+             trap 'kill $host_b $sim $learner 2>/dev/null || true' EXIT\n\
+             sleep 0.2\n\
+             ip link add lander_a type veth peer name lander_b\n\
+             ip link set lander_b netns $host_b\n\
+             ip addr add 10.77.0.1/24 dev lander_a; ip link set lander_a up\n\
+             nsenter -t $host_b -n sh -c 'ip link set lo up; ip addr add 10.77.0.2/24 dev lander_b; ip link set lander_b up'\n\
+             export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET\n\
+             \"$LANDER\" sim --landers 4 --no-markers > {d}/sim.txt 2>&1 & sim=$!\n\
+             stamp() {{ while IFS= read -r line; do echo \"$(date +%s.%N) $line\"; done; }}\n\
+             mkfifo {d}/learn.fifo; stamp < {d}/learn.fifo > {d}/learn.txt &\n\
+             nsenter -t $host_b -n \"$LANDER\" learn --landers 4 --total-steps 100000000 --steps-per-batch 1000 \
+                 --eval-every 0 --quiet --policy {d}/p --csv {d}/p.csv > {d}/learn.fifo 2>&1 & learner=$!\n\
+             rows() {{ cat {d}/p.csv 2>/dev/null | wc -l; }}\n\
+             for _ in $(seq 3000); do [ $(rows) -gt 3 ] && break; sleep 0.01; done\n\
+             before_cut=$(rows)\n\
+             cut=$(date +%s.%N); ip link set lander_a down\n\
+             sleep 10\n\
+             during_cut=$(rows)\n\
+             restored=$(date +%s.%N); ip link set lander_a up\n\
+             for _ in $(seq 3000); do [ $(rows) -gt $((during_cut + 3)) ] && break; sleep 0.01; done\n\
+             after=$(rows)\n\
+             kill -TERM $learner; learner_status=0; wait $learner || learner_status=$?\n\
+             alive=0; kill -0 $sim && alive=1\n\
+             kill -TERM $sim; sim_status=0; wait $sim || sim_status=$?\n\
+             echo RESULT \"{{\\\"cut\\\": $cut, \\\"restored\\\": $restored, \\\"before_cut\\\": $before_cut, \
+                 \\\"during_cut\\\": $during_cut, \\\"after\\\": $after, \\\"sim_alive\\\": $alive, \\\"sim\\\": $sim_status, \\\"learner\\\": $learner_status}}\""
+        ),
+        84,
+    );
+    let r = result_json(&out);
+    if r.is_string() {
+        eprintln!("{r}");
+        return;
+    }
+    let dir = tmp.path();
+    let learn = std::fs::read_to_string(dir.join("learn.txt")).unwrap();
+    let at = |what: &str| -> f64 {
+        learn
+            .lines()
+            .find(|l| l.contains(what))
+            .and_then(|l| l.split(' ').next())
+            .unwrap_or_else(|| panic!("no {what:?} in the learner's output:\n{learn}"))
+            .parse()
+            .unwrap()
+    };
+    let (cut, restored) = (r["cut"].as_f64().unwrap(), r["restored"].as_f64().unwrap());
+    let silent = at("went silent") - cut;
+    let back = at("are back") - restored;
+    eprintln!("went silent {silent:.2} s after the cut, back {back:.2} s after the link returned");
+    assert!((0.0..1.6).contains(&silent), "{silent} s\n{learn}");
+    assert!((0.0..2.0).contains(&back), "{back} s\n{learn}");
+    let rows = |k: &str| r[k].as_u64().unwrap();
+    assert!(rows("before_cut") > 3, "training over the link: {r}");
+    assert!(
+        rows("after") > rows("during_cut") + 3,
+        "training went on: {r}"
+    );
+    assert_eq!(r["sim_alive"], 1, "{r}");
+    assert_eq!(r["sim"], 0, "{r}");
+    assert_eq!(r["learner"], 0, "{r}");
+    let (_, saved) = checkpoint::load(&dir.join("p")).unwrap();
+    assert!(
+        saved.progress.updates >= rows("after") - 1,
+        "{:?}",
+        saved.progress
+    );
+}

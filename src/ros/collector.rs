@@ -166,7 +166,15 @@ pub struct Collector {
     node: Node,
     /// Warnings are printed above it (hidden: printed plainly).
     progress: ProgressBar,
+    /// Since when no lander has sent a state while the collector waited for one (after
+    /// [`SILENCE`]; None while they talk).
+    silent_since: Option<std::time::Instant>,
 }
+
+/// No state from any lander for this long, while waiting for one, is reported: a sim
+/// stopped, or the network between it and this node is down (lock-step sims re-publish an
+/// unanswered state every 200 ms, so a live one is never this quiet).
+const SILENCE: std::time::Duration = std::time::Duration::from_millis(750);
 
 impl Collector {
     /// The node `namespace/name` with the endpoints of the landers on `topics`.
@@ -195,6 +203,7 @@ impl Collector {
             fresh_seed: FRESH_SEEDS,
             node,
             progress: ProgressBar::hidden(),
+            silent_since: None,
         })
     }
 
@@ -236,6 +245,21 @@ impl Collector {
         Ok(done)
     }
 
+    /// Reports, once per silence, that no lander has sent a state for [`SILENCE`].
+    fn note_silence(&mut self) {
+        if self.silent_since.is_none() {
+            self.silent_since = Some(std::time::Instant::now() - SILENCE);
+            let n = self.slots.len();
+            self.progress.suspend(|| {
+                eprintln!(
+                    "warning: no state from any of the {n} lander{} for {:.2} s: they went silent (a sim stopped, or the network to it is down); waiting for them",
+                    if n == 1 { "" } else { "s" },
+                    SILENCE.as_secs_f64()
+                )
+            });
+        }
+    }
+
     /// Flies the landers marked in `active` until `enough` says the finished episodes
     /// suffice; one forward pass answers every active lander with a state waiting. With
     /// `one_each`, a lander is done (unmarked) once it finished an episode. An episode that
@@ -262,21 +286,32 @@ impl Collector {
                 .filter(|&i| active[i] && self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
-                let (next, i) = {
+                let next = {
                     let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
-                    let (next, i, _) = select_all(futures).await;
-                    (next, i)
+                    tokio::time::timeout(SILENCE, select_all(futures))
+                        .await
+                        .map(|(next, i, _)| (next, i))
                 };
+                let Ok((next, i)) = next else {
+                    self.note_silence();
+                    continue;
+                };
+                if let Some(since) = self.silent_since.take() {
+                    let n = self.slots.len();
+                    self.progress.suspend(|| {
+                        eprintln!(
+                            "warning: the landers are back after {:.1} s of silence ({n} lander{})",
+                            since.elapsed().as_secs_f64(),
+                            if n == 1 { "" } else { "s" }
+                        )
+                    });
+                }
                 match next {
                     Ok(state) => {
                         if let Some(done) = self.slots[i].receive(state, i) {
                             take(done, active, one_each, &mut finished);
                         }
                     }
-                    // A sim that went quiet may come back (a restart): keep waiting.
-                    Err(e @ ClientError::Silent { .. }) => self
-                        .progress
-                        .suspend(|| eprintln!("warning: {e}; still waiting")),
                     Err(e) => return Err(e.into()),
                 }
                 continue;
