@@ -6,6 +6,7 @@ import json
 import sys
 
 import rclpy
+from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from lander_msgs.msg import LearnerStats, SimStatus
 
@@ -23,8 +24,8 @@ if sys.argv[1] == "--watch":
     node.create_subscription(LearnerStats, "/lander/learner/stats", keep, 10)
     try:
         rclpy.spin(node)
-    except KeyboardInterrupt:
-        pass
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass  # the soak script stops it (SIGTERM) once the learner is done
     sys.exit(0)
 landers, stats_file = int(sys.argv[1]), sys.argv[2]
 got = {}

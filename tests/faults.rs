@@ -178,8 +178,8 @@ fn a_flood_at_one_lander_leaves_the_sim_bounded_and_the_other_training() {
 /// the test's private namespace, discovery over the subnet. Training works over the link;
 /// the link is cut for 10 s mid-training and restored: neither process crashes, the learner
 /// says within about a second that the landers went silent and within 2 s of the link's
-/// return that they are back, training goes on, and SIGTERM still ends it with a checkpoint
-/// of its last update.
+/// return that they are back, training goes on, no command is refused across the gap (the
+/// sims' counters), and SIGTERM still ends it with a checkpoint of its last update.
 #[test]
 fn training_over_a_link_survives_a_10_s_cut() {
     let tmp = tempfile::tempdir().unwrap();
@@ -211,6 +211,8 @@ fn training_over_a_link_survives_a_10_s_cut() {
              for _ in $(seq 3000); do [ $(rows) -gt $((during_cut + 3)) ] && break; sleep 0.01; done\n\
              after=$(rows)\n\
              kill -TERM $learner; learner_status=0; wait $learner || learner_status=$?\n\
+             sleep 0.6  # a sim_status after the last command\n\
+             (cd \"$INTEROP\" && timeout 60 \"$PY\" sim_counters.py /lander 4 > {d}/counters.txt)\n\
              alive=0; kill -0 $sim && alive=1\n\
              kill -TERM $sim; sim_status=0; wait $sim || sim_status=$?\n\
              echo RESULT \"{{\\\"cut\\\": $cut, \\\"restored\\\": $restored, \\\"before_cut\\\": $before_cut, \
@@ -255,4 +257,17 @@ fn training_over_a_link_survives_a_10_s_cut() {
         "{:?}",
         saved.progress
     );
+    // Every command the sims took answered the state it was paired with: nothing was
+    // refused across the gap but answers repeated.
+    let c = result_json(&std::fs::read_to_string(dir.join("counters.txt")).unwrap());
+    for refused in [
+        "rejected_future",
+        "rejected_other_episode",
+        "rejected_invalid_action",
+        "rejected_malformed",
+    ] {
+        assert_eq!(c[refused], 0, "{c}");
+    }
+    assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
+    assert!(c["commands_applied"].as_u64().unwrap() > 1000, "{c}");
 }

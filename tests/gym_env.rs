@@ -4,8 +4,9 @@
 //! namespace and DDS domain.
 mod common;
 
-use common::{result_json, run_isolated, with_sim};
+use common::{reference_episodes, result_json, run_isolated, with_sim};
 use lander::sim::{Action, LanderConfig, LunarLander, Observation};
+use serde_json::json;
 use serde_json::Value;
 
 fn obs(v: &Value) -> Vec<f32> {
@@ -40,6 +41,61 @@ fn check_env_passes_for_discrete_and_continuous() {
             .unwrap()
             .starts_with("Box(-1.0, 1.0, (2,)"),
         "{r}"
+    );
+}
+
+/// The Python env against Gymnasium itself: the first two steps of every windless recorded
+/// Gymnasium episode in tests/fixtures/reference (seeded reset, the recorded actions) give
+/// Gymnasium's observations (the default profile solves them with Box2D's own island).
+#[test]
+fn first_steps_match_recorded_gymnasium_episodes() {
+    let episodes: Vec<_> = reference_episodes()
+        .into_iter()
+        .filter(|e| e.wind.is_none())
+        .collect();
+    let cases: Vec<_> = episodes
+        .iter()
+        .map(|e| {
+            let actions: Vec<_> = e.steps[..2]
+                .iter()
+                .map(|s| match s.action {
+                    Action::Discrete(a) => json!(a),
+                    Action::Continuous(t) => json!(t),
+                })
+                .collect();
+            json!({"seed": e.seed, "continuous": e.continuous, "actions": actions})
+        })
+        .collect();
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("cases.json");
+    std::fs::write(&file, serde_json::to_string(&cases).unwrap()).unwrap();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --namespace /d & d=$!\n\
+             \"$LANDER\" sim --namespace /c --continuous & c=$!\n\
+             trap 'kill $d $c 2>/dev/null || true' EXIT\n\
+             cd \"$INTEROP\" && timeout 120 \"$PY\" gym_fixtures.py {}",
+            file.display()
+        ),
+        76,
+    );
+    let flown = result_json(&out);
+    let mut worst = 0.0f64;
+    for (e, obs) in episodes.iter().zip(flown.as_array().unwrap()) {
+        for (k, o) in obs.as_array().unwrap().iter().enumerate() {
+            for (ours, gym) in o.as_array().unwrap().iter().zip(e.steps[k].obs) {
+                worst = worst.max((ours.as_f64().unwrap() - gym).abs());
+            }
+        }
+    }
+    eprintln!(
+        "{} episodes, largest difference from Gymnasium {worst:.2e}",
+        episodes.len()
+    );
+    assert!(episodes.len() >= 20);
+    assert!(
+        worst < 1e-5,
+        "largest difference from Gymnasium's observations: {worst}"
     );
 }
 

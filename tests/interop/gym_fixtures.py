@@ -1,0 +1,21 @@
+"""lander_gym against Gymnasium's own recorded episodes: for each (seed, action space, first
+actions) in the JSON file given, reset(seed=...) and fly those actions; the observations.
+Discrete episodes fly on /d, continuous ones on /c."""
+import json
+import sys
+
+import gymnasium as gym
+
+import lander_gym  # noqa: F401
+from util import report
+
+cases = json.load(open(sys.argv[1]))
+envs = {c: gym.make("lander/LunarLander-v3", namespace=ns, continuous=c) for ns, c in (("/d", False), ("/c", True))}
+out = []
+for case in cases:
+    env = envs[case["continuous"]]
+    env.reset(seed=case["seed"])
+    out.append([env.step(a)[0].tolist() for a in case["actions"]])
+for env in envs.values():
+    env.close()
+report(out)
