@@ -4,18 +4,10 @@
 //! namespace and DDS domain.
 mod common;
 
-use common::{reference_episodes, result_json, run_isolated, with_sim};
+use common::{obs, reference_episodes, result_json, run_isolated, with_sim};
 use lander::sim::{Action, LanderConfig, LunarLander, Observation};
 use serde_json::json;
 use serde_json::Value;
-
-fn obs(v: &Value) -> Vec<f32> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() as f32)
-        .collect()
-}
 
 fn same(core: Observation, python: &Value, what: &str) {
     assert_eq!(obs(python), core.to_vec(), "{what}");
@@ -281,6 +273,7 @@ fn bad_cases_are_clear_errors() {
     error("throttle_nan", "ValueError", "finite");
     error("throttle_shape", "ValueError", "shape");
     assert_eq!(r["still_flies"], true, "{r}");
-    error("switched_to_real_time", "NotLockStep", "real_time mode");
+    // From sim_status ("runs in real_time mode"), or sooner from the steps it skipped.
+    error("switched_to_real_time", "NotLockStep", "mode");
     assert_eq!(r["clipped"], 1.0, "{r}");
 }

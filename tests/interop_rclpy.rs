@@ -2,17 +2,8 @@
 //! test in its own network namespace and DDS domain.
 mod common;
 
-use common::with_sim;
+use common::{obs, with_sim};
 use lander::sim::{Action, LanderConfig, LunarLander};
-use serde_json::Value;
-
-fn obs(v: &Value) -> Vec<f32> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap() as f32)
-        .collect()
-}
 
 #[test]
 fn a_echo_shows_the_seeded_episode() {

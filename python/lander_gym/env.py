@@ -76,16 +76,9 @@ class LanderEnv(gym.Env):
         self.observation_space = observation_space()
         self.action_space = action_space(self.continuous)
         options = Options(continuous=self.continuous, timeout=timeout, resend_after=resend_after)
-        self._session = Session([namespace], sim_node, options, domain_id)
-        try:
-            self._session.connect()
-            self._session.set_parameters(
-                {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
-                 "turbulence_power": turbulence_power}
-            )
-        except BaseException:
-            self._session.close()
-            raise
+        physics = {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
+                   "turbulence_power": turbulence_power}
+        self._session = Session.open([namespace], sim_node, options, domain_id, physics)
         self._lander = self._session.landers[0]
         self._started = False
         self._ended = False

@@ -228,6 +228,20 @@ class Session:
         self.landers = [Lander(self._node, ns, sim_node, options) for ns in namespaces]
         self.closed = False
 
+    @classmethod
+    def open(cls, namespaces: list[str], sim_node: str, options: Options, domain_id: int | None,
+             physics: dict) -> "Session":
+        """A session whose sim nodes answered and serve the environment, with the physics
+        parameters set (a failure closes it again)."""
+        session = cls(namespaces, sim_node, options, domain_id)
+        try:
+            session.connect()
+            session.set_parameters(physics)
+        except BaseException:
+            session.close()
+            raise
+        return session
+
     def close(self):
         if self.closed:
             return

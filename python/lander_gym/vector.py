@@ -47,16 +47,9 @@ class LanderVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, num_envs)
         self.action_space = batch_space(self.single_action_space, num_envs)
         options = Options(continuous=self.continuous, timeout=timeout, resend_after=resend_after)
-        self._session = Session(namespaces, sim_node, options, domain_id)
-        try:
-            self._session.connect()
-            self._session.set_parameters(
-                {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
-                 "turbulence_power": turbulence_power}
-            )
-        except BaseException:
-            self._session.close()
-            raise
+        physics = {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
+                   "turbulence_power": turbulence_power}
+        self._session = Session.open(namespaces, sim_node, options, domain_id, physics)
         self._started = False
         self._autoreset = np.zeros(num_envs, dtype=bool)
 

@@ -325,6 +325,22 @@ mod tests {
         }
     }
 
+    /// A learner that updates after every ten-step episode.
+    fn ten_step_learner() -> Reinforce {
+        let config = ReinforceConfig {
+            steps_per_batch: 10,
+            ..Default::default()
+        };
+        Reinforce::new(ActorKind::Categorical, config, 1)
+    }
+
+    fn block_on<F: std::future::Future>(f: F) -> F::Output {
+        tokio::runtime::Builder::new_current_thread()
+            .build()
+            .unwrap()
+            .block_on(f)
+    }
+
     struct Kept(Vec<UpdateRecord>);
 
     impl TrainingLog for Kept {
@@ -336,11 +352,7 @@ mod tests {
     #[test]
     fn the_best_greedy_evaluation_is_kept_as_its_own_checkpoint() {
         let dir = tempfile::tempdir().unwrap();
-        let config = ReinforceConfig {
-            steps_per_batch: 10,
-            ..Default::default()
-        };
-        let mut learner = Reinforce::new(ActorKind::Categorical, config, 1);
+        let mut learner = ten_step_learner();
         let mut landers = Scripted {
             // Evaluations after updates 1, 2 and 3 (the last): 10, 50, 30 per episode.
             eval_returns: vec![10.0, 50.0, 30.0],
@@ -356,18 +368,15 @@ mod tests {
             best: None,
         };
         let mut progress = Progress::default();
-        let result = tokio::runtime::Builder::new_current_thread()
-            .build()
-            .unwrap()
-            .block_on(train(
-                &mut learner,
-                &mut progress,
-                &mut landers,
-                &mut log,
-                &o,
-                std::future::pending(),
-            ))
-            .unwrap();
+        let result = block_on(train(
+            &mut learner,
+            &mut progress,
+            &mut landers,
+            &mut log,
+            &o,
+            std::future::pending(),
+        ))
+        .unwrap();
         assert!(!result.stopped);
         let means: Vec<f64> = log
             .0
@@ -391,11 +400,7 @@ mod tests {
     #[test]
     fn a_stop_ends_the_run_with_a_checkpoint_of_the_last_update() {
         let dir = tempfile::tempdir().unwrap();
-        let config = ReinforceConfig {
-            steps_per_batch: 10,
-            ..Default::default()
-        };
-        let mut learner = Reinforce::new(ActorKind::Categorical, config, 1);
+        let mut learner = ten_step_learner();
         let mut landers = Scripted {
             eval_returns: vec![],
             evals: 0,
@@ -424,18 +429,15 @@ mod tests {
                 std::task::Poll::Pending
             }
         });
-        let result = tokio::runtime::Builder::new_current_thread()
-            .build()
-            .unwrap()
-            .block_on(train(
-                &mut learner,
-                &mut progress,
-                &mut landers,
-                &mut Counting(updates),
-                &o,
-                stop,
-            ))
-            .unwrap();
+        let result = block_on(train(
+            &mut learner,
+            &mut progress,
+            &mut landers,
+            &mut Counting(updates),
+            &o,
+            stop,
+        ))
+        .unwrap();
         assert!(result.stopped);
         let (_, saved) = checkpoint::load(&o.policy).unwrap();
         assert_eq!(

@@ -111,3 +111,13 @@ pub fn with_sim(sim_args: &str, script: &str, script_args: &str, domain: u16) ->
     );
     result_json(&out)
 }
+
+/// An observation a script reported (a JSON array), as the core's f32 values.
+#[allow(dead_code)]
+pub fn obs(v: &serde_json::Value) -> Vec<f32> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap() as f32)
+        .collect()
+}

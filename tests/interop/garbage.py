@@ -2,21 +2,19 @@
 each of its commands, a second node publishes random bytes (with and without a CDR header),
 a truncated serialized command, and a std_msgs/String under the same topic name."""
 import random
-import time
 
 import rclpy
 from rclpy.node import Node
 from rclpy.serialization import serialize_message
 from std_msgs.msg import String
-from lander_msgs.msg import LanderState, SimStatus, ThrustCommand
+from lander_msgs.msg import SimStatus, ThrustCommand
 from lander_msgs.srv import Reset
 
-from util import call, heuristic, observation, report, spin_until
+from util import LockStepDriver, call, report, spin_until
 
 rclpy.init()
 node = Node("controller")
 vandal = Node("vandal")
-commands = node.create_publisher(ThrustCommand, "/lander/thrust", 10)
 raw = vandal.create_publisher(ThrustCommand, "/lander/thrust", 10)
 # Fast DDS allows one type per topic name in a participant: the String comes from another.
 other = rclpy.Context()
@@ -25,8 +23,7 @@ strings = Node("stringer", context=other).create_publisher(String, "/lander/thru
 reset = node.create_client(Reset, "/lander/reset")
 latest = {}
 node.create_subscription(SimStatus, "/lander/sim_status", lambda m: latest.update(status=m), 10)
-episode = {"id": None, "answered": -1, "last": None, "command": None}
-sent = {"random": 0, "cdr_random": 0, "truncated": 0, "string": 0, "refused_by_rclpy": 0, "resent": 0}
+sent = {"random": 0, "cdr_random": 0, "truncated": 0, "string": 0, "refused_by_rclpy": 0}
 rng = random.Random(7)
 
 
@@ -48,43 +45,23 @@ def vandalise(cmd):
     sent["string"] += 1
 
 
-def answer(m):
-    if m.episode != episode["id"] or m.step < episode["answered"]:
-        return
-    if m.step == episode["answered"]:
-        # Re-published after 200 ms without an answer: lost, resend (as heuristic_driver.py).
-        if time.monotonic() - episode["sent_at"] > 0.1:
-            commands.publish(episode["command"])
-            episode["sent_at"] = time.monotonic()
-            sent["resent"] += 1
-        return
-    if m.terminated or m.truncated:
-        episode["last"] = m
-        return
-    cmd = ThrustCommand(episode=m.episode, step=m.step, action=heuristic(observation(m)))
-    commands.publish(cmd)
-    episode.update(answered=m.step, command=cmd, sent_at=time.monotonic())
-    vandalise(cmd)
-
-
-node.create_subscription(LanderState, "/lander/state", answer, 10)
-spin_until(node, lambda: commands.get_subscription_count() > 0 and raw.get_subscription_count() > 0,
+driver = LockStepDriver(node, on_command=vandalise)
+spin_until(node, lambda: driver.commands.get_subscription_count() > 0 and raw.get_subscription_count() > 0,
            10.0, "the sim to subscribe")
 state = call(node, reset, Reset.Request(use_seed=True, seed=1)).state
-episode.update(id=state.episode)
 
 
 def spin_both():
     rclpy.spin_once(vandal, timeout_sec=0)
-    return episode["last"] is not None
+    return driver.last is not None
 
 
-answer(state)
+driver.start(state)
 spin_until(node, spin_both, 60.0, "the end of the episode")
 spin_until(node, lambda: "status" in latest and latest["status"].episode > state.episode, 10.0,
            "a status after the episode")
 s = latest["status"]
-last = episode["last"]
+last = driver.last
 report({"steps": last.step, "outcome": last.outcome, "sent": sent, "malformed": s.rejected_malformed,
         "applied": s.commands_applied, "other_episode": s.rejected_other_episode,
         "invalid_action": s.rejected_invalid_action, "stale": s.rejected_stale,

@@ -4,6 +4,7 @@ import time
 
 import rclpy
 from rclpy.node import Node
+from lander_msgs.msg import LanderState, ThrustCommand
 
 
 def spin_until(node: Node, predicate, timeout: float, what: str):
@@ -64,3 +65,44 @@ def heuristic(s, continuous=False):
 
 def observation(m):
     return [m.x, m.y, m.vx, m.vy, m.angle, m.angular_velocity, m.leg0_contact, m.leg1_contact]
+
+
+class LockStepDriver:
+    """Flies the lander on `commands`' topic in lock-step with Gymnasium's heuristic: answers
+    each state of the episode it was started on once (then calls `on_command(cmd)`), and
+    keeps the episode's last state in `last`."""
+
+    def __init__(self, node: Node, namespace: str = "/lander", on_command=None):
+        self.commands = node.create_publisher(ThrustCommand, f"{namespace}/thrust", 10)
+        node.create_subscription(LanderState, f"{namespace}/state", self.answer, 10)
+        self._on_command = on_command
+        self.start(None)
+
+    def start(self, state):
+        """Drives the episode `state` (a reset's first state) begins."""
+        self.episode, self.answered, self.last, self.command, self.sent_at = (
+            None if state is None else state.episode, -1, None, None, 0.0)
+        if state is not None:
+            self.answer(state)
+
+    def answer(self, m):
+        if m.episode != self.episode or m.step < self.answered:
+            return
+        if m.step == self.answered:
+            # The sim re-published the state answered (after 200 ms without an answer): the
+            # command was lost. Resend it; the sim answers a repeated command again and does
+            # not apply it twice. Not sooner: a copy of a state arriving within a round trip
+            # (the reset's own, or the sim's answer to a repeat) is no loss, and resending on
+            # it would make the two answer each other for ever.
+            if time.monotonic() - self.sent_at > 0.1:
+                self.commands.publish(self.command)
+                self.sent_at = time.monotonic()
+            return
+        if m.terminated or m.truncated:
+            self.last = m
+            return
+        self.command = ThrustCommand(episode=m.episode, step=m.step, action=heuristic(observation(m)))
+        self.commands.publish(self.command)
+        self.answered, self.sent_at = m.step, time.monotonic()
+        if self._on_command is not None:
+            self._on_command(self.command)
