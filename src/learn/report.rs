@@ -38,25 +38,62 @@ pub struct EvalReport {
 
 impl EvalReport {
     pub fn from_episodes(done: &[Finished]) -> Self {
-        let n = done.len().max(1) as f64;
-        let returns: Vec<f64> = done.iter().map(|f| f.episode.total_reward()).collect();
-        let mean = returns.iter().sum::<f64>() / n;
-        let fraction = |e: Ending| done.iter().filter(|f| f.ending == e).count() as f64 / n;
-        EvalReport {
-            episodes: done.len(),
-            mean_return: mean,
-            std_return: (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt(),
-            landed: fraction(Ending::Landed),
-            crashed: fraction(Ending::Crashed),
-            truncated: fraction(Ending::Truncated),
-            mean_length: done.iter().map(|f| f.episode.len() as f64).sum::<f64>() / n,
-        }
+        let mut tally = EvalTally::default();
+        done.iter().for_each(|f| tally.add(f));
+        tally.report()
     }
 
     /// Whether this evaluation beats `best` (a higher mean return; the first of equals
     /// stays).
     pub fn beats(&self, best: Option<&EvalReport>) -> bool {
         best.is_none_or(|b| self.mean_return > b.mean_return)
+    }
+}
+
+/// What an [`EvalReport`] says of the episodes added so far, without keeping them: a
+/// controller that serves for hours keeps a few numbers, not every episode it flew.
+#[derive(Clone, Debug, Default)]
+pub struct EvalTally {
+    episodes: usize,
+    /// Welford's running mean and sum of squared deviations of the returns.
+    mean: f64,
+    m2: f64,
+    landed: usize,
+    crashed: usize,
+    truncated: usize,
+    steps: usize,
+}
+
+impl EvalTally {
+    pub fn add(&mut self, f: &Finished) {
+        self.episodes += 1;
+        let r = f.episode.total_reward();
+        let delta = r - self.mean;
+        self.mean += delta / self.episodes as f64;
+        self.m2 += delta * (r - self.mean);
+        match f.ending {
+            Ending::Landed => self.landed += 1,
+            Ending::Crashed => self.crashed += 1,
+            Ending::Truncated => self.truncated += 1,
+        }
+        self.steps += f.episode.len();
+    }
+
+    pub fn episodes(&self) -> usize {
+        self.episodes
+    }
+
+    pub fn report(&self) -> EvalReport {
+        let n = self.episodes.max(1) as f64;
+        EvalReport {
+            episodes: self.episodes,
+            mean_return: self.mean,
+            std_return: (self.m2 / n).sqrt(),
+            landed: self.landed as f64 / n,
+            crashed: self.crashed as f64 / n,
+            truncated: self.truncated as f64 / n,
+            mean_length: self.steps as f64 / n,
+        }
     }
 }
 
@@ -93,6 +130,32 @@ mod tests {
         assert_eq!(r.mean_length, 2.5);
         // Returns 200, −100, 0, 200 around 75: squares 15625, 30625, 5625, 15625.
         assert!((r.std_return - (67500.0f64 / 4.0).sqrt()).abs() < 1e-9);
+        assert_eq!(EvalReport::from_episodes(&[]), EvalReport::default());
+    }
+
+    /// Regression: `lander control` and `lander expert --pilot` kept every episode they flew
+    /// to report on them (~35 MB a minute with 16 landers); the tally keeps a few numbers and
+    /// says the same as the two-pass sums.
+    #[test]
+    fn the_running_tally_reports_what_the_episodes_say() {
+        let endings = [Ending::Landed, Ending::Crashed, Ending::Truncated];
+        let done: Vec<Finished> = (0..50)
+            .map(|i| finished(vec![(i * 37 % 23) as f32 - 7.5; 1 + i % 5], endings[i % 3]))
+            .collect();
+        let mut tally = EvalTally::default();
+        done.iter().for_each(|f| tally.add(f));
+        let r = tally.report();
+        let returns: Vec<f64> = done.iter().map(|f| f.episode.total_reward()).collect();
+        let mean = returns.iter().sum::<f64>() / 50.0;
+        let var = returns.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / 50.0;
+        assert_eq!(r.episodes, 50);
+        assert!((r.mean_return - mean).abs() < 1e-9);
+        assert!((r.std_return - var.sqrt()).abs() < 1e-9);
+        assert_eq!(r.landed, 17.0 / 50.0);
+        assert_eq!(
+            r.mean_length,
+            done.iter().map(|f| f.episode.len()).sum::<usize>() as f64 / 50.0
+        );
     }
 
     #[test]

@@ -13,7 +13,7 @@ use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
 use crate::learn::policy::ActorKind;
-use crate::learn::report::{EvalReport, Finished};
+use crate::learn::report::{EvalReport, EvalTally, Finished};
 use crate::learn::rollout::{ActorAction, Decision};
 use crate::sim::action::Action;
 use crate::sim::heuristic::heuristic;
@@ -179,35 +179,36 @@ pub async fn run(
         let pilot = &mut Heuristic {
             kind: ActorKind::for_continuous(o.continuous),
         };
-        let mut flown: Vec<Finished> = Vec::new();
+        // The outcomes, not the episodes: a demonstrator may fly for hours.
+        let mut flown = EvalTally::default();
         let mut active = vec![true; o.landers];
-        let enough = |flown: &[Finished]| o.episodes.is_some_and(|n| flown.len() as u64 >= n);
+        let enough = |flown: &EvalTally| o.episodes.is_some_and(|n| flown.episodes() as u64 >= n);
         while !enough(&flown) {
-            match o.seed {
+            let done = match o.seed {
                 // One reset per episode, as many at once as there are landers.
                 Some(seed) => {
-                    let next = seed + flown.len() as u64;
+                    let next = seed + flown.episodes() as u64;
                     let left = o
                         .episodes
-                        .map_or(o.landers as u64, |n| n - flown.len() as u64);
+                        .map_or(o.landers as u64, |n| n - flown.episodes() as u64);
                     let seeds: Vec<u64> = (next..next + left.min(o.landers as u64)).collect();
-                    flown.extend(collector.seeded(pilot, &seeds).await?);
+                    collector.seeded(pilot, &seeds).await?
                 }
                 None => {
-                    let want = o.episodes.map_or(1, |n| n as usize - flown.len());
-                    let done = collector
+                    let want = o.episodes.map_or(1, |n| n as usize - flown.episodes());
+                    collector
                         .run(pilot, &mut active, false, &mut |f: &[Finished]| {
                             f.len() >= want
                         })
-                        .await?;
-                    flown.extend(done);
+                        .await?
                 }
-            }
+            };
+            done.iter().for_each(|f| flown.add(f));
         }
         Ok::<_, ExpertError>(flown)
     };
     tokio::select! {
-        flown = piloting => Ok(EvalReport::from_episodes(&flown?)),
+        flown = piloting => Ok(flown?.report()),
         _ = labelling => unreachable!("the labeller runs until stopped"),
         _ = stop => Ok(EvalReport::default()),
     }

@@ -15,7 +15,7 @@ use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::{LearnError, Reinforce};
-use crate::learn::report::{EvalReport, Finished};
+use crate::learn::report::{EvalReport, EvalTally, Finished};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::trainer::{
     self, best_path, EvalSchedule, Landers, RunOptions, Serve, TrainError,
@@ -195,18 +195,19 @@ async fn serve(
     episodes: Option<u64>,
     mut log: Option<(&mut StatsLog, &Progress)>,
 ) -> Result<EvalReport, LearnerError> {
-    let mut served: Vec<Finished> = Vec::new();
+    // Regression: every episode served was kept, so `lander control` grew ~35 MB a minute.
+    let mut served = EvalTally::default();
     loop {
-        let want = episodes.map_or(1, |n| (n as usize).saturating_sub(served.len()).max(1));
+        let want = episodes.map_or(1, |n| (n as usize).saturating_sub(served.episodes()).max(1));
         let done = collector
             .fly(actor, false, &mut |eps: &[Finished]| eps.len() >= want)
             .await?;
-        served.extend(done);
-        let report = EvalReport::from_episodes(&served);
+        done.iter().for_each(|f| served.add(f));
+        let report = served.report();
         if let Some((log, progress)) = log.as_mut() {
             log.serving(progress, &report, collector.dropped());
         }
-        if episodes.is_some_and(|n| served.len() as u64 >= n) {
+        if episodes.is_some_and(|n| served.episodes() as u64 >= n) {
             return Ok(report);
         }
     }
