@@ -221,7 +221,7 @@ class Session:
         Session._count += 1
         name = f"lander_gym_{os.getpid()}_{Session._count}"
         self._node = rclpy.create_node(name, context=self._context, enable_rosout=False)
-        # rclpy's events executor: 1.3-1.8x the steps/s of SingleThreadedExecutor here
+        # rclpy's events executor: 1.2-1.3x the steps/s of SingleThreadedExecutor here
         # (launch_scripts/bench-gym.sh), which rebuilds a wait set on every spin.
         self._executor = EventsExecutor(context=self._context)
         self._executor.add_node(self._node)
