@@ -7,9 +7,11 @@ find_package(rosidl_default_generators REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LanderState.msg"
+  "msg/LanderStates.msg"
   "msg/LearnerStats.msg"
   "msg/SimStatus.msg"
   "msg/ThrustCommand.msg"
+  "msg/ThrustCommands.msg"
   "srv/Label.srv"
   "srv/Reset.srv"
   DEPENDENCIES builtin_interfaces

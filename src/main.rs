@@ -7,8 +7,8 @@ use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use lander::learn::config::{
-    Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, GAMMA, LEARNING_RATE, MAX_WEIGHT,
-    TARGET_KL,
+    Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, ENTROPY_UNTIL, GAMMA, LEARNING_RATE,
+    MAX_WEIGHT, TARGET_KL,
 };
 use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
@@ -17,6 +17,7 @@ use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
 use lander::learn::trainer::{EvalSchedule, Serve};
 use lander::plot;
+use lander::ros::collector::Interface;
 use lander::ros::context::RosEnv;
 use lander::ros::expert_node::{self, ExpertOptions};
 use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
@@ -129,6 +130,8 @@ enum Command {
         policy: PathBuf,
         #[command(flatten)]
         landers: LandersArgs,
+        #[command(flatten)]
+        link: InterfaceArg,
         /// Stop after this many episodes (default: until Ctrl-C).
         #[arg(long, value_parser = count::<u64>())]
         episodes: Option<u64>,
@@ -148,6 +151,8 @@ enum Command {
         /// Episodes run on all these landers at once.
         #[command(flatten)]
         landers: LandersArgs,
+        #[command(flatten)]
+        link: InterfaceArg,
     },
     /// Gymnasium's heuristic controller as a node: labels states on its service, and with
     /// --pilot flies the landers (a demonstrator).
@@ -268,6 +273,16 @@ struct LandersArgs {
     node_name: Option<String>,
 }
 
+/// How a learner or controller exchanges states and commands with the sims.
+#[derive(clap::Args, Clone, Debug)]
+struct InterfaceArg {
+    /// batched: one message of states and one of commands per round, through the sim
+    /// process's NAMESPACE/batch topics; per-lander: each lander's own state and thrust
+    /// topics; auto: batched if a sim offers it (discovered within 1.5 s).
+    #[arg(long, value_parser = choice::<Interface>(), default_value = Interface::default().flag_name())]
+    interface: Interface,
+}
+
 impl LandersArgs {
     fn node_name(&self, default: &str) -> String {
         self.node_name
@@ -327,6 +342,9 @@ struct TrainArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_coef,
           value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
     entropy_coef: f64,
+    #[arg(long, default_value_t = ReinforceConfig::default().entropy_until,
+          value_parser = float(&ENTROPY_UNTIL), help = ENTROPY_UNTIL.to_string())]
+    entropy_until: f64,
     /// What the advantage is measured against: mean (the batch's mean return, the
     /// tutorial's) or value (a learned state value V(s)).
     #[arg(long, value_parser = choice::<Baseline>(),
@@ -368,6 +386,7 @@ impl TrainArgs {
             target_kl: self.target_kl.0,
             baseline: self.baseline,
             entropy_coef: self.entropy_coef,
+            entropy_until: self.entropy_until,
         }
     }
 
@@ -384,6 +403,8 @@ impl TrainArgs {
 struct LearnArgs {
     #[command(flatten)]
     landers: LandersArgs,
+    #[command(flatten)]
+    link: InterfaceArg,
     #[command(flatten)]
     train: TrainArgs,
     /// Seeds the network's initial weights and the action sampling.
@@ -455,6 +476,8 @@ impl CloneTrainArgs {
 struct ExpertArgs {
     #[command(flatten)]
     landers: LandersArgs,
+    #[command(flatten)]
+    link: InterfaceArg,
     /// Fly the landers (otherwise the expert only answers label requests).
     #[arg(long)]
     pilot: bool,
@@ -513,6 +536,8 @@ struct CloneArgs {
 struct DaggerArgs {
     #[command(flatten)]
     landers: LandersArgs,
+    #[command(flatten)]
+    link: InterfaceArg,
     /// The landers are continuous (Gaussian actor).
     #[arg(long)]
     continuous: bool,
@@ -777,18 +802,32 @@ fn sim(args: SimArgs) -> Result<()> {
         .build()?;
     let context = RosEnv::from_env()?.context()?;
     let (stop, stopped) = tokio::sync::watch::channel(false);
+    let shutdown = || {
+        let mut stopped = stopped.clone();
+        async move {
+            let _ = stopped.changed().await;
+        }
+    };
     let local = tokio::task::LocalSet::new();
     let mut nodes = tokio::task::JoinSet::new();
-    for i in 0..args.landers {
-        let mut stopped = stopped.clone();
-        let shutdown = async move {
-            let _ = stopped.changed().await;
-        };
+    let (hub, links) = lander::ros::sim_batch::links(args.landers);
+    for (i, link) in links.into_iter().enumerate() {
         nodes.spawn_local_on(
-            sim_node::run_in(context.clone(), options(i), shutdown),
+            sim_node::run_linked(context.clone(), options(i), Some(link), shutdown()),
             &local,
         );
     }
+    let batch_namespace = args.namespace.clone();
+    let batch_context = context.clone();
+    let batch_shutdown = shutdown();
+    nodes.spawn_local_on(
+        async move {
+            hub.run(batch_context, &batch_namespace, batch_shutdown)
+                .await
+                .map_err(sim_node::SimNodeError::from)
+        },
+        &local,
+    );
     local.block_on(&runtime, async {
         // Until SIGINT or SIGTERM, or until a node fails: then the others stop too.
         let first = tokio::select! {
@@ -838,6 +877,7 @@ fn learn(a: LearnArgs) -> Result<()> {
         node_name: a.landers.node_name("learner"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
+        interface: a.link.interface,
         policy: a.policy,
         resume: a.resume,
         init_from: a.init_from,
@@ -957,6 +997,7 @@ fn main() -> Result<()> {
         Command::Control {
             policy,
             landers,
+            link,
             episodes,
         } => {
             tch::set_num_threads(1);
@@ -969,6 +1010,7 @@ fn main() -> Result<()> {
                     &landers.namespace,
                     landers.landers,
                     &landers.node_name("controller"),
+                    link.interface,
                 ),
                 episodes,
             ))?;
@@ -980,6 +1022,7 @@ fn main() -> Result<()> {
             seed,
             sample,
             landers,
+            link,
         } => {
             tch::set_num_threads(1);
             let (learner, _) = lander::learn::checkpoint::load(&policy)?;
@@ -991,6 +1034,7 @@ fn main() -> Result<()> {
                     &landers.namespace,
                     landers.landers,
                     &landers.node_name("evaluator"),
+                    link.interface,
                 ),
                 episodes,
                 seed,
@@ -1146,6 +1190,7 @@ fn expert(a: ExpertArgs) -> Result<()> {
         node_name: a.landers.node_name("expert"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
+        interface: a.link.interface,
         pilot: a.pilot,
         continuous: a.continuous,
         label_service: a.label_service,
@@ -1211,6 +1256,7 @@ fn dagger(a: DaggerArgs) -> Result<()> {
         node_name: a.landers.node_name("dagger"),
         namespace: a.landers.namespace,
         landers: a.landers.landers,
+        interface: a.link.interface,
         continuous: a.continuous,
         label_service: a.label_service,
         policy: a.policy,

@@ -300,3 +300,31 @@ fn l_real_time_lander_obeys_its_episodes_first_commander() {
     assert!(r["not_owner"].as_u64().unwrap() > 20, "{r}");
     assert_eq!(r["publishers"], 2, "{r}");
 }
+
+#[test]
+fn m_batch_endpoint_steps_every_lander_and_refuses_bad_elements_alone() {
+    let r = with_sim("--landers 4", "batch.py", "30", 77);
+    // Every round's commands were answered, most in one message of four states (a lost
+    // datagram splits a round into a resend and its answer).
+    assert!(r["answered_at_once"].as_u64().unwrap() >= 25, "{r}");
+    // The mixed message stepped lander 0 only.
+    assert_eq!(r["steps"]["0"], 31, "{r}");
+    assert_eq!(r["others_unchanged"], true, "{r}");
+    // Lander 9 does not exist, lander 2's index had no command: two elements refused for
+    // no lander, shown by every lander; the stale one counted as lander 1's.
+    assert_eq!(
+        r["rejected_batch_element"],
+        serde_json::json!([2, 2, 2, 2]),
+        "{r}"
+    );
+    assert_eq!(r["rejected_stale"][1], 1, "{r}");
+    assert_eq!(
+        r["commands_applied"],
+        serde_json::json!([31, 30, 30, 30]),
+        "{r}"
+    );
+    // Someone echoing one lander's own topic sees its states, the same as the batch's.
+    let echo = r["echo"].as_u64().unwrap();
+    assert!(echo >= 25, "{r}");
+    assert_eq!(r["echo_matches"].as_u64().unwrap(), echo, "{r}");
+}

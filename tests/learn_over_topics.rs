@@ -46,16 +46,25 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .collect();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,eval_mean_return,eval_landed"
+        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed"
     );
     assert!(rows.len() >= 6, "{csv}");
+    let column = |name: &str| {
+        csv.lines()
+            .next()
+            .unwrap()
+            .split(',')
+            .position(|c| c == name)
+            .unwrap()
+    };
+    let (loss, epochs, eval) = (column("loss"), column("epochs"), column("eval_mean_return"));
     assert!(
         rows.iter()
-            .all(|r| r[5].unwrap().is_finite() && r[9] >= Some(1.0)),
+            .all(|r| r[loss].unwrap().is_finite() && r[epochs] >= Some(1.0)),
         "{csv}"
     );
     // A greedy evaluation every second update (and after the last), empty otherwise.
-    assert!(rows[0][10].is_none() && rows[1][10].is_some(), "{csv}");
+    assert!(rows[0][eval].is_none() && rows[1][eval].is_some(), "{csv}");
     let best = checkpoint::sidecar_if_any(&dir.join("p-best"))
         .unwrap()
         .unwrap();
@@ -63,7 +72,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .eval
         .expect("the best checkpoint records its evaluation");
     assert_eq!(best_eval.episodes, 2);
-    let evaluated: Vec<f64> = rows.iter().filter_map(|r| r[10]).collect();
+    let evaluated: Vec<f64> = rows.iter().filter_map(|r| r[eval]).collect();
     assert!(evaluated.contains(&best_eval.mean_return), "{evaluated:?}");
     assert!(evaluated.iter().all(|&m| m <= best_eval.mean_return));
     let first = checkpoint::sidecar_if_any(&dir.join("first"))
@@ -176,6 +185,7 @@ fn learner_refuses_landers_of_the_other_action_space() {
     );
 }
 
+/// Over each lander's own topics (the other runs here take the batch endpoint).
 #[test]
 fn continuous_lander_learns_with_the_gaussian_actor() {
     let tmp = tempfile::tempdir().unwrap();
@@ -186,7 +196,7 @@ fn continuous_lander_learns_with_the_gaussian_actor() {
             "\"$LANDER\" sim --continuous --landers 2 & sim=$!\n\
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              timeout 120 \"$LANDER\" learn --continuous --landers 2 --steps-per-batch 1000 --quiet \
-                 --total-steps 2000 --policy {d}/g --csv {d}/g.csv --serve-episodes 1 | tail -n 1"
+                 --interface per-lander --total-steps 2000 --policy {d}/g --csv {d}/g.csv --serve-episodes 1 | tail -n 1"
         ),
         53,
     );

@@ -8,8 +8,8 @@ use std::process::{Command, Stdio};
 use byteorder::LittleEndian;
 use lander::ros::markers::markers;
 use lander::ros::msgs::{
-    LabelRequest, LabelResponse, LanderState, LearnerStats, ResetRequest, ResetResponse, SimStatus,
-    ThrustCommand, Time, OUTCOME_CRASHED,
+    LabelRequest, LabelResponse, LanderState, LanderStates, LearnerStats, ResetRequest,
+    ResetResponse, SimStatus, ThrustCommand, ThrustCommands, Time, OUTCOME_CRASHED,
 };
 use serde::Serialize;
 
@@ -73,6 +73,45 @@ fn messages_match_an_independent_cdr_encoder() {
             )
         },
         {
+            let mut other = sample_state();
+            other.episode = 3;
+            other.step = 0;
+            other.legs_contact = [false, true];
+            let s = LanderStates {
+                landers: vec![15, 0],
+                states: vec![sample_state(), other],
+            };
+            (
+                "lander_msgs/msg/LanderStates",
+                serde_json::to_value(&s).unwrap(),
+                rust_cdr(&s),
+            )
+        },
+        {
+            let c = ThrustCommands {
+                landers: vec![2, 7, 9],
+                commands: vec![
+                    ThrustCommand {
+                        episode: 1 << 33,
+                        step: 999,
+                        action: 3,
+                        throttle: [0.0, 0.0],
+                    },
+                    ThrustCommand {
+                        episode: 5,
+                        step: 1,
+                        action: 0,
+                        throttle: [-1.0, 0.625],
+                    },
+                ],
+            };
+            (
+                "lander_msgs/msg/ThrustCommands",
+                serde_json::to_value(&c).unwrap(),
+                rust_cdr(&c),
+            )
+        },
+        {
             let s = SimStatus {
                 stamp: Time { sec: 3, nanosec: 5 },
                 episode: 11,
@@ -88,6 +127,7 @@ fn messages_match_an_independent_cdr_encoder() {
                 rejected_invalid_action: 37,
                 rejected_malformed: 43,
                 rejected_not_owner: 47,
+                rejected_batch_element: 53,
                 command_publishers: 2,
             };
             (
@@ -115,6 +155,8 @@ fn messages_match_an_independent_cdr_encoder() {
                 max_weight: 1.5,
                 kl: 0.015625,
                 epochs: 67,
+                entropy: 1.25,
+                entropy_coef: 0.02,
                 eval_episodes: 71,
                 eval_mean_return: 210.5,
                 eval_landed_fraction: 0.875,

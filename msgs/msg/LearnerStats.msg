@@ -24,6 +24,10 @@ float64 learning_rate
 float64 max_weight
 float64 kl
 uint32 epochs
+# The policy's mean entropy over the last batch's states before the update, and the weight
+# of the entropy bonus in that update (0 once --entropy-until has passed).
+float64 entropy
+float64 entropy_coef
 # The greedy evaluation on the validation seeds made after the last update: how many
 # episodes (0: none was made, and the two values below are NaN), their mean return and the
 # fraction that landed.

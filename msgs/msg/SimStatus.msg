@@ -28,5 +28,9 @@ uint64 rejected_malformed
 # real-time: from another publisher than the episode's commander, which owns the lander
 # until it has been silent for command_timeout (lander sim --any-commander: none refused)
 uint64 rejected_not_owner
+# Elements of <namespace>/batch/thrust, in the whole sim process, that name no lander of it
+# or have no partner (landers and commands of different lengths); the same figure in every
+# lander's status. Elements for a lander are counted in that lander's own reasons above.
+uint64 rejected_batch_element
 # Distinct publishers that have sent commands; more than one is logged as a conflict.
 uint32 command_publishers

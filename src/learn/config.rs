@@ -38,6 +38,15 @@ pub const ENTROPY_COEF: FloatSpec = FloatSpec {
     default: 0.0,
     range: Range::AtLeast(0.0),
 };
+/// A bonus that keeps every action likely while the policy is young, then stops so that it
+/// can sharpen: only a sharp policy keeps its engines off long enough (25 steps) to come to
+/// rest and earn the landing bonus (docs/benchmarks.md has what it did).
+pub const ENTROPY_UNTIL: FloatSpec = FloatSpec {
+    name: "entropy_until",
+    description: "Fraction of --total-steps after which the entropy bonus stops (1: throughout)",
+    default: 1.0,
+    range: Range::Within(0.0, 1.0),
+};
 pub const TARGET_KL: FloatSpec = FloatSpec {
     name: "target_kl",
     description: "Stop a batch's epochs once the mean KL divergence from the policy the update started from passes this (default: never)",
@@ -80,6 +89,9 @@ pub struct ReinforceConfig {
     /// Weight of an entropy bonus in the loss (0: none).
     #[serde(default)]
     pub entropy_coef: f64,
+    /// Fraction of the run's steps after which the entropy bonus stops.
+    #[serde(default = "before_options::throughout")]
+    pub entropy_until: f64,
 }
 
 /// What the advantage is measured against.
@@ -120,6 +132,10 @@ mod before_options {
     pub fn baseline() -> super::Baseline {
         super::Baseline::Mean
     }
+
+    pub fn throughout() -> f64 {
+        1.0
+    }
 }
 
 impl Default for ReinforceConfig {
@@ -137,6 +153,7 @@ impl Default for ReinforceConfig {
             target_kl: Some(0.02),
             baseline: Baseline::Value,
             entropy_coef: ENTROPY_COEF.default,
+            entropy_until: ENTROPY_UNTIL.default,
         }
     }
 }
@@ -176,6 +193,7 @@ impl ReinforceConfig {
             TARGET_KL.check(kl)?;
         }
         ENTROPY_COEF.check(self.entropy_coef)?;
+        ENTROPY_UNTIL.check(self.entropy_until)?;
         for (name, value) in [
             ("steps_per_batch", self.steps_per_batch),
             ("epochs", self.epochs),
@@ -197,6 +215,15 @@ impl ReinforceConfig {
                 let left = 1.0 - done as f64 / total.max(1) as f64;
                 self.learning_rate * left.max(LINEAR_FLOOR)
             }
+        }
+    }
+
+    /// The entropy bonus's weight for the update after `done` of `total` env steps.
+    pub fn entropy_coef_at(&self, done: u64, total: u64) -> f64 {
+        if (done as f64) < self.entropy_until * total as f64 {
+            self.entropy_coef
+        } else {
+            0.0
         }
     }
 }
@@ -222,6 +249,22 @@ mod tests {
     }
 
     #[test]
+    fn the_entropy_bonus_stops_at_its_fraction_of_the_run() {
+        let mut c = ReinforceConfig {
+            entropy_coef: 0.02,
+            entropy_until: 0.5,
+            ..Default::default()
+        };
+        assert_eq!(c.entropy_coef_at(0, 1000), 0.02);
+        assert_eq!(c.entropy_coef_at(499, 1000), 0.02);
+        assert_eq!(c.entropy_coef_at(500, 1000), 0.0);
+        c.entropy_until = 1.0;
+        assert_eq!(c.entropy_coef_at(999, 1000), 0.02);
+        c.entropy_until = 0.0;
+        assert_eq!(c.entropy_coef_at(0, 1000), 0.0);
+    }
+
+    #[test]
     fn checkpoints_from_before_the_options_read_as_constant_rate_without_weights() {
         let old = r#"{"gamma":0.99,"learning_rate":0.005,"steps_per_batch":6000}"#;
         let c: ReinforceConfig = serde_json::from_str(old).unwrap();
@@ -231,6 +274,7 @@ mod tests {
         assert_eq!((c.epochs, c.reuse_batches), (1, 1));
         assert_eq!((c.max_weight, c.target_kl), (None, None));
         assert_eq!(c.baseline, Baseline::Mean);
+        assert_eq!((c.entropy_coef, c.entropy_until), (0.0, 1.0));
     }
 
     #[test]
@@ -250,6 +294,10 @@ mod tests {
             },
             ReinforceConfig {
                 max_weight: Some(0.5),
+                ..Default::default()
+            },
+            ReinforceConfig {
+                entropy_until: 1.5,
                 ..Default::default()
             },
         ];

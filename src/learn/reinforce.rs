@@ -101,6 +101,10 @@ pub struct UpdateStats {
     /// Gradient steps taken (fewer than `epochs` × `minibatches` when `target_kl` stopped
     /// them).
     pub epochs: usize,
+    /// The policy's mean entropy over the batch's states before the update.
+    pub entropy: f64,
+    /// The entropy bonus's weight in this update.
+    pub entropy_coef: f64,
 }
 
 pub struct Reinforce {
@@ -112,6 +116,8 @@ pub struct Reinforce {
     pub optimizer: Adam,
     /// The batches before this one that the next update learns from again.
     history: VecDeque<Vec<Episode>>,
+    /// The entropy bonus's weight in the next update (the config's, as scheduled).
+    entropy_coef: f64,
 }
 
 /// A set of episodes as tensors.
@@ -166,6 +172,7 @@ impl Reinforce {
             vs,
             actor,
             critic,
+            entropy_coef: config.entropy_coef,
             config,
             optimizer,
             history: VecDeque::new(),
@@ -187,6 +194,18 @@ impl Reinforce {
 
     pub fn set_learning_rate(&mut self, lr: f64) {
         self.optimizer.learning_rate = lr;
+    }
+
+    /// Sets the learning rate and the entropy bonus of the update after `done` of `total`
+    /// env steps, as the config's schedules give them.
+    pub fn schedule(&mut self, done: u64, total: u64) {
+        self.set_learning_rate(self.config.learning_rate_at(done, total));
+        self.entropy_coef = self.config.entropy_coef_at(done, total);
+    }
+
+    /// The learning rate the next update uses.
+    pub fn learning_rate(&self) -> f64 {
+        self.optimizer.learning_rate
     }
 
     /// Checks the episodes and stacks them into tensors.
@@ -252,6 +271,15 @@ impl Reinforce {
         }
         let all = self.samples(self.history.iter().flatten().chain(episodes))?;
         let start = tch::no_grad(|| self.actor.log_prob(&all.obs, &all.actions));
+        let entropy = tch::no_grad(|| {
+            let steps = all
+                .obs
+                .narrow(0, all.obs.size()[0] - steps as i64, steps as i64);
+            self.actor
+                .entropy(&steps)
+                .mean(Kind::Float)
+                .double_value(&[])
+        });
         let adv = match &self.critic {
             None => normalized_advantages(&all.returns),
             Some(critic) => {
@@ -298,9 +326,9 @@ impl Reinforce {
                 if !value.is_finite() {
                     return Err(LearnError::NonFiniteLoss(value));
                 }
-                let policy_loss = if self.config.entropy_coef > 0.0 {
+                let policy_loss = if self.entropy_coef > 0.0 {
                     let entropy = self.actor.entropy(&obs).mean(Kind::Float);
-                    policy_loss - entropy * self.config.entropy_coef
+                    policy_loss - entropy * self.entropy_coef
                 } else {
                     policy_loss
                 };
@@ -333,6 +361,8 @@ impl Reinforce {
             max_weight,
             kl,
             epochs,
+            entropy,
+            entropy_coef: self.entropy_coef,
         })
     }
 }

@@ -36,6 +36,10 @@ pub struct ProgressRow {
     pub kl: f64,
     /// Gradient steps the update took.
     pub epochs: usize,
+    /// The policy's mean entropy over the batch's states before the update.
+    pub entropy: f64,
+    /// The entropy bonus's weight in the update.
+    pub entropy_coef: f64,
     /// Greedy evaluation on the validation seeds after this update (empty when none).
     pub eval_mean_return: Option<f64>,
     pub eval_landed: Option<f64>,
@@ -54,6 +58,8 @@ impl ProgressRow {
             max_weight: r.update.max_weight,
             kl: r.update.kl,
             epochs: r.update.epochs,
+            entropy: r.update.entropy,
+            entropy_coef: r.update.entropy_coef,
             eval_mean_return: r.eval.as_ref().map(|e| e.mean_return),
             eval_landed: r.eval.as_ref().map(|e| e.landed),
         }
@@ -186,14 +192,15 @@ impl TrainingLog for RunLog {
         self.row(&ProgressRow::new(r));
         let p = &r.progress;
         let mut summary = format!(
-            "{:>8}/{total_steps} steps, {:>6.0} steps/s, mean return {:>7.1}, landed {:>3.0}%, lr {:.2e}, max w {:.1}, kl {:.4}",
+            "{:>8}/{total_steps} steps, {:>6.0} steps/s, mean return {:>7.1}, landed {:>3.0}%, lr {:.2e}, max w {:.1}, kl {:.4}, entropy {:.2}",
             p.env_steps,
             r.steps_per_s,
             r.update.mean_return,
             100.0 * r.landed,
             r.learning_rate,
             r.update.max_weight,
-            r.update.kl
+            r.update.kl,
+            r.update.entropy
         );
         if let Some(e) = &r.eval {
             summary += &format!(
@@ -232,6 +239,8 @@ mod tests {
             max_weight: 1.0,
             kl: 0.01,
             epochs: 3,
+            entropy: 1.25,
+            entropy_coef: 0.02,
             eval_mean_return: (env_steps == 200).then_some(150.5),
             eval_landed: (env_steps == 200).then_some(0.5),
         }
@@ -250,7 +259,7 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text.lines().next().unwrap(),
-            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,eval_mean_return,eval_landed"
+            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed"
         );
         let rows: Vec<ProgressRow> = csv::Reader::from_path(&path)
             .unwrap()

@@ -211,10 +211,8 @@ pub async fn train<L: Landers>(
         let done = done.map_err(TrainError::Landers)?;
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
-        let learning_rate = learner
-            .config
-            .learning_rate_at(progress.env_steps, o.total_steps);
-        learner.set_learning_rate(learning_rate);
+        learner.schedule(progress.env_steps, o.total_steps);
+        let learning_rate = learner.learning_rate();
         let update = learner.update(&episodes)?;
         progress.record(&update, start.elapsed().as_secs_f64());
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();

@@ -7,7 +7,8 @@ use ros2_client::service::Client;
 use ros2_client::{MessageTypeName, Node, Publisher, ServiceMapping, Subscription};
 
 use super::msgs::{
-    reset_service_type, LanderState, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
+    reset_service_type, LanderState, LanderStates, ResetRequest, ResetResponse, SimStatus,
+    ThrustCommand, ThrustCommands,
 };
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
@@ -58,8 +59,9 @@ impl LanderTopics {
 /// them).
 pub struct LanderClient {
     topics: LanderTopics,
-    states: Subscription<LanderState>,
-    commands: Publisher<ThrustCommand>,
+    /// The state and command topics (None when the lander is driven through the batch
+    /// endpoint: a reader of its state topic would make the sim publish there too).
+    streams: Option<(Subscription<LanderState>, Publisher<ThrustCommand>)>,
     reset: Client<ResetRequest, ResetResponse>,
     /// Until `stop_status`.
     status: Option<Subscription<SimStatus>>,
@@ -70,6 +72,16 @@ pub struct LanderClient {
 impl LanderClient {
     /// The endpoints for `topics`, created on `node`.
     pub fn new(node: &mut Node, topics: LanderTopics) -> Result<Self, ClientError> {
+        Self::with_streams(node, topics, true)
+    }
+
+    /// The endpoints for `topics`; without `streams`, only the reset service and the
+    /// status (states and commands go through a [`BatchClient`]).
+    pub fn with_streams(
+        node: &mut Node,
+        topics: LanderTopics,
+        streams: bool,
+    ) -> Result<Self, ClientError> {
         let qos = default_qos();
         let topic = |node: &Node, t: &str, type_name: MessageTypeName| {
             endpoint(
@@ -77,8 +89,6 @@ impl LanderClient {
                 node.create_topic(&name(t)?, type_name, &qos),
             )
         };
-        let state_topic = topic(node, &topics.state, LanderState::type_name())?;
-        let command_topic = topic(node, &topics.command, ThrustCommand::type_name())?;
         let status_topic = topic(node, &topics.status, SimStatus::type_name())?;
         let reset = endpoint(
             || format!("a client of {}", topics.reset),
@@ -90,21 +100,27 @@ impl LanderClient {
                 qos.clone(),
             ),
         )?;
-        let states = endpoint(
-            || format!("a reader of {}", topics.state),
-            node.create_subscription(&state_topic, Some(lock_step_qos())),
-        )?;
-        let commands = endpoint(
-            || format!("a writer of {}", topics.command),
-            node.create_publisher(&command_topic, Some(lock_step_qos())),
-        )?;
+        let streams = if streams {
+            let state_topic = topic(node, &topics.state, LanderState::type_name())?;
+            let command_topic = topic(node, &topics.command, ThrustCommand::type_name())?;
+            let states = endpoint(
+                || format!("a reader of {}", topics.state),
+                node.create_subscription(&state_topic, Some(lock_step_qos())),
+            )?;
+            let commands = endpoint(
+                || format!("a writer of {}", topics.command),
+                node.create_publisher(&command_topic, Some(lock_step_qos())),
+            )?;
+            Some((states, commands))
+        } else {
+            None
+        };
         let status = endpoint(
             || format!("a reader of {}", topics.status),
             node.create_subscription(&status_topic, Some(lock_step_qos())),
         )?;
         Ok(LanderClient {
-            states,
-            commands,
+            streams,
             reset,
             status: Some(status),
             topics,
@@ -112,10 +128,14 @@ impl LanderClient {
         })
     }
 
-    /// A state already delivered, if any (undecodable ones are skipped).
+    /// A state already delivered, if any (undecodable ones are skipped; none without
+    /// streams).
     pub fn try_next_state(&self) -> Result<Option<LanderState>, ClientError> {
+        let Some((states, _)) = &self.streams else {
+            return Ok(None);
+        };
         loop {
-            match self.states.take() {
+            match states.take() {
                 Ok(Some((state, _))) => return Ok(Some(state)),
                 Ok(None) => return Ok(None),
                 Err(_) => continue,
@@ -142,14 +162,18 @@ impl LanderClient {
         self.status = None;
     }
 
-    /// The next state the sim publishes (states with undecodable payloads are skipped).
+    /// The next state the sim publishes (states with undecodable payloads are skipped;
+    /// without streams, none ever comes).
     pub async fn next_state(&self) -> Result<LanderState, ClientError> {
+        let Some((states, _)) = &self.streams else {
+            return std::future::pending().await;
+        };
         loop {
             // A state already waiting needs no wake-up round trip.
             if let Some(state) = self.try_next_state()? {
                 return Ok(state);
             }
-            let mut stream = Box::pin(self.states.async_stream());
+            let mut stream = Box::pin(states.async_stream());
             match tokio::time::timeout(self.patience, stream.next()).await {
                 Err(_) => {
                     return Err(ClientError::Silent {
@@ -191,12 +215,91 @@ impl LanderClient {
     /// Answers `state` with a discrete action and throttles (the sim reads the one its
     /// action space uses).
     pub fn answer(&self, state: &LanderState, action: i32, throttle: [f32; 2]) {
-        // A failed write is seen as a resend of the state, which is answered again.
-        let _ = self.commands.publish(ThrustCommand {
+        self.send(ThrustCommand {
             episode: state.episode,
             step: state.step,
             action,
             throttle,
         });
+    }
+
+    /// Publishes `command` on the lander's thrust topic (nothing without streams).
+    pub fn send(&self, command: ThrustCommand) {
+        // A failed write is seen as a resend of the state, which is answered again.
+        if let Some((_, commands)) = &self.streams {
+            let _ = commands.publish(command);
+        }
+    }
+}
+
+/// The batch endpoint of a `lander sim --landers N` process in `namespace`: every lander's
+/// states in one message per round, and one message of commands back.
+pub struct BatchClient {
+    states: Subscription<LanderStates>,
+    commands: Publisher<ThrustCommands>,
+}
+
+impl BatchClient {
+    /// `namespace/batch/states`, where a sim process publishes its landers' states.
+    pub fn states_topic(namespace: &str) -> String {
+        format!("{}/batch/states", namespace.trim_end_matches('/'))
+    }
+
+    pub fn new(node: &mut Node, namespace: &str) -> Result<Self, ClientError> {
+        let qos = default_qos();
+        let ns = namespace.trim_end_matches('/');
+        let states_name = Self::states_topic(namespace);
+        let commands_name = format!("{ns}/batch/thrust");
+        let states_topic = endpoint(
+            || format!("the topic {states_name}"),
+            node.create_topic(&name(&states_name)?, LanderStates::type_name(), &qos),
+        )?;
+        let commands_topic = endpoint(
+            || format!("the topic {commands_name}"),
+            node.create_topic(&name(&commands_name)?, ThrustCommands::type_name(), &qos),
+        )?;
+        Ok(BatchClient {
+            states: endpoint(
+                || format!("a reader of {states_name}"),
+                node.create_subscription(&states_topic, Some(lock_step_qos())),
+            )?,
+            commands: endpoint(
+                || format!("a writer of {commands_name}"),
+                node.create_publisher(&commands_topic, Some(lock_step_qos())),
+            )?,
+        })
+    }
+
+    /// A message already delivered, if any (undecodable ones are skipped).
+    pub fn try_next(&self) -> Option<LanderStates> {
+        loop {
+            match self.states.take() {
+                Ok(Some((states, _))) => return Some(states),
+                Ok(None) => return None,
+                Err(_) => continue,
+            }
+        }
+    }
+
+    /// The next message of states.
+    pub async fn next(&self) -> Result<LanderStates, ClientError> {
+        loop {
+            if let Some(states) = self.try_next() {
+                return Ok(states);
+            }
+            match Box::pin(self.states.async_stream()).next().await {
+                None => return Err(ClientError::Closed),
+                Some(Ok((states, _))) => return Ok(states),
+                Some(Err(_)) => continue,
+            }
+        }
+    }
+
+    /// Publishes the commands, one message for all (nothing when there are none).
+    pub fn send(&self, commands: ThrustCommands) {
+        if !commands.commands.is_empty() {
+            // A lost message is seen as the landers' resends, which are answered again.
+            let _ = self.commands.publish(commands);
+        }
     }
 }

@@ -5,14 +5,17 @@ use futures::future::select_all;
 use indicatif::ProgressBar;
 use ros2_client::{Context, Node, NodeOptions};
 
-use super::client::{ClientError, LanderClient, LanderTopics};
+use super::client::{BatchClient, ClientError, LanderClient, LanderTopics};
 use super::episode_stream::{EpisodeStream, Next};
-use super::msgs::{LanderState, OUTCOME_CRASHED, OUTCOME_LANDED};
+use super::msgs::{
+    LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
+};
 use super::setup::{new_node, SetupError};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::report::{Ending, Finished};
 use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::trainer::Landers;
+use crate::spec::Choice;
 
 #[derive(Debug, thiserror::Error)]
 pub enum CollectError {
@@ -38,6 +41,34 @@ pub enum CollectError {
         actor: ActorKind,
     },
 }
+
+/// How the collector exchanges states and commands with the sims.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Interface {
+    /// The batch endpoint if a sim process offers one in the namespace (its publisher is
+    /// discovered within [`BATCH_DISCOVERY`]), else each lander's own topics.
+    #[default]
+    Auto,
+    /// `<namespace>/batch/states` and `<namespace>/batch/thrust`: two messages per round.
+    Batched,
+    /// Each lander's `state` and `thrust` topics: two messages per lander and step.
+    PerLander,
+}
+
+impl Choice for Interface {
+    const ALL: &'static [Self] = &[Interface::Auto, Interface::Batched, Interface::PerLander];
+
+    fn name(self) -> &'static str {
+        match self {
+            Interface::Auto => "auto",
+            Interface::Batched => "batched",
+            Interface::PerLander => "per-lander",
+        }
+    }
+}
+
+/// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
+pub const BATCH_DISCOVERY: std::time::Duration = std::time::Duration::from_millis(1500);
 
 /// The landers to drive: `namespace` for one, `namespace_0 .. namespace_{n-1}` for several
 /// (what `lander sim --landers n` creates).
@@ -89,12 +120,18 @@ impl Pilot for Policy<'_> {
     }
 }
 
-fn send(client: &LanderClient, state: &LanderState, action: ActorAction) {
-    let (a, throttle) = match action {
+/// The command answering `state` with `action`.
+fn command(state: &LanderState, action: ActorAction) -> ThrustCommand {
+    let (action, throttle) = match action {
         ActorAction::Discrete(a) => (a as i32, [0.0; 2]),
         ActorAction::Continuous(t) => (0, t),
     };
-    client.answer(state, a, throttle);
+    ThrustCommand {
+        episode: state.episode,
+        step: state.step,
+        action,
+        throttle,
+    }
 }
 
 /// One lander as the collector sees it.
@@ -121,10 +158,16 @@ impl Slot {
         Ok(())
     }
 
-    /// Takes in a state; the episode it finished, if it did.
-    fn receive(&mut self, state: LanderState, lander: usize) -> Option<Finished> {
+    /// Takes in a state; the episode it finished, if it did. A command to send again goes
+    /// to `outbox`.
+    fn receive(
+        &mut self,
+        state: LanderState,
+        lander: usize,
+        outbox: &mut Vec<(usize, ThrustCommand)>,
+    ) -> Option<Finished> {
         match self.stream.receive(state) {
-            Next::Resend(state, action) => send(&self.client, &state, action),
+            Next::Resend(state, action) => outbox.push((lander, command(&state, action))),
             Next::Finished(done) => {
                 let (episode, last) = *done;
                 let ending = match last.outcome {
@@ -144,6 +187,13 @@ impl Slot {
     }
 }
 
+/// What the wait for the next state brought.
+enum Received {
+    /// A state of lander i on its own topic.
+    One(Result<LanderState, ClientError>, usize),
+    Batch(Result<LanderStates, ClientError>),
+}
+
 /// Keeps an episode that ended on an active lander (which is then done, with `one_each`).
 fn take(done: Finished, active: &mut [bool], one_each: bool, finished: &mut Vec<Finished>) {
     if active[done.lander] {
@@ -161,6 +211,10 @@ pub const FRESH_SEEDS: u64 = 1 << 32;
 pub struct Collector {
     // Declared before the node: endpoints go first.
     slots: Vec<Slot>,
+    /// The batch endpoint the landers are driven through (None: their own topics).
+    batch: Option<BatchClient>,
+    /// Commands to send at the end of the round, by lander.
+    outbox: Vec<(usize, ThrustCommand)>,
     /// The next of [`FRESH_SEEDS`].
     fresh_seed: u64,
     node: Node,
@@ -177,11 +231,14 @@ pub struct Collector {
 const SILENCE: std::time::Duration = std::time::Duration::from_millis(750);
 
 impl Collector {
-    /// The node `namespace/name` with the endpoints of the landers on `topics`.
+    /// The node `namespace/name` with the endpoints of the landers on `topics` (each
+    /// lander's own, or the batch endpoint in `namespace`, as `interface` says; landers
+    /// driven through it are `topics` in order: lander index i is `topics[i]`).
     pub fn new(
         context: &Context,
         (namespace, name): (&str, &str),
         topics: Vec<LanderTopics>,
+        interface: Interface,
     ) -> Result<Self, CollectError> {
         let mut node = new_node(
             context,
@@ -189,17 +246,35 @@ impl Collector {
             name,
             NodeOptions::new().enable_rosout(true),
         )?;
+        let batched = match interface {
+            Interface::Batched => true,
+            Interface::PerLander => false,
+            Interface::Auto => {
+                let topic = BatchClient::states_topic(namespace);
+                let deadline = std::time::Instant::now() + BATCH_DISCOVERY;
+                // Discovery runs on RustDDS's threads: polling it blocks nothing else.
+                while node.publisher_count(&topic) == 0 && std::time::Instant::now() < deadline {
+                    std::thread::sleep(std::time::Duration::from_millis(20));
+                }
+                node.publisher_count(&topic) > 0
+            }
+        };
+        let batch = batched
+            .then(|| BatchClient::new(&mut node, namespace))
+            .transpose()?;
         let slots = topics
             .into_iter()
             .map(|t| {
                 Ok(Slot {
-                    client: LanderClient::new(&mut node, t)?,
+                    client: LanderClient::with_streams(&mut node, t, !batched)?,
                     stream: EpisodeStream::default(),
                 })
             })
             .collect::<Result<Vec<_>, CollectError>>()?;
         Ok(Collector {
             slots,
+            batch,
+            outbox: Vec::new(),
             fresh_seed: FRESH_SEEDS,
             node,
             progress: ProgressBar::hidden(),
@@ -210,6 +285,49 @@ impl Collector {
     /// The node, for the endpoints of the caller's own (the learner's statistics).
     pub fn node_mut(&mut self) -> &mut Node {
         &mut self.node
+    }
+
+    /// Whether the landers are driven through a sim's batch endpoint.
+    pub fn batched(&self) -> bool {
+        self.batch.is_some()
+    }
+
+    /// Takes in a message of states from the batch endpoint (landers it names that this
+    /// collector does not drive are ignored).
+    fn deliver(
+        &mut self,
+        msg: LanderStates,
+        active: &mut [bool],
+        one_each: bool,
+        finished: &mut Vec<Finished>,
+    ) {
+        for (&i, state) in msg.landers.iter().zip(msg.states) {
+            let i = i as usize;
+            if let Some(slot) = self.slots.get_mut(i) {
+                if let Some(done) = slot.receive(state, i, &mut self.outbox) {
+                    take(done, active, one_each, finished);
+                }
+            }
+        }
+    }
+
+    /// Sends the round's commands: one message through the batch endpoint, or one on each
+    /// lander's thrust topic.
+    fn flush(&mut self) {
+        if self.outbox.is_empty() {
+            return;
+        }
+        match &self.batch {
+            Some(batch) => {
+                let (landers, commands) = self.outbox.drain(..).map(|(i, c)| (i as u32, c)).unzip();
+                batch.send(ThrustCommands { landers, commands });
+            }
+            None => {
+                for (i, c) in self.outbox.drain(..) {
+                    self.slots[i].client.send(c);
+                }
+            }
+        }
     }
 
     /// Prints warnings above `bar` instead of through it.
@@ -273,26 +391,36 @@ impl Collector {
     ) -> Result<Vec<Finished>, CollectError> {
         let mut finished = Vec::new();
         while !enough(&finished) {
+            self.flush();
             // Everything already delivered, without waiting.
             for (i, slot) in self.slots.iter_mut().enumerate() {
                 slot.check_action_space(pilot.kind())?;
                 while let Some(state) = slot.client.try_next_state()? {
-                    if let Some(done) = slot.receive(state, i) {
+                    if let Some(done) = slot.receive(state, i, &mut self.outbox) {
                         take(done, active, one_each, &mut finished);
                     }
                 }
+            }
+            while let Some(msg) = self.batch.as_ref().and_then(BatchClient::try_next) {
+                self.deliver(msg, active, one_each, &mut finished);
             }
             let waiting: Vec<usize> = (0..self.slots.len())
                 .filter(|&i| active[i] && self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
-                let next = {
-                    let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
-                    tokio::time::timeout(SILENCE, select_all(futures))
+                self.flush();
+                let next = match &self.batch {
+                    Some(batch) => tokio::time::timeout(SILENCE, batch.next())
                         .await
-                        .map(|(next, i, _)| (next, i))
+                        .map(Received::Batch),
+                    None => {
+                        let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
+                        tokio::time::timeout(SILENCE, select_all(futures))
+                            .await
+                            .map(|(next, i, _)| Received::One(next, i))
+                    }
                 };
-                let Ok((next, i)) = next else {
+                let Ok(next) = next else {
                     self.note_silence();
                     continue;
                 };
@@ -307,12 +435,15 @@ impl Collector {
                     });
                 }
                 match next {
-                    Ok(state) => {
-                        if let Some(done) = self.slots[i].receive(state, i) {
+                    Received::One(Ok(state), i) => {
+                        if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
                             take(done, active, one_each, &mut finished);
                         }
                     }
-                    Err(e) => return Err(e.into()),
+                    Received::Batch(Ok(msg)) => {
+                        self.deliver(msg, active, one_each, &mut finished);
+                    }
+                    Received::One(Err(e), _) | Received::Batch(Err(e)) => return Err(e.into()),
                 }
                 continue;
             }
@@ -322,11 +453,11 @@ impl Collector {
                 .collect();
             let decisions = pilot.decide(&waiting, &states).await?;
             for (&i, decision) in waiting.iter().zip(decisions) {
-                let slot = &mut self.slots[i];
-                let state = slot.stream.answered(decision);
-                send(&slot.client, &state, decision.action);
+                let state = self.slots[i].stream.answered(decision);
+                self.outbox.push((i, command(&state, decision.action)));
             }
         }
+        self.flush();
         Ok(finished)
     }
 }

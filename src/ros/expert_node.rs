@@ -8,7 +8,7 @@
 use ros2_client::{Context, ServiceMapping};
 
 use super::client::ClientError;
-use super::collector::{lander_topics, CollectError, Collector, Pilot};
+use super::collector::{lander_topics, CollectError, Collector, Interface, Pilot};
 use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
@@ -34,6 +34,7 @@ pub enum ExpertError {
 pub struct ExpertOptions {
     pub namespace: String,
     pub landers: usize,
+    pub interface: Interface,
     pub node_name: String,
     /// Fly the landers (otherwise only label).
     pub pilot: bool,
@@ -139,7 +140,7 @@ pub async fn run(
         Vec::new()
     };
     let node = (o.namespace.as_str(), o.node_name.as_str());
-    let mut collector = Collector::new(context, node, topics)?;
+    let mut collector = Collector::new(context, node, topics, o.interface)?;
     // Requests are read best effort, like every lock-step endpoint (a killed client must
     // not stall the expert's writes for RustDDS's 50 s lease); answers go out reliable, so
     // rclpy's default clients match them too.

@@ -13,7 +13,7 @@ use tch::{Device, Kind, Tensor};
 
 use super::bag::{read_all, BagError, BagType, BagWriter};
 use super::client::LanderTopics;
-use super::collector::{lander_topics, CollectError, Collector, Pilot};
+use super::collector::{lander_topics, CollectError, Collector, Interface, Pilot};
 use super::msgs::{
     label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
 };
@@ -128,6 +128,7 @@ pub fn clone(o: &CloneOptions) -> Result<CloneReport, ImitationNodeError> {
 pub struct DaggerOptions {
     pub namespace: String,
     pub landers: usize,
+    pub interface: Interface,
     pub node_name: String,
     pub continuous: bool,
     pub label_service: String,
@@ -370,7 +371,7 @@ pub async fn dagger(
     let mut log = RunLog::new(csv, o.display, total as u64);
     let topics = lander_topics(&o.namespace, o.landers);
     let node = (o.namespace.as_str(), o.node_name.as_str());
-    let mut collector = Collector::new(context, node, topics.clone())?;
+    let mut collector = Collector::new(context, node, topics.clone(), o.interface)?;
     collector.set_progress_bar(log.bar());
     let client = endpoint(
         || format!("a client of {}", o.label_service),
@@ -496,6 +497,7 @@ mod tests {
         DaggerOptions {
             namespace: "/lander".into(),
             landers: 4,
+            interface: Interface::Auto,
             node_name: "dagger".into(),
             continuous: false,
             label_service: "/lander/expert/label".into(),

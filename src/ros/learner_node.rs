@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use super::collector::{lander_topics, CollectError, Collector, Policy};
+use super::collector::{lander_topics, CollectError, Collector, Interface, Policy};
 use super::setup::SetupError;
 use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
@@ -50,6 +50,7 @@ pub struct LearnOptions {
     pub continuous: bool,
     pub namespace: String,
     pub landers: usize,
+    pub interface: Interface,
     /// The learner's node name (in `namespace`).
     pub node_name: String,
     /// Checkpoint path (NAME.safetensors + NAME.json); the best greedy policy goes to
@@ -143,7 +144,8 @@ pub async fn learn(
         .map(|p| CsvLog::open(p, o.resume))
         .transpose()?;
     let node = (o.namespace.as_str(), o.node_name.as_str());
-    let mut collector = Collector::new(context, node, lander_topics(&o.namespace, o.landers))?;
+    let topics = lander_topics(&o.namespace, o.landers);
+    let mut collector = Collector::new(context, node, topics, o.interface)?;
     let run = RunLog::new(csv, o.display, o.total_steps);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
@@ -217,7 +219,7 @@ async fn serve(
 pub async fn control(
     context: &Context,
     (learner, _): &(Reinforce, Sidecar),
-    (namespace, landers, node): (&str, usize, &str),
+    (namespace, landers, node, interface): (&str, usize, &str, Interface),
     episodes: Option<u64>,
 ) -> Result<EvalReport, LearnerError> {
     if landers == 0 || episodes == Some(0) {
@@ -226,7 +228,7 @@ pub async fn control(
         ));
     }
     let topics = lander_topics(namespace, landers);
-    let mut collector = Collector::new(context, (namespace, node), topics)?;
+    let mut collector = Collector::new(context, (namespace, node), topics, interface)?;
     serve(&mut collector, &learner.actor, episodes, None).await
 }
 
@@ -235,7 +237,7 @@ pub async fn control(
 pub async fn eval(
     context: &Context,
     learner: &Reinforce,
-    (namespace, landers, node): (&str, usize, &str),
+    (namespace, landers, node, interface): (&str, usize, &str, Interface),
     episodes: u64,
     seed: u64,
     sample: bool,
@@ -246,7 +248,7 @@ pub async fn eval(
         ));
     }
     let topics = lander_topics(namespace, landers);
-    let mut collector = Collector::new(context, (namespace, node), topics)?;
+    let mut collector = Collector::new(context, (namespace, node), topics, interface)?;
     let seeds: Vec<u64> = (seed..seed + episodes).collect();
     let pilot = &mut Policy {
         actor: &learner.actor,
@@ -268,6 +270,7 @@ mod tests {
             continuous: false,
             namespace: "/lander".into(),
             landers: 1,
+            interface: Interface::Auto,
             node_name: "learner".into(),
             policy: "p".into(),
             resume: false,

@@ -16,6 +16,7 @@ pub mod qos;
 pub mod recorder;
 pub mod ros_args;
 pub mod setup;
+pub mod sim_batch;
 pub mod sim_node;
 pub mod sim_session;
 pub mod training_log;

@@ -162,6 +162,34 @@ impl ThrustCommand {
     }
 }
 
+/// `lander_msgs/LanderStates`: several landers' states in one message.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LanderStates {
+    pub landers: Vec<u32>,
+    pub states: Vec<LanderState>,
+}
+impl Message for LanderStates {}
+
+impl LanderStates {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "LanderStates")
+    }
+}
+
+/// `lander_msgs/ThrustCommands`: commands for several landers in one message.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ThrustCommands {
+    pub landers: Vec<u32>,
+    pub commands: Vec<ThrustCommand>,
+}
+impl Message for ThrustCommands {}
+
+impl ThrustCommands {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("lander_msgs", "ThrustCommands")
+    }
+}
+
 /// `lander_msgs/SimStatus`.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct SimStatus {
@@ -179,6 +207,7 @@ pub struct SimStatus {
     pub rejected_invalid_action: u64,
     pub rejected_malformed: u64,
     pub rejected_not_owner: u64,
+    pub rejected_batch_element: u64,
     pub command_publishers: u32,
 }
 impl Message for SimStatus {}
@@ -206,6 +235,8 @@ pub struct LearnerStats {
     pub max_weight: f64,
     pub kl: f64,
     pub epochs: u32,
+    pub entropy: f64,
+    pub entropy_coef: f64,
     pub eval_episodes: u32,
     pub eval_mean_return: f64,
     pub eval_landed_fraction: f64,

@@ -2,7 +2,8 @@
 //! a `--landers N` sim) and the learner's statistics into a rosbag2 bag (`bag.rs`), as `ros2
 //! bag record` would, until Ctrl-C or until `--episodes` have ended, so a run can be replayed
 //! in Foxglove or with `ros2 bag play`. Readers are best effort like every lock-step endpoint:
-//! a killed recorder never stalls the sim's writers.
+//! a killed recorder never stalls the sim's writers. Commands sent through the sim's batch
+//! endpoint are recorded under each lander's own thrust topic.
 use std::collections::HashSet;
 use std::path::PathBuf;
 use std::pin::Pin;
@@ -16,6 +17,7 @@ use super::client::LanderTopics;
 use super::collector::lander_topics;
 use super::msgs::{
     wall_clock_nanos, LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand,
+    ThrustCommands,
 };
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
@@ -135,6 +137,12 @@ pub async fn record(
         .collect::<Result<_, _>>()?;
     let stats: Subscription<LearnerStats> =
         reader(&mut node, &o.stats_topic, LearnerStats::type_name())?;
+    // Commands sent through the sim's batch endpoint are recorded as each lander's own, so
+    // that a bag reads the same whichever interface the pilot flew with.
+    let batch_topic = format!("{}/batch/thrust", o.namespace.trim_end_matches('/'));
+    let batch: Subscription<ThrustCommands> =
+        reader(&mut node, &batch_topic, ThrustCommands::type_name())?;
+    let command_topics: Vec<String> = all.iter().map(|r| r.topics.command.clone()).collect();
     let mut streams: Vec<Pin<Box<dyn Stream<Item = Item> + '_>>> = Vec::new();
     let stats_topic = o.stats_topic.clone();
     streams.push(Box::pin(stats.async_stream().filter_map(move |m| {
@@ -142,6 +150,19 @@ pub async fn record(
             .ok()
             .map(|(m, _)| (stats_topic.clone(), BagType::Stats, Received::Stats(m)));
         async move { item }
+    })));
+    streams.push(Box::pin(batch.async_stream().flat_map(move |m| {
+        let items: Vec<Item> = m.ok().map_or_else(Vec::new, |(m, _)| {
+            m.landers
+                .iter()
+                .zip(m.commands)
+                .filter_map(|(&i, c)| {
+                    let topic = command_topics.get(i as usize)?.clone();
+                    Some((topic, BagType::Command, Received::Command(c)))
+                })
+                .collect()
+        });
+        futures::stream::iter(items)
     })));
     for r in &all {
         let t = &r.topics;

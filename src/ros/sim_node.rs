@@ -3,7 +3,9 @@
 //! Publishes `<ns>/state` (`lander_msgs/LanderState`) after every step, `/clock`
 //! (`rosgraph_msgs/Clock`, sim time) and `<ns>/sim_status` (2 Hz); subscribes
 //! `<ns>/thrust` (`lander_msgs/ThrustCommand`); serves `<ns>/reset` (`lander_msgs/Reset`) and
-//! the ROS 2 parameter services. No ros2-client spinner runs (see `parameters.rs`).
+//! the ROS 2 parameter services. No ros2-client spinner runs (see `parameters.rs`). Of a
+//! process with several landers, each is one such node, and all of them also take commands
+//! and give states through the process's batch endpoint (`sim_batch.rs`).
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
@@ -22,6 +24,7 @@ use super::msgs::{
 use super::parameters::{self, ParamKind, ParamSpec, ParameterServices};
 use super::qos::{clock_qos, default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
+use super::sim_batch::{BatchLink, BatchOutlet, Reply};
 use super::sim_session::{Mode, Rejection, SimSession};
 use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
@@ -265,17 +268,43 @@ struct MarkerOutput {
 
 struct Outputs {
     state: Publisher<LanderState>,
+    /// The state topic's full name, to ask discovery whether anyone reads it.
+    state_topic: String,
+    /// Whether anyone read the state topic when discovery was last asked.
+    state_readers: std::cell::Cell<bool>,
     clock: Option<Publisher<Clock>>,
     markers: Option<MarkerOutput>,
+    batch: Option<BatchOutlet>,
 }
 
 impl Outputs {
     /// Publishes `states` (the last is the session's current one) and, when their period
     /// has passed and someone subscribes to them, the markers of the current scene: in
     /// lock-step at 10k steps a second the markers stay at `markers_hz`, one array of the
-    /// newest scene, and nothing while no one watches.
-    fn publish(&self, node: &Node, states: &[LanderState], session: &SimSession) {
-        for s in states {
+    /// newest scene, and nothing while no one watches. Through the batch endpoint too, as
+    /// the answer to its command message `round` (None: on the lander's own); while the
+    /// batch is in use, on the state topic only while someone reads it.
+    fn publish(
+        &self,
+        node: &Node,
+        states: &[LanderState],
+        session: &SimSession,
+        round: Option<u64>,
+    ) {
+        let own_topic = match &self.batch {
+            Some(link) => {
+                if round.is_some() || !states.is_empty() {
+                    let _ = link.replies.send(Reply {
+                        lander: link.index,
+                        round,
+                        states: states.to_vec(),
+                    });
+                }
+                self.state_readers.get() || !link.in_use()
+            }
+            None => true,
+        };
+        for s in states.iter().filter(|_| own_topic) {
             if let Err(e) = self.state.publish(s.clone()) {
                 rosout!(*node, LogLevel::Error, "publishing the state failed: {e:?}");
             }
@@ -298,6 +327,29 @@ impl Outputs {
     }
 }
 
+/// How often a lander driven through the batch endpoint asks discovery whether anyone
+/// reads its own state topic (someone who starts `ros2 topic echo` sees states this soon).
+const READERS_CHECK: Duration = Duration::from_millis(100);
+
+/// The next element for this lander from the batch endpoint (never, without one).
+async fn next_element(
+    commands: &mut Option<tokio::sync::mpsc::UnboundedReceiver<super::sim_batch::BatchCommand>>,
+) -> Option<super::sim_batch::BatchCommand> {
+    match commands {
+        Some(rx) => rx.recv().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// `topic` resolved in `namespace`.
+fn full_name(namespace: &str, topic: &str) -> String {
+    if topic.starts_with('/') {
+        topic.to_string()
+    } else {
+        format!("{}/{topic}", namespace.trim_end_matches('/'))
+    }
+}
+
 /// Runs the node on the ROS environment's domain until `shutdown` completes.
 pub async fn run(
     options: SimNodeOptions,
@@ -310,6 +362,17 @@ pub async fn run(
 pub async fn run_in(
     context: ros2_client::Context,
     options: SimNodeOptions,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<(), SimNodeError> {
+    run_linked(context, options, None, shutdown).await
+}
+
+/// Runs the node in `context` until `shutdown` completes, also commanded through `batch`
+/// (the process's batch endpoint) when given.
+pub async fn run_linked(
+    context: ros2_client::Context,
+    options: SimNodeOptions,
+    batch: Option<BatchLink>,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), SimNodeError> {
     options.validate()?;
@@ -347,11 +410,7 @@ pub async fn run_in(
         None => None,
         Some(t) => {
             let markers_topic = topic(&node, t, MarkerArray::type_name(), &qos)?;
-            let full = if t.starts_with('/') {
-                t.clone()
-            } else {
-                format!("{}/{t}", options.namespace.trim_end_matches('/'))
-            };
+            let full = full_name(&options.namespace, t);
             Some(MarkerOutput {
                 writer: endpoint(
                     || format!("a writer of {t}"),
@@ -365,13 +424,20 @@ pub async fn run_in(
             })
         }
     };
+    let (mut batch_commands, batch) = match batch {
+        Some(link) => (Some(link.commands), Some(link.outlet)),
+        None => (None, None),
+    };
     let outputs = Outputs {
         state: endpoint(
             || format!("a writer of {}", options.state_topic),
             node.create_publisher::<LanderState>(&state_topic, None),
         )?,
+        state_topic: full_name(&options.namespace, &options.state_topic),
+        state_readers: std::cell::Cell::new(true),
         clock,
         markers,
+        batch,
     };
     let status = endpoint(
         || format!("a writer of {}", options.status_topic),
@@ -407,7 +473,12 @@ pub async fn run_in(
         },
         context.domain_id()
     );
-    outputs.publish(&node, std::slice::from_ref(session.current()), &session);
+    outputs.publish(
+        &node,
+        std::slice::from_ref(session.current()),
+        &session,
+        None,
+    );
 
     let mut command_stream = Box::pin(commands.async_stream());
     let mut housekeeping = tokio::time::interval(Duration::from_millis(10));
@@ -420,7 +491,47 @@ pub async fn run_in(
     let mut last_status = Instant::now();
     session.require_owner((!options.any_commander).then_some(timeout_steps));
     let mut rejected_log: [RateLimited; 6] = std::array::from_fn(|_| RateLimited::new());
+    let mut last_readers_check = Instant::now();
     tokio::pin!(shutdown);
+
+    // A command from the thrust topic or the batch endpoint (`round`: its message there).
+    macro_rules! apply {
+        ($cmd:expr, $publisher:expr, $round:expr) => {{
+            let (cmd, publisher, round): (ThrustCommand, [u8; 16], Option<u64>) =
+                ($cmd, $publisher, $round);
+            if session.note_publisher(publisher) {
+                rosout!(node, LogLevel::Warn,
+                    "{} publishers now command this lander on {}: their commands interleave",
+                    session.status(mode).command_publishers, options.command_topic);
+            }
+            let verdict = match mode {
+                Mode::LockStep => session.command_lock_step(&cmd).map(|states| {
+                    outputs.publish(&node, &states, &session, round);
+                    last_progress = Instant::now();
+                }),
+                Mode::RealTime => session.command_real_time(&cmd, publisher).map(|()| {
+                    outputs.publish(&node, &[], &session, round);
+                }),
+            };
+            if let Err(r) = verdict {
+                // The batch endpoint waits for an answer to every element.
+                outputs.publish(&node, &[], &session, round);
+                let slot = match r {
+                    Rejection::Stale => 0,
+                    Rejection::Future => 1,
+                    Rejection::OtherEpisode => 2,
+                    Rejection::InvalidAction => 3,
+                    Rejection::NotOwner => 5,
+                };
+                if let Some(n) = rejected_log[slot].check() {
+                    let cur = session.current();
+                    rosout!(node, LogLevel::Warn,
+                        "command for episode {} step {} (action {}, throttle {:?}) refused: it {}; current is episode {} step {} ({n} more refusals of this kind not logged)",
+                        cmd.episode, cmd.step, cmd.action, cmd.throttle, r.describe(), cur.episode, cur.step);
+                }
+            }
+        }};
+    }
 
     loop {
         tokio::select! {
@@ -437,38 +548,14 @@ pub async fn run_in(
                         continue;
                     }
                 };
-                let publisher = info.publisher_gid().to_bytes16();
-                if session.note_publisher(publisher) {
-                    rosout!(node, LogLevel::Warn,
-                        "{} publishers now command this lander on {}: their commands interleave",
-                        session.status(mode).command_publishers, options.command_topic);
-                }
-                let verdict = match mode {
-                    Mode::LockStep => session.command_lock_step(&cmd).map(|states| {
-                        outputs.publish(&node, &states, &session);
-                        last_progress = Instant::now();
-                    }),
-                    Mode::RealTime => session.command_real_time(&cmd, publisher),
-                };
-                if let Err(r) = verdict {
-                    let slot = match r {
-                        Rejection::Stale => 0,
-                        Rejection::Future => 1,
-                        Rejection::OtherEpisode => 2,
-                        Rejection::InvalidAction => 3,
-                        Rejection::NotOwner => 5,
-                    };
-                    if let Some(n) = rejected_log[slot].check() {
-                        let cur = session.current();
-                        rosout!(node, LogLevel::Warn,
-                            "command for episode {} step {} (action {}, throttle {:?}) refused: it {}; current is episode {} step {} ({n} more refusals of this kind not logged)",
-                            cmd.episode, cmd.step, cmd.action, cmd.throttle, r.describe(), cur.episode, cur.step);
-                    }
-                }
+                apply!(cmd, info.publisher_gid().to_bytes16(), None);
+            }
+            Some(element) = next_element(&mut batch_commands) => {
+                apply!(element.command, element.publisher, Some(element.round));
             }
             _ = real_time.tick(), if mode == Mode::RealTime => {
                 let states = session.tick_real_time(timeout_steps);
-                outputs.publish(&node, &states, &session);
+                outputs.publish(&node, &states, &session, None);
             }
             _ = housekeeping.tick() => {
                 let set = parameters.serve(&node);
@@ -486,17 +573,27 @@ pub async fn run_in(
                 }
                 while let Ok(Some((id, req))) = reset.receive_request() {
                     let state = session.reset(req.use_seed.then_some(req.seed)).clone();
-                    outputs.publish(&node, std::slice::from_ref(&state), &session);
+                    outputs.publish(&node, std::slice::from_ref(&state), &session, None);
                     let _ = reset.send_response(id, ResetResponse { state });
                     last_progress = Instant::now();
                 }
                 if mode == Mode::LockStep && last_progress.elapsed() >= options.resend_after {
-                    outputs.publish(&node, std::slice::from_ref(session.current()), &session);
+                    outputs.publish(&node, std::slice::from_ref(session.current()), &session, None);
                     last_progress = Instant::now();
                 }
                 if last_status.elapsed() >= Duration::from_millis(500) {
-                    let _ = status.publish(session.status(mode));
+                    let mut st = session.status(mode);
+                    if let Some(b) = &outputs.batch {
+                        st.rejected_batch_element = b.rejected.get();
+                    }
+                    let _ = status.publish(st);
                     last_status = Instant::now();
+                }
+                if outputs.batch.is_some() && last_readers_check.elapsed() >= READERS_CHECK {
+                    outputs
+                        .state_readers
+                        .set(node.subscription_count(&outputs.state_topic) > 0);
+                    last_readers_check = Instant::now();
                 }
             }
         }

@@ -316,6 +316,8 @@ impl SimSession {
             rejected_invalid_action: self.counters.invalid_action,
             rejected_malformed: self.counters.malformed,
             rejected_not_owner: self.counters.not_owner,
+            // Counted for the whole process, by the batch endpoint: the node fills it in.
+            rejected_batch_element: 0,
             command_publishers: self.publishers.len() as u32,
         }
     }

@@ -90,6 +90,8 @@ impl TrainingLog for StatsLog {
             max_weight: r.update.max_weight,
             kl: r.update.kl,
             epochs: r.update.epochs as u32,
+            entropy: r.update.entropy,
+            entropy_coef: r.update.entropy_coef,
             eval_episodes: r.eval.as_ref().map_or(0, |e| e.episodes as u32),
             eval_mean_return: r.eval.as_ref().map_or(f64::NAN, |e| e.mean_return),
             eval_landed_fraction: r.eval.as_ref().map_or(f64::NAN, |e| e.landed),

@@ -25,6 +25,7 @@ finite = lambda x: x if x == x else None  # NaN (no evaluation) as null
 report({"stats": [{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
                    "mean_return": m.mean_return, "landed_fraction": m.landed_fraction,
                    "kl": m.kl, "epochs": m.epochs, "max_weight": m.max_weight,
+                   "entropy": m.entropy, "entropy_coef": m.entropy_coef,
                    "eval_episodes": m.eval_episodes,
                    "eval_mean_return": finite(m.eval_mean_return),
                    "best_eval_mean_return": finite(m.best_eval_mean_return)} for m in got],
