@@ -17,14 +17,14 @@ use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
 use lander::learn::trainer::{EvalSchedule, Serve};
 use lander::plot;
-use lander::ros::collector::Interface;
+use lander::ros::collector::{Fleet, Interface};
 use lander::ros::context::RosEnv;
 use lander::ros::expert_node::{self, ExpertOptions};
 use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
 use lander::ros::learner_node::{self, LearnOptions};
 use lander::ros::recorder::{self, RecordOptions};
 use lander::ros::ros_args::{self, Flags, Mapping, RosArgs};
-use lander::ros::sim_node::{self, SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
+use lander::ros::sim_node::{SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
 use lander::ros::sim_session::Mode;
 use lander::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use lander::sim::fidelity::{self, VARIANTS};
@@ -263,12 +263,16 @@ impl LanderArgs {
 #[derive(clap::Args, Clone, Debug)]
 struct LandersArgs {
     /// Namespace of the sim node; with several landers, NAMESPACE_0 .. NAMESPACE_{N-1}.
-    #[arg(long, default_value = "/lander")]
-    namespace: String,
-    /// How many landers to drive at once (one batched forward pass per step).
+    /// Repeat it to drive several sim processes (`lander sim --namespace` of each), each
+    /// with --landers landers.
+    #[arg(long, default_values_t = ["/lander".to_string()])]
+    namespace: Vec<String>,
+    /// How many landers to drive at once in each namespace (one batched forward pass per
+    /// step for all of them).
     #[arg(long, default_value_t = 1, value_parser = count::<usize>())]
     landers: usize,
-    /// This node's name, in NAMESPACE (default: the subcommand's own, e.g. learner).
+    /// This node's name, in the first NAMESPACE (default: the subcommand's own, e.g.
+    /// learner).
     #[arg(long)]
     node_name: Option<String>,
 }
@@ -284,6 +288,13 @@ struct InterfaceArg {
 }
 
 impl LandersArgs {
+    fn fleet(&self) -> Fleet {
+        Fleet {
+            namespaces: self.namespace.clone(),
+            landers: self.landers,
+        }
+    }
+
     fn node_name(&self, default: &str) -> String {
         self.node_name
             .clone()
@@ -608,6 +619,9 @@ struct SimArgs {
     /// No markers.
     #[arg(long)]
     no_markers: bool,
+    /// No /clock: another sim process on the graph publishes it (one clock per graph).
+    #[arg(long)]
+    no_clock: bool,
     #[arg(long, default_value_t = MARKERS_HZ.default, value_parser = float(&MARKERS_HZ),
           help = MARKERS_HZ.to_string())]
     markers_hz: f64,
@@ -638,6 +652,11 @@ enum Bench {
     Topics {
         #[arg(long, default_value_t = 20_000, value_parser = count::<u64>())]
         steps: u64,
+        /// Fly this many landers of one sim process through its batch endpoint with an
+        /// untrained policy (one batched forward pass per round), beside the same landers
+        /// and policy in-process; without it, one lander with Gymnasium's heuristic.
+        #[arg(long, value_parser = count::<usize>())]
+        landers: Option<usize>,
     },
     /// The training loop on in-process landers (no ROS), per seed: the batch curve, the
     /// served policy's greedy and sampled evaluation on the report seeds, the wall time.
@@ -773,11 +792,7 @@ fn bench_sim(steps: u64) -> Result<()> {
 
 fn sim(args: SimArgs) -> Result<()> {
     let options = |i: usize| SimNodeOptions {
-        namespace: if args.landers == 1 {
-            args.namespace.clone()
-        } else {
-            format!("{}_{i}", args.namespace.trim_end_matches('/'))
-        },
+        namespace: lander::ros::collector::lander_namespace(&args.namespace, i, args.landers),
         node_name: args.node_name.clone(),
         state_topic: args.state_topic.clone(),
         command_topic: args.command_topic.clone(),
@@ -788,7 +803,7 @@ fn sim(args: SimArgs) -> Result<()> {
         seed: args.seed + i as u64,
         rate_hz: args.rate,
         command_timeout: std::time::Duration::from_secs_f64(args.command_timeout),
-        publish_clock: i == 0,
+        publish_clock: i == 0 && !args.no_clock,
         markers_topic: (!args.no_markers).then(|| args.markers_topic.clone()),
         markers_hz: args.markers_hz,
         index: i,
@@ -801,48 +816,14 @@ fn sim(args: SimArgs) -> Result<()> {
         .enable_all()
         .build()?;
     let context = RosEnv::from_env()?.context()?;
-    let (stop, stopped) = tokio::sync::watch::channel(false);
-    let shutdown = || {
-        let mut stopped = stopped.clone();
-        async move {
-            let _ = stopped.changed().await;
-        }
-    };
-    let local = tokio::task::LocalSet::new();
-    let mut nodes = tokio::task::JoinSet::new();
-    let (hub, links) = lander::ros::sim_batch::links(args.landers);
-    for (i, link) in links.into_iter().enumerate() {
-        nodes.spawn_local_on(
-            sim_node::run_linked(context.clone(), options(i), Some(link), shutdown()),
-            &local,
-        );
-    }
-    let batch_namespace = args.namespace.clone();
-    let batch_context = context.clone();
-    let batch_shutdown = shutdown();
-    nodes.spawn_local_on(
-        async move {
-            hub.run(batch_context, &batch_namespace, batch_shutdown)
-                .await
-                .map_err(sim_node::SimNodeError::from)
-        },
-        &local,
-    );
-    local.block_on(&runtime, async {
-        // Until SIGINT or SIGTERM, or until a node fails: then the others stop too.
-        let first = tokio::select! {
-            _ = stop_signal() => None,
-            Some(ended) = nodes.join_next() => Some(ended),
-        };
-        let _ = stop.send(true);
-        if let Some(ended) = first {
-            ended??;
-        }
-        while let Some(ended) = nodes.join_next().await {
-            ended??;
-        }
-        Ok::<_, anyhow::Error>(())
-    })
+    let options = (0..args.landers).map(options).collect();
+    runtime.block_on(lander::ros::sim_batch::run_process(
+        context,
+        options,
+        &args.namespace,
+        stop_signal(),
+    ))?;
+    Ok(())
 }
 
 fn print_report(what: &str, r: &EvalReport) -> Result<()> {
@@ -875,8 +856,7 @@ fn learn(a: LearnArgs) -> Result<()> {
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),
-        namespace: a.landers.namespace,
-        landers: a.landers.landers,
+        fleet: a.landers.fleet(),
         interface: a.link.interface,
         policy: a.policy,
         resume: a.resume,
@@ -1007,8 +987,7 @@ fn main() -> Result<()> {
                 &context,
                 &loaded,
                 (
-                    &landers.namespace,
-                    landers.landers,
+                    &landers.fleet(),
                     &landers.node_name("controller"),
                     link.interface,
                 ),
@@ -1031,8 +1010,7 @@ fn main() -> Result<()> {
                 &context,
                 &learner,
                 (
-                    &landers.namespace,
-                    landers.landers,
+                    &landers.fleet(),
                     &landers.node_name("evaluator"),
                     link.interface,
                 ),
@@ -1110,8 +1088,11 @@ fn main() -> Result<()> {
             what: Bench::Sim { steps },
         } => bench_sim(steps),
         Command::Bench {
-            what: Bench::Topics { steps },
-        } => bench_topics(steps),
+            what: Bench::Topics { steps, landers },
+        } => match landers {
+            None => bench_topics(steps),
+            Some(n) => bench_fleet(steps, n),
+        },
         Command::Bench {
             what: Bench::Learn(args),
         } => bench_learn(*args),
@@ -1188,8 +1169,7 @@ async fn stop_signal() {
 fn expert(a: ExpertArgs) -> Result<()> {
     let options = ExpertOptions {
         node_name: a.landers.node_name("expert"),
-        namespace: a.landers.namespace,
-        landers: a.landers.landers,
+        fleet: a.landers.fleet(),
         interface: a.link.interface,
         pilot: a.pilot,
         continuous: a.continuous,
@@ -1208,8 +1188,7 @@ fn expert(a: ExpertArgs) -> Result<()> {
 fn record(a: RecordArgs) -> Result<()> {
     let options = RecordOptions {
         node_name: a.landers.node_name("recorder"),
-        namespace: a.landers.namespace,
-        landers: a.landers.landers,
+        fleet: a.landers.fleet(),
         out: a.out,
         episodes: a.episodes,
         stats_topic: a.stats_topic,
@@ -1254,8 +1233,7 @@ fn clone(a: CloneArgs) -> Result<()> {
 fn dagger(a: DaggerArgs) -> Result<()> {
     let options = DaggerOptions {
         node_name: a.landers.node_name("dagger"),
-        namespace: a.landers.namespace,
-        landers: a.landers.landers,
+        fleet: a.landers.fleet(),
         interface: a.link.interface,
         continuous: a.continuous,
         label_service: a.label_service,
@@ -1285,6 +1263,21 @@ fn dagger(a: DaggerArgs) -> Result<()> {
         report.bag.display()
     );
     out!("{}", serde_json::to_string(&report)?);
+    Ok(())
+}
+
+fn bench_fleet(steps: u64, landers: usize) -> Result<()> {
+    tch::set_num_threads(1);
+    let f = lander::ros::bench::bench_fleet(steps, landers)?;
+    out!(
+        "{landers} landers through the batch endpoint: {:.0} steps/s; on their own topics: \
+         {:.0} steps/s; in-process with the same policy: {:.0} steps/s; ratio {:.3}",
+        f.steps_per_s,
+        f.per_lander_steps_per_s,
+        f.in_process_steps_per_s,
+        f.ratio
+    );
+    out!("{}", serde_json::to_string(&f)?);
     Ok(())
 }
 

@@ -115,6 +115,7 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --baseline critic",
         "sim --command-timeout 0",
         "bench topics --steps 0",
+        "bench topics --landers 0",
         "eval --episodes 0 --policy x",
         "replay",
     ];

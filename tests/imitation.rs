@@ -244,6 +244,8 @@ fn the_label_service_answers_rclpy_and_stray_labels_are_dropped_and_counted() {
         [-0.2, 0.1, 0.05, -0.2, -0.1, 0.0, 1.0, 0.0],
     ];
     let json = serde_json::to_string(&observations).unwrap();
+    // The stray expert is killed with SIGKILL: once, after SIGTERM, its rclpy node lived on,
+    // holding the script's stderr open, and the test waited for ever.
     let out = run_isolated(
         &format!(
             "\"$LANDER\" expert & expert=$!\n\
@@ -252,7 +254,7 @@ fn the_label_service_answers_rclpy_and_stray_labels_are_dropped_and_counted() {
              kill $expert; wait $expert || true\n\
              \"$LANDER\" sim --landers 2 & sim=$!\n\
              (cd \"$INTEROP\" && exec \"$PY\" stray_expert.py) > {d}/stray.txt & stray=$!\n\
-             trap 'kill $sim $stray 2>/dev/null || true' EXIT\n\
+             trap 'kill $sim 2>/dev/null; kill -9 $stray 2>/dev/null || true' EXIT\n\
              timeout 120 \"$LANDER\" dagger --landers 2 --labels 300 --eval-episodes 0 --epochs 2 --quiet \
                  --policy {d}/dg --bag {d}/bag --csv {d}/dg.csv > {d}/dagger.txt\n\
              echo RESULT '{{}}'"

@@ -237,3 +237,53 @@ fn learner_survives_a_sim_restart() {
         sidecar.progress
     );
 }
+
+/// Several sim processes, one learner: `--namespace /a --namespace /b` drives both sims'
+/// landers through their batch endpoints, one forward pass for all four.
+#[test]
+fn one_learner_trains_on_two_sim_processes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().display();
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --landers 2 --namespace /a & a=$!\n\
+             \"$LANDER\" sim --landers 2 --namespace /b --seed 2 --no-clock & b=$!\n\
+             trap 'kill $a $b 2>/dev/null || true' EXIT\n\
+             timeout 120 \"$LANDER\" learn --landers 2 --namespace /a --namespace /b --quiet \
+                 --steps-per-batch 1000 --total-steps 4000 --eval-every 0 --interface batched \
+                 --policy {d}/p --csv {d}/p.csv --serve-episodes 1 > {d}/learn.txt\n\
+             (cd \"$INTEROP\" && timeout 30 \"$PY\" sim_counters.py /a 2) > {d}/a.txt\n\
+             (cd \"$INTEROP\" && timeout 30 \"$PY\" sim_counters.py /b 2) > {d}/b.txt\n\
+             echo RESULT '{{}}'"
+        ),
+        57,
+    );
+    result_json(&out);
+    let read = |f: &str| std::fs::read_to_string(tmp.path().join(f)).unwrap();
+    let served = result_line(&read("learn.txt"));
+    assert_eq!(served["episodes"], 1, "{served}");
+    let (_, sidecar) = checkpoint::load(&tmp.path().join("p")).unwrap();
+    assert!(sidecar.progress.env_steps >= 4000, "{:?}", sidecar.progress);
+    // Both sims flew: each of the 4000 steps was one of their applied commands.
+    let applied = |f: &str| result_json(&read(f))["commands_applied"].as_u64().unwrap();
+    let (a, b) = (applied("a.txt"), applied("b.txt"));
+    assert!(a >= 1000 && b >= 1000 && a + b >= 4000, "/a {a}, /b {b}");
+}
+
+/// `lander bench topics --landers N` flies the landers through the batch endpoint, then
+/// on their own topics, then in-process, and reports all three (no timing asserted).
+#[test]
+fn bench_topics_with_landers_reports_the_batch_the_topics_and_in_process() {
+    let out = run_isolated("\"$LANDER\" bench topics --landers 4 --steps 3000", 58);
+    let f = result_line(&out);
+    assert_eq!(f["landers"], 4, "{f}");
+    for k in [
+        "steps_per_s",
+        "per_lander_steps_per_s",
+        "in_process_steps_per_s",
+        "ratio",
+    ] {
+        let v = f[k].as_f64().unwrap();
+        assert!(v.is_finite() && v > 0.0, "{k}: {f}");
+    }
+}

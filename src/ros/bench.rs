@@ -5,9 +5,16 @@ use ros2_client::NodeOptions;
 use serde::Serialize;
 
 use super::client::{ClientError, LanderClient, LanderTopics};
+use super::collector::{lander_namespace, CollectError, Collector, Fleet, Interface};
 use super::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
 use super::setup::{new_node, SetupError};
+use super::sim_batch::run_process;
 use super::sim_node::{self, SimNodeError, SimNodeOptions};
+use crate::learn::policy::{Actor, ActorKind};
+use crate::learn::reinforce::Reinforce;
+use crate::learn::report::Finished;
+use crate::learn::trainer::Landers;
+use crate::local::LocalLanders;
 use crate::sim::heuristic::heuristic;
 use crate::sim::{Action, LanderConfig, LunarLander};
 
@@ -27,8 +34,12 @@ pub enum BenchError {
     Runtime(#[source] std::io::Error),
     #[error("the sim node thread panicked")]
     Panicked,
-    #[error("steps must be at least 1")]
+    #[error("steps and landers must be at least 1")]
     NoSteps,
+    #[error(transparent)]
+    Collect(#[from] CollectError),
+    #[error(transparent)]
+    Core(#[from] crate::sim::SimError),
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -42,6 +53,99 @@ pub struct TopicsFigures {
     /// From publishing an answer to receiving the next state.
     pub round_trip_us_median: f64,
     pub round_trip_us_p99: f64,
+}
+
+/// `lander bench topics --landers N`: the same policy's rollouts over DDS (through the
+/// batch endpoint) and in-process.
+#[derive(Clone, Debug, Serialize)]
+pub struct FleetFigures {
+    pub landers: usize,
+    pub steps: u64,
+    /// Lock-step over DDS (loopback) through the sim process's batch endpoint: the sim
+    /// nodes on one thread, the collector (one batched forward pass per round) on another.
+    pub steps_per_s: f64,
+    /// The same over each lander's own state and thrust topics.
+    pub per_lander_steps_per_s: f64,
+    /// The same landers and policy on the core in-process, with the same batched forward
+    /// pass, measured in the same run.
+    pub in_process_steps_per_s: f64,
+    /// Through the batch endpoint against in-process.
+    pub ratio: f64,
+}
+
+/// Steps/s of `landers` flown with `actor` (sampled) for `steps` steps of whole episodes,
+/// after a tenth as many to warm up.
+async fn rollout<L: Landers>(landers: &mut L, actor: &Actor, steps: u64) -> Result<f64, L::Error> {
+    let count = |f: &[Finished]| f.iter().map(|x| x.episode.len() as u64).sum::<u64>();
+    let warm_up = (steps / 10).max(1);
+    landers
+        .fly(actor, true, &mut |f| count(f) >= warm_up)
+        .await?;
+    let start = Instant::now();
+    let done = landers.fly(actor, true, &mut |f| count(f) >= steps).await?;
+    Ok(count(&done) as f64 / start.elapsed().as_secs_f64())
+}
+
+/// Runs `steps` lock-step steps of an untrained categorical policy on `landers` landers of
+/// one sim process over DDS, then in-process. Loopback only; `ROS_DOMAIN_ID` is honoured.
+pub fn bench_fleet(steps: u64, landers: usize) -> Result<FleetFigures, BenchError> {
+    if steps == 0 || landers == 0 {
+        return Err(BenchError::NoSteps);
+    }
+    let env = RosEnv {
+        range: DiscoveryRange::Localhost,
+        ..RosEnv::from_env()?
+    };
+    let (context, sim_context) = (env.context()?, env.context()?);
+    let namespace = "/lander_bench";
+    let options = (0..landers)
+        .map(|i| SimNodeOptions {
+            namespace: lander_namespace(namespace, i, landers),
+            seed: i as u64,
+            publish_clock: i == 0,
+            index: i,
+            ..Default::default()
+        })
+        .collect();
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let sim = std::thread::spawn(move || {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_all()
+            .build()
+            .map_err(BenchError::Runtime)?;
+        rt.block_on(run_process(sim_context, options, namespace, async {
+            let _ = stopped.await;
+        }))
+        .map_err(BenchError::from)
+    });
+    let learner = Reinforce::new(ActorKind::Categorical, Default::default(), 0);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(BenchError::Runtime)?;
+    let over_dds = |interface, name| {
+        rt.block_on(async {
+            let fleet = Fleet::new(namespace, landers);
+            let node = (namespace, name);
+            let mut collector = Collector::new(&context, node, fleet.groups(), interface)?;
+            Ok::<_, BenchError>(rollout(&mut collector, &learner.actor, steps).await?)
+        })
+    };
+    let batched = over_dds(Interface::Batched, "bench_batched");
+    let per_lander = over_dds(Interface::PerLander, "bench_per_lander");
+    let _ = stop.send(());
+    sim.join().map_err(|_| BenchError::Panicked)??;
+    let (steps_per_s, per_lander_steps_per_s) = (batched?, per_lander?);
+    let mut local = LocalLanders::new(LanderConfig::default(), landers, 0)?;
+    let in_process_steps_per_s = rt.block_on(rollout(&mut local, &learner.actor, steps))?;
+    Ok(FleetFigures {
+        landers,
+        steps,
+        steps_per_s,
+        per_lander_steps_per_s,
+        in_process_steps_per_s,
+        ratio: steps_per_s / in_process_steps_per_s,
+    })
 }
 
 fn in_process(steps: u64) -> f64 {

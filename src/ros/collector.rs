@@ -1,6 +1,9 @@
 //! Drives several landers in lock-step from one node: one batched forward pass for every
 //! lander with a state waiting, whole episodes out. What pairs states with actions is
 //! `episode_stream.rs`; this module only moves messages.
+use std::future::Future;
+use std::pin::Pin;
+
 use futures::future::select_all;
 use indicatif::ProgressBar;
 use ros2_client::{Context, Node, NodeOptions};
@@ -70,18 +73,63 @@ impl Choice for Interface {
 /// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
 pub const BATCH_DISCOVERY: std::time::Duration = std::time::Duration::from_millis(1500);
 
+/// Which landers a node drives: `landers` in each of `namespaces`, one `lander sim
+/// --landers N` process each (a user with more cores, or hosts, adds sims).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Fleet {
+    pub namespaces: Vec<String>,
+    /// Landers per namespace.
+    pub landers: usize,
+}
+
+impl Fleet {
+    pub fn new(namespace: &str, landers: usize) -> Self {
+        Fleet {
+            namespaces: vec![namespace.to_string()],
+            landers,
+        }
+    }
+
+    /// Each namespace with its landers' topics, in order: the collector's lander indices
+    /// count through the first namespace's landers, then the next one's, ...
+    pub fn groups(&self) -> Vec<(String, Vec<LanderTopics>)> {
+        self.namespaces
+            .iter()
+            .map(|ns| (ns.clone(), lander_topics(ns, self.landers)))
+            .collect()
+    }
+
+    /// All the landers.
+    pub fn len(&self) -> usize {
+        self.namespaces.len() * self.landers
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The namespace the driving node lives in (the first).
+    pub fn home(&self) -> &str {
+        &self.namespaces[0]
+    }
+}
+
+/// Lander `index` of `landers` in `namespace`: `namespace` itself for one,
+/// `namespace_index` for several (what `lander sim --landers N` creates).
+pub fn lander_namespace(namespace: &str, index: usize, landers: usize) -> String {
+    if landers == 1 {
+        namespace.to_string()
+    } else {
+        format!("{}_{index}", namespace.trim_end_matches('/'))
+    }
+}
+
 /// The landers to drive: `namespace` for one, `namespace_0 .. namespace_{n-1}` for several
 /// (what `lander sim --landers n` creates).
 pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
-    if landers == 1 {
-        vec![LanderTopics::in_namespace(namespace)]
-    } else {
-        (0..landers)
-            .map(|i| {
-                LanderTopics::in_namespace(&format!("{}_{i}", namespace.trim_end_matches('/')))
-            })
-            .collect()
-    }
+    (0..landers)
+        .map(|i| LanderTopics::in_namespace(&lander_namespace(namespace, i, landers)))
+        .collect()
 }
 
 /// What chooses the actions for the states waiting on the landers: a policy, the expert's
@@ -191,7 +239,15 @@ impl Slot {
 enum Received {
     /// A state of lander i on its own topic.
     One(Result<LanderState, ClientError>, usize),
-    Batch(Result<LanderStates, ClientError>),
+    /// A message from batch endpoint k.
+    Batch(Result<LanderStates, ClientError>, usize),
+}
+
+/// A sim process's batch endpoint and the collector's landers it serves, `first..first + len`.
+struct BatchGroup {
+    client: BatchClient,
+    first: usize,
+    len: usize,
 }
 
 /// Keeps an episode that ended on an active lander (which is then done, with `one_each`).
@@ -211,8 +267,9 @@ pub const FRESH_SEEDS: u64 = 1 << 32;
 pub struct Collector {
     // Declared before the node: endpoints go first.
     slots: Vec<Slot>,
-    /// The batch endpoint the landers are driven through (None: their own topics).
-    batch: Option<BatchClient>,
+    /// The batch endpoints some of the landers are driven through (the others: their own
+    /// topics).
+    batches: Vec<BatchGroup>,
     /// Commands to send at the end of the round, by lander.
     outbox: Vec<(usize, ThrustCommand)>,
     /// The next of [`FRESH_SEEDS`].
@@ -231,49 +288,54 @@ pub struct Collector {
 const SILENCE: std::time::Duration = std::time::Duration::from_millis(750);
 
 impl Collector {
-    /// The node `namespace/name` with the endpoints of the landers on `topics` (each
-    /// lander's own, or the batch endpoint in `namespace`, as `interface` says; landers
-    /// driven through it are `topics` in order: lander index i is `topics[i]`).
+    /// The node `home/name` with the endpoints of the landers of `groups` (each
+    /// namespace, one sim process, with its landers' topics): each lander's own, or its
+    /// sim's batch endpoint, as `interface` says.
     pub fn new(
         context: &Context,
-        (namespace, name): (&str, &str),
-        topics: Vec<LanderTopics>,
+        (home, name): (&str, &str),
+        groups: Vec<(String, Vec<LanderTopics>)>,
         interface: Interface,
     ) -> Result<Self, CollectError> {
-        let mut node = new_node(
-            context,
-            namespace,
-            name,
-            NodeOptions::new().enable_rosout(true),
-        )?;
-        let batched = match interface {
-            Interface::Batched => true,
-            Interface::PerLander => false,
+        let mut node = new_node(context, home, name, NodeOptions::new().enable_rosout(true))?;
+        let batched: Vec<bool> = match interface {
+            Interface::Batched => vec![true; groups.len()],
+            Interface::PerLander => vec![false; groups.len()],
             Interface::Auto => {
-                let topic = BatchClient::states_topic(namespace);
+                let topics: Vec<String> = groups
+                    .iter()
+                    .map(|(ns, _)| BatchClient::states_topic(ns))
+                    .collect();
+                let offered = |node: &Node| -> Vec<bool> {
+                    topics.iter().map(|t| node.publisher_count(t) > 0).collect()
+                };
                 let deadline = std::time::Instant::now() + BATCH_DISCOVERY;
                 // Discovery runs on RustDDS's threads: polling it blocks nothing else.
-                while node.publisher_count(&topic) == 0 && std::time::Instant::now() < deadline {
+                while !offered(&node).iter().all(|&b| b) && std::time::Instant::now() < deadline {
                     std::thread::sleep(std::time::Duration::from_millis(20));
                 }
-                node.publisher_count(&topic) > 0
+                offered(&node)
             }
         };
-        let batch = batched
-            .then(|| BatchClient::new(&mut node, namespace))
-            .transpose()?;
-        let slots = topics
-            .into_iter()
-            .map(|t| {
-                Ok(Slot {
+        let (mut slots, mut batches) = (Vec::new(), Vec::new());
+        for ((namespace, topics), batched) in groups.into_iter().zip(batched) {
+            if batched {
+                batches.push(BatchGroup {
+                    client: BatchClient::new(&mut node, &namespace)?,
+                    first: slots.len(),
+                    len: topics.len(),
+                });
+            }
+            for t in topics {
+                slots.push(Slot {
                     client: LanderClient::with_streams(&mut node, t, !batched)?,
                     stream: EpisodeStream::default(),
-                })
-            })
-            .collect::<Result<Vec<_>, CollectError>>()?;
+                });
+            }
+        }
         Ok(Collector {
             slots,
-            batch,
+            batches,
             outbox: Vec::new(),
             fresh_seed: FRESH_SEEDS,
             node,
@@ -287,46 +349,55 @@ impl Collector {
         &mut self.node
     }
 
-    /// Whether the landers are driven through a sim's batch endpoint.
-    pub fn batched(&self) -> bool {
-        self.batch.is_some()
+    /// How many of the sims are driven through their batch endpoints.
+    pub fn batched(&self) -> usize {
+        self.batches.len()
     }
 
-    /// Takes in a message of states from the batch endpoint (landers it names that this
+    /// Takes in a message of states from batch endpoint `k` (landers it names that this
     /// collector does not drive are ignored).
     fn deliver(
         &mut self,
+        k: usize,
         msg: LanderStates,
         active: &mut [bool],
         one_each: bool,
         finished: &mut Vec<Finished>,
     ) {
-        for (&i, state) in msg.landers.iter().zip(msg.states) {
-            let i = i as usize;
-            if let Some(slot) = self.slots.get_mut(i) {
-                if let Some(done) = slot.receive(state, i, &mut self.outbox) {
+        let (first, len) = (self.batches[k].first, self.batches[k].len);
+        for (&local, state) in msg.landers.iter().zip(msg.states) {
+            let local = local as usize;
+            if local < len {
+                let i = first + local;
+                if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
                     take(done, active, one_each, finished);
                 }
             }
         }
     }
 
-    /// Sends the round's commands: one message through the batch endpoint, or one on each
-    /// lander's thrust topic.
+    /// Sends the round's commands: one message through each batch endpoint, one on the
+    /// thrust topic of each lander driven on its own topics.
     fn flush(&mut self) {
         if self.outbox.is_empty() {
             return;
         }
-        match &self.batch {
-            Some(batch) => {
-                let (landers, commands) = self.outbox.drain(..).map(|(i, c)| (i as u32, c)).unzip();
-                batch.send(ThrustCommands { landers, commands });
-            }
-            None => {
-                for (i, c) in self.outbox.drain(..) {
-                    self.slots[i].client.send(c);
+        let mut messages = vec![ThrustCommands::default(); self.batches.len()];
+        for (i, c) in self.outbox.drain(..) {
+            let group = self
+                .batches
+                .iter()
+                .position(|b| (b.first..b.first + b.len).contains(&i));
+            match group {
+                Some(k) => {
+                    messages[k].landers.push((i - self.batches[k].first) as u32);
+                    messages[k].commands.push(c);
                 }
+                None => self.slots[i].client.send(c),
             }
+        }
+        for (b, msg) in self.batches.iter().zip(messages) {
+            b.client.send(msg);
         }
     }
 
@@ -401,24 +472,30 @@ impl Collector {
                     }
                 }
             }
-            while let Some(msg) = self.batch.as_ref().and_then(BatchClient::try_next) {
-                self.deliver(msg, active, one_each, &mut finished);
+            for k in 0..self.batches.len() {
+                while let Some(msg) = self.batches[k].client.try_next() {
+                    self.deliver(k, msg, active, one_each, &mut finished);
+                }
             }
             let waiting: Vec<usize> = (0..self.slots.len())
                 .filter(|&i| active[i] && self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
                 self.flush();
-                let next = match &self.batch {
-                    Some(batch) => tokio::time::timeout(SILENCE, batch.next())
+                let next = {
+                    type Wait<'a> = Pin<Box<dyn Future<Output = Received> + 'a>>;
+                    let batches = self.batches.iter().enumerate().map(|(k, b)| {
+                        Box::pin(async move { Received::Batch(b.client.next().await, k) })
+                            as Wait<'_>
+                    });
+                    // Landers on their own topics (a batched lander's next_state never ends).
+                    let own = self.slots.iter().enumerate().map(|(i, s)| {
+                        Box::pin(async move { Received::One(s.client.next_state().await, i) })
+                            as Wait<'_>
+                    });
+                    tokio::time::timeout(SILENCE, select_all(batches.chain(own)))
                         .await
-                        .map(Received::Batch),
-                    None => {
-                        let futures = self.slots.iter().map(|s| Box::pin(s.client.next_state()));
-                        tokio::time::timeout(SILENCE, select_all(futures))
-                            .await
-                            .map(|(next, i, _)| Received::One(next, i))
-                    }
+                        .map(|(next, _, _)| next)
                 };
                 let Ok(next) = next else {
                     self.note_silence();
@@ -440,10 +517,10 @@ impl Collector {
                             take(done, active, one_each, &mut finished);
                         }
                     }
-                    Received::Batch(Ok(msg)) => {
-                        self.deliver(msg, active, one_each, &mut finished);
+                    Received::Batch(Ok(msg), k) => {
+                        self.deliver(k, msg, active, one_each, &mut finished);
                     }
-                    Received::One(Err(e), _) | Received::Batch(Err(e)) => return Err(e.into()),
+                    Received::One(Err(e), _) | Received::Batch(Err(e), _) => return Err(e.into()),
                 }
                 continue;
             }

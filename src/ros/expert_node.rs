@@ -8,7 +8,7 @@
 use ros2_client::{Context, ServiceMapping};
 
 use super::client::ClientError;
-use super::collector::{lander_topics, CollectError, Collector, Interface, Pilot};
+use super::collector::{CollectError, Collector, Fleet, Interface, Pilot};
 use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
@@ -32,8 +32,7 @@ pub enum ExpertError {
 
 #[derive(Clone, Debug)]
 pub struct ExpertOptions {
-    pub namespace: String,
-    pub landers: usize,
+    pub fleet: Fleet,
     pub interface: Interface,
     pub node_name: String,
     /// Fly the landers (otherwise only label).
@@ -129,17 +128,17 @@ pub async fn run(
     o: &ExpertOptions,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<EvalReport, ExpertError> {
-    if o.landers == 0 || o.episodes == Some(0) {
+    if o.fleet.is_empty() || o.episodes == Some(0) {
         return Err(ExpertError::Options(
             "landers and episodes must be at least 1".into(),
         ));
     }
     let topics = if o.pilot {
-        lander_topics(&o.namespace, o.landers)
+        o.fleet.groups()
     } else {
         Vec::new()
     };
-    let node = (o.namespace.as_str(), o.node_name.as_str());
+    let node = (o.fleet.home(), o.node_name.as_str());
     let mut collector = Collector::new(context, node, topics, o.interface)?;
     // Requests are read best effort, like every lock-step endpoint (a killed client must
     // not stall the expert's writes for RustDDS's 50 s lease); answers go out reliable, so
@@ -182,7 +181,7 @@ pub async fn run(
         };
         // The outcomes, not the episodes: a demonstrator may fly for hours.
         let mut flown = EvalTally::default();
-        let mut active = vec![true; o.landers];
+        let mut active = vec![true; o.fleet.len()];
         let enough = |flown: &EvalTally| o.episodes.is_some_and(|n| flown.episodes() as u64 >= n);
         while !enough(&flown) {
             let done = match o.seed {
@@ -191,8 +190,8 @@ pub async fn run(
                     let next = seed + flown.episodes() as u64;
                     let left = o
                         .episodes
-                        .map_or(o.landers as u64, |n| n - flown.episodes() as u64);
-                    let seeds: Vec<u64> = (next..next + left.min(o.landers as u64)).collect();
+                        .map_or(o.fleet.len() as u64, |n| n - flown.episodes() as u64);
+                    let seeds: Vec<u64> = (next..next + left.min(o.fleet.len() as u64)).collect();
                     collector.seeded(pilot, &seeds).await?
                 }
                 None => {

@@ -13,7 +13,7 @@ use tch::{Device, Kind, Tensor};
 
 use super::bag::{read_all, BagError, BagType, BagWriter};
 use super::client::LanderTopics;
-use super::collector::{lander_topics, CollectError, Collector, Interface, Pilot};
+use super::collector::{CollectError, Collector, Fleet, Interface, Pilot};
 use super::msgs::{
     label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
 };
@@ -126,8 +126,7 @@ pub fn clone(o: &CloneOptions) -> Result<CloneReport, ImitationNodeError> {
 
 #[derive(Clone, Debug)]
 pub struct DaggerOptions {
-    pub namespace: String,
-    pub landers: usize,
+    pub fleet: Fleet,
     pub interface: Interface,
     pub node_name: String,
     pub continuous: bool,
@@ -153,7 +152,7 @@ impl DaggerOptions {
         self.clone.validate()?;
         BETA0.check(self.beta0)?;
         BETA_DECAY.check(self.beta_decay)?;
-        if self.landers == 0 {
+        if self.fleet.is_empty() {
             return Err(ImitationNodeError::Options(
                 "landers must be at least 1".into(),
             ));
@@ -369,9 +368,10 @@ pub async fn dagger(
         .transpose()?;
     let total = *o.label_totals.last().expect("validated");
     let mut log = RunLog::new(csv, o.display, total as u64);
-    let topics = lander_topics(&o.namespace, o.landers);
-    let node = (o.namespace.as_str(), o.node_name.as_str());
-    let mut collector = Collector::new(context, node, topics.clone(), o.interface)?;
+    let groups = o.fleet.groups();
+    let topics: Vec<LanderTopics> = groups.iter().flat_map(|(_, t)| t.clone()).collect();
+    let node = (o.fleet.home(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, groups, o.interface)?;
     collector.set_progress_bar(log.bar());
     let client = endpoint(
         || format!("a client of {}", o.label_service),
@@ -415,7 +415,7 @@ pub async fn dagger(
             let bar = log.bar();
             let base = aggregate.len();
             if need > 0 {
-                let mut active = vec![true; o.landers];
+                let mut active = vec![true; o.fleet.len()];
                 collector
                     .run(&mut mixed, &mut active, false, &mut |_| {
                         bar.set_position((base + labelled.get()) as u64);
@@ -495,8 +495,7 @@ mod tests {
 
     fn options() -> DaggerOptions {
         DaggerOptions {
-            namespace: "/lander".into(),
-            landers: 4,
+            fleet: Fleet::new("/lander", 4),
             interface: Interface::Auto,
             node_name: "dagger".into(),
             continuous: false,
@@ -524,7 +523,7 @@ mod tests {
         bad[2].label_totals = vec![2000, 1000];
         bad[3].beta0 = 1.5;
         bad[4].beta_decay = -0.1;
-        bad[5].landers = 0;
+        bad[5].fleet.landers = 0;
         bad[6].clone.epochs = 0;
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");

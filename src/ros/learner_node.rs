@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use super::collector::{lander_topics, CollectError, Collector, Interface, Policy};
+use super::collector::{CollectError, Collector, Fleet, Interface, Policy};
 use super::setup::SetupError;
 use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
@@ -48,10 +48,9 @@ pub struct LearnOptions {
     pub total_steps: u64,
     pub seed: i64,
     pub continuous: bool,
-    pub namespace: String,
-    pub landers: usize,
+    pub fleet: Fleet,
     pub interface: Interface,
-    /// The learner's node name (in `namespace`).
+    /// The learner's node name (in the fleet's first namespace).
     pub node_name: String,
     /// Checkpoint path (NAME.safetensors + NAME.json); the best greedy policy goes to
     /// NAME-best.
@@ -74,7 +73,7 @@ impl LearnOptions {
     pub fn validate(&self) -> Result<(), LearnerError> {
         self.reinforce.validate()?;
         let positive = [
-            ("landers", self.landers as u64),
+            ("landers", self.fleet.landers as u64),
             ("checkpoint_every", self.checkpoint_every),
             ("serve_episodes", self.serve_episodes.unwrap_or(1)),
         ];
@@ -143,9 +142,8 @@ pub async fn learn(
         .as_deref()
         .map(|p| CsvLog::open(p, o.resume))
         .transpose()?;
-    let node = (o.namespace.as_str(), o.node_name.as_str());
-    let topics = lander_topics(&o.namespace, o.landers);
-    let mut collector = Collector::new(context, node, topics, o.interface)?;
+    let node = (o.fleet.home(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, o.fleet.groups(), o.interface)?;
     let run = RunLog::new(csv, o.display, o.total_steps);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
@@ -219,16 +217,15 @@ async fn serve(
 pub async fn control(
     context: &Context,
     (learner, _): &(Reinforce, Sidecar),
-    (namespace, landers, node, interface): (&str, usize, &str, Interface),
+    (fleet, node, interface): (&Fleet, &str, Interface),
     episodes: Option<u64>,
 ) -> Result<EvalReport, LearnerError> {
-    if landers == 0 || episodes == Some(0) {
+    if fleet.is_empty() || episodes == Some(0) {
         return Err(LearnerError::Options(
             "landers and episodes must be at least 1".into(),
         ));
     }
-    let topics = lander_topics(namespace, landers);
-    let mut collector = Collector::new(context, (namespace, node), topics, interface)?;
+    let mut collector = Collector::new(context, (fleet.home(), node), fleet.groups(), interface)?;
     serve(&mut collector, &learner.actor, episodes, None).await
 }
 
@@ -237,18 +234,17 @@ pub async fn control(
 pub async fn eval(
     context: &Context,
     learner: &Reinforce,
-    (namespace, landers, node, interface): (&str, usize, &str, Interface),
+    (fleet, node, interface): (&Fleet, &str, Interface),
     episodes: u64,
     seed: u64,
     sample: bool,
 ) -> Result<EvalReport, LearnerError> {
-    if episodes == 0 || landers == 0 {
+    if episodes == 0 || fleet.is_empty() {
         return Err(LearnerError::Options(
             "episodes and landers must be at least 1".into(),
         ));
     }
-    let topics = lander_topics(namespace, landers);
-    let mut collector = Collector::new(context, (namespace, node), topics, interface)?;
+    let mut collector = Collector::new(context, (fleet.home(), node), fleet.groups(), interface)?;
     let seeds: Vec<u64> = (seed..seed + episodes).collect();
     let pilot = &mut Policy {
         actor: &learner.actor,
@@ -268,8 +264,7 @@ mod tests {
             total_steps: 1000,
             seed: 0,
             continuous: false,
-            namespace: "/lander".into(),
-            landers: 1,
+            fleet: Fleet::new("/lander", 1),
             interface: Interface::Auto,
             node_name: "learner".into(),
             policy: "p".into(),
@@ -291,7 +286,7 @@ mod tests {
         assert!(options().validate().is_ok());
         let mut bad = vec![options(); 7];
         bad[0].checkpoint_every = 0;
-        bad[1].landers = 0;
+        bad[1].fleet.landers = 0;
         bad[2].serve_episodes = Some(0);
         bad[3].reinforce.learning_rate = f64::NAN;
         bad[4].reinforce.steps_per_batch = 0;

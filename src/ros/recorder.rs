@@ -14,7 +14,7 @@ use ros2_client::{Context, Node, NodeOptions, Subscription};
 
 use super::bag::{BagError, BagType, BagWriter};
 use super::client::LanderTopics;
-use super::collector::lander_topics;
+use super::collector::Fleet;
 use super::msgs::{
     wall_clock_nanos, LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand,
     ThrustCommands,
@@ -37,8 +37,7 @@ pub enum RecordError {
 
 #[derive(Clone, Debug)]
 pub struct RecordOptions {
-    pub namespace: String,
-    pub landers: usize,
+    pub fleet: Fleet,
     pub node_name: String,
     pub out: PathBuf,
     /// Stop once this many episodes have ended (None: until stopped).
@@ -122,7 +121,7 @@ pub async fn record(
     o: &RecordOptions,
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<RecordReport, RecordError> {
-    if o.landers == 0 || o.episodes == Some(0) {
+    if o.fleet.is_empty() || o.episodes == Some(0) {
         return Err(RecordError::Options(
             "landers and episodes must be at least 1".into(),
         ));
@@ -130,19 +129,28 @@ pub async fn record(
     if o.out.exists() {
         return Err(BagError::Exists(o.out.clone()).into());
     }
-    let mut node = new_node(context, &o.namespace, &o.node_name, NodeOptions::new())?;
-    let all: Vec<Readers> = lander_topics(&o.namespace, o.landers)
-        .into_iter()
+    let mut node = new_node(context, o.fleet.home(), &o.node_name, NodeOptions::new())?;
+    let groups = o.fleet.groups();
+    let all: Vec<Readers> = groups
+        .iter()
+        .flat_map(|(_, topics)| topics.iter().cloned())
         .map(|t| readers(&mut node, t))
         .collect::<Result<_, _>>()?;
     let stats: Subscription<LearnerStats> =
         reader(&mut node, &o.stats_topic, LearnerStats::type_name())?;
-    // Commands sent through the sim's batch endpoint are recorded as each lander's own, so
+    // Commands sent through a sim's batch endpoint are recorded as each lander's own, so
     // that a bag reads the same whichever interface the pilot flew with.
-    let batch_topic = format!("{}/batch/thrust", o.namespace.trim_end_matches('/'));
-    let batch: Subscription<ThrustCommands> =
-        reader(&mut node, &batch_topic, ThrustCommands::type_name())?;
-    let command_topics: Vec<String> = all.iter().map(|r| r.topics.command.clone()).collect();
+    let batches: Vec<(Subscription<ThrustCommands>, Vec<String>)> = groups
+        .iter()
+        .map(|(ns, topics)| {
+            let topic = format!("{}/batch/thrust", ns.trim_end_matches('/'));
+            let commands = topics.iter().map(|t| t.command.clone()).collect();
+            Ok((
+                reader(&mut node, &topic, ThrustCommands::type_name())?,
+                commands,
+            ))
+        })
+        .collect::<Result<_, SetupError>>()?;
     let mut streams: Vec<Pin<Box<dyn Stream<Item = Item> + '_>>> = Vec::new();
     let stats_topic = o.stats_topic.clone();
     streams.push(Box::pin(stats.async_stream().filter_map(move |m| {
@@ -151,19 +159,21 @@ pub async fn record(
             .map(|(m, _)| (stats_topic.clone(), BagType::Stats, Received::Stats(m)));
         async move { item }
     })));
-    streams.push(Box::pin(batch.async_stream().flat_map(move |m| {
-        let items: Vec<Item> = m.ok().map_or_else(Vec::new, |(m, _)| {
-            m.landers
-                .iter()
-                .zip(m.commands)
-                .filter_map(|(&i, c)| {
-                    let topic = command_topics.get(i as usize)?.clone();
-                    Some((topic, BagType::Command, Received::Command(c)))
-                })
-                .collect()
-        });
-        futures::stream::iter(items)
-    })));
+    for (batch, command_topics) in &batches {
+        streams.push(Box::pin(batch.async_stream().flat_map(move |m| {
+            let items: Vec<Item> = m.ok().map_or_else(Vec::new, |(m, _)| {
+                m.landers
+                    .iter()
+                    .zip(m.commands)
+                    .filter_map(|(&i, c)| {
+                        let topic = command_topics.get(i as usize)?.clone();
+                        Some((topic, BagType::Command, Received::Command(c)))
+                    })
+                    .collect()
+            });
+            futures::stream::iter(items)
+        })));
+    }
     for r in &all {
         let t = &r.topics;
         let (state, command, status) = (t.state.clone(), t.command.clone(), t.status.clone());
@@ -225,7 +235,7 @@ pub async fn record(
     let mut bag = BagWriter::create(&o.out, kind)?;
     eprintln!(
         "recording {} {} lander(s) into {}",
-        o.landers,
+        o.fleet.len(),
         if kind == ActorKind::Gaussian {
             "continuous"
         } else {

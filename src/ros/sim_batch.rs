@@ -21,6 +21,7 @@ use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
 use super::msgs::{LanderState, LanderStates, ThrustCommand, ThrustCommands};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
+use super::sim_node::{self, SimNodeError, SimNodeOptions};
 
 /// A batched command's element, on its way to its lander's task.
 pub struct BatchCommand {
@@ -216,6 +217,60 @@ impl BatchHub {
         }
         Ok(())
     }
+}
+
+/// Runs a sim process: a node per lander of `options` (lander i is batch index i) and the
+/// batch endpoint in `namespace`, until `shutdown` completes or one of them fails (then
+/// the others stop too).
+pub async fn run_process(
+    context: ros2_client::Context,
+    options: Vec<SimNodeOptions>,
+    namespace: &str,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> Result<(), SimNodeError> {
+    let (stop, stopped) = tokio::sync::watch::channel(false);
+    let stopping = || {
+        let mut stopped = stopped.clone();
+        async move {
+            let _ = stopped.changed().await;
+        }
+    };
+    let local = tokio::task::LocalSet::new();
+    local
+        .run_until(async {
+            let mut nodes = tokio::task::JoinSet::new();
+            let (hub, links) = links(options.len());
+            for (o, link) in options.into_iter().zip(links) {
+                nodes.spawn_local(sim_node::run_linked(
+                    context.clone(),
+                    o,
+                    Some(link),
+                    stopping(),
+                ));
+            }
+            let (hub_context, hub_namespace, hub_stop) =
+                (context.clone(), namespace.to_string(), stopping());
+            nodes.spawn_local(async move {
+                hub.run(hub_context, &hub_namespace, hub_stop)
+                    .await
+                    .map_err(SimNodeError::from)
+            });
+            let first = tokio::select! {
+                _ = shutdown => None,
+                Some(ended) = nodes.join_next() => Some(ended),
+            };
+            let _ = stop.send(true);
+            let mut result = match first {
+                Some(ended) => ended.map_err(|_| SimNodeError::Panicked)?,
+                None => Ok(()),
+            };
+            while let Some(ended) = nodes.join_next().await {
+                let ended = ended.map_err(|_| SimNodeError::Panicked)?;
+                result = result.and(ended);
+            }
+            result
+        })
+        .await
 }
 
 fn add(out: &mut LanderStates, reply: Reply) {

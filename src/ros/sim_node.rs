@@ -139,6 +139,8 @@ pub enum SimNodeError {
     Option(#[from] OutOfRange),
     #[error("resend_after must be longer than zero")]
     ResendAfter,
+    #[error("a lander's node panicked")]
+    Panicked,
 }
 
 /// The sim node's parameters (`ros2 param describe /lander/sim NAME` shows these).
