@@ -70,6 +70,13 @@ impl Choice for Interface {
     }
 }
 
+/// A round's commands for one sim go out in this many messages (its landers split by
+/// index), each answered by a message of states: the sim steps one group while the
+/// learner computes the other's actions, where one message keeps each waiting on the
+/// other. Two groups took 18.8–19.6 s for 400k training steps against 22.5–26.6 s for one;
+/// four were no faster than two (docs/benchmarks.md).
+pub const PIPELINE_GROUPS: usize = 2;
+
 /// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
 pub const BATCH_DISCOVERY: std::time::Duration = std::time::Duration::from_millis(1500);
 
@@ -235,6 +242,18 @@ impl Slot {
     }
 }
 
+/// `msg`'s commands for a sim of `landers` landers, split into [`PIPELINE_GROUPS`]
+/// messages by lander index (some may be empty).
+fn pipeline_groups(msg: ThrustCommands, landers: usize) -> Vec<ThrustCommands> {
+    let mut groups = vec![ThrustCommands::default(); PIPELINE_GROUPS];
+    for (lander, command) in msg.landers.into_iter().zip(msg.commands) {
+        let g = &mut groups[(lander as usize * PIPELINE_GROUPS / landers).min(PIPELINE_GROUPS - 1)];
+        g.landers.push(lander);
+        g.commands.push(command);
+    }
+    groups
+}
+
 /// What the wait for the next state brought.
 enum Received {
     /// A state of lander i on its own topic.
@@ -376,8 +395,8 @@ impl Collector {
         }
     }
 
-    /// Sends the round's commands: one message through each batch endpoint, one on the
-    /// thrust topic of each lander driven on its own topics.
+    /// Sends the round's commands: [`PIPELINE_GROUPS`] messages (at most) through each
+    /// batch endpoint, one on the thrust topic of each lander driven on its own topics.
     fn flush(&mut self) {
         if self.outbox.is_empty() {
             return;
@@ -397,7 +416,9 @@ impl Collector {
             }
         }
         for (b, msg) in self.batches.iter().zip(messages) {
-            b.client.send(msg);
+            for group in pipeline_groups(msg, b.len) {
+                b.client.send(group);
+            }
         }
     }
 
@@ -573,5 +594,37 @@ impl Landers for Collector {
 
     fn dropped(&self) -> u64 {
         self.slots.iter().map(|s| s.stream.dropped).sum()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rounds_commands_split_into_pipeline_groups_by_lander_index() {
+        let command = |step| ThrustCommand {
+            step,
+            ..Default::default()
+        };
+        let msg = ThrustCommands {
+            landers: vec![15, 0, 8, 7],
+            commands: vec![command(1), command(2), command(3), command(4)],
+        };
+        let groups = pipeline_groups(msg, 16);
+        assert_eq!(groups.len(), PIPELINE_GROUPS);
+        assert_eq!(groups[0].landers, vec![0, 7]);
+        assert_eq!(groups[1].landers, vec![15, 8]);
+        let steps: Vec<u32> = groups[1].commands.iter().map(|c| c.step).collect();
+        assert_eq!(steps, vec![1, 3], "each command stays with its lander");
+        // One lander: one group holds it, the other is empty (and not sent).
+        let one = pipeline_groups(
+            ThrustCommands {
+                landers: vec![0],
+                commands: vec![command(0)],
+            },
+            1,
+        );
+        assert_eq!(one.iter().map(|g| g.landers.len()).sum::<usize>(), 1);
     }
 }
