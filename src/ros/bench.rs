@@ -9,7 +9,7 @@ use super::collector::{lander_namespace, CollectError, Collector, Fleet, Interfa
 use super::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
 use super::setup::{new_node, SetupError};
 use super::sim_batch::run_process;
-use super::sim_node::{self, SimNodeError, SimNodeOptions};
+use super::sim_node::{SimNodeError, SimNodeOptions};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::Reinforce;
 use crate::learn::report::Finished;
@@ -53,6 +53,39 @@ pub struct TopicsFigures {
     /// From publishing an answer to receiving the next state.
     pub round_trip_us_median: f64,
     pub round_trip_us_p99: f64,
+}
+
+/// A sim process's nodes (`run_process`) on a thread of their own, until stopped.
+struct SimThread {
+    stop: tokio::sync::oneshot::Sender<()>,
+    thread: std::thread::JoinHandle<Result<(), BenchError>>,
+}
+
+impl SimThread {
+    fn start(
+        context: ros2_client::Context,
+        options: Vec<SimNodeOptions>,
+        namespace: &'static str,
+    ) -> Self {
+        let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            let rt = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()
+                .map_err(BenchError::Runtime)?;
+            rt.block_on(run_process(context, options, namespace, async {
+                let _ = stopped.await;
+            }))
+            .map_err(BenchError::from)
+        });
+        SimThread { stop, thread }
+    }
+
+    /// Stops the nodes; what they ended with.
+    fn stop(self) -> Result<(), BenchError> {
+        let _ = self.stop.send(());
+        self.thread.join().map_err(|_| BenchError::Panicked)?
+    }
 }
 
 /// `lander bench topics --landers N`: the same policy's rollouts over DDS (through the
@@ -107,17 +140,7 @@ pub fn bench_fleet(steps: u64, landers: usize) -> Result<FleetFigures, BenchErro
             ..Default::default()
         })
         .collect();
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let sim = std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(BenchError::Runtime)?;
-        rt.block_on(run_process(sim_context, options, namespace, async {
-            let _ = stopped.await;
-        }))
-        .map_err(BenchError::from)
-    });
+    let sim = SimThread::start(sim_context, options, namespace);
     let learner = Reinforce::new(ActorKind::Categorical, Default::default(), 0);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -133,8 +156,7 @@ pub fn bench_fleet(steps: u64, landers: usize) -> Result<FleetFigures, BenchErro
     };
     let batched = over_dds(Interface::Batched, "bench_batched");
     let per_lander = over_dds(Interface::PerLander, "bench_per_lander");
-    let _ = stop.send(());
-    sim.join().map_err(|_| BenchError::Panicked)??;
+    sim.stop()?;
     let (steps_per_s, per_lander_steps_per_s) = (batched?, per_lander?);
     let mut local = LocalLanders::new(LanderConfig::default(), landers, 0)?;
     let in_process_steps_per_s = rt.block_on(rollout(&mut local, &learner.actor, steps))?;
@@ -178,17 +200,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         namespace: "/lander_bench".into(),
         ..Default::default()
     };
-    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
-    let sim = std::thread::spawn(move || {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_all()
-            .build()
-            .map_err(BenchError::Runtime)?;
-        rt.block_on(sim_node::run_in(sim_context, options, async {
-            let _ = stopped.await;
-        }))
-        .map_err(BenchError::from)
-    });
+    let sim = SimThread::start(sim_context, vec![options], "/lander_bench");
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -232,8 +244,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
             |p: f64| round_trips[((round_trips.len() - 1) as f64 * p) as usize].as_secs_f64() * 1e6;
         Ok::<_, BenchError>((rate, pct(0.5), pct(0.99)))
     });
-    let _ = stop.send(());
-    sim.join().map_err(|_| BenchError::Panicked)??;
+    sim.stop()?;
     let (steps_per_s, median, p99) = figures?;
     let in_process_steps_per_s = in_process(steps);
     Ok(TopicsFigures {

@@ -17,7 +17,9 @@ request.lander = list(range(len(observations)))
 request.episode = [7] * len(observations)
 request.step = [i * 10 for i in range(len(observations))]
 request.observations = [float(v) for obs in observations for v in obs]
-response = call(node, client, request)
+# The expert reads requests best effort (a killed client must not stall it): ask again
+# after a second without an answer.
+response = call(node, client, request, retry_every=1.0)
 report(
     {
         "lander": list(response.lander),

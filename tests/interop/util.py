@@ -29,13 +29,25 @@ def resend_until(node: Node, send, predicate, timeout: float, what: str, every: 
             rclpy.spin_once(node, timeout_sec=0.02)
 
 
-def call(node: Node, client, request, timeout: float = 10.0):
-    """Calls a service once it is available and returns the response."""
+def call(node: Node, client, request, timeout: float = 10.0, retry_every: float = None):
+    """Calls a service once it is available and returns the response. With `retry_every`,
+    calls again after that many seconds without an answer (for a server that reads requests
+    best effort: one sent before the server matched this client is lost)."""
     if not client.wait_for_service(timeout_sec=timeout):
         raise SystemExit(f"service {client.srv_name} not available")
-    future = client.call_async(request)
-    spin_until(node, future.done, timeout, f"a response from {client.srv_name}")
-    return future.result()
+    deadline = time.monotonic() + timeout
+    futures = []
+    while True:
+        futures.append(client.call_async(request))
+        wait = timeout if retry_every is None else retry_every
+        until = min(deadline, time.monotonic() + wait)
+        while time.monotonic() < until and not any(f.done() for f in futures):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        done = [f for f in futures if f.done()]
+        if done:
+            return done[0].result()
+        if time.monotonic() >= deadline:
+            raise SystemExit(f"timed out after {timeout}s waiting for a response from {client.srv_name}")
 
 
 def report(result):
