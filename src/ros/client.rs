@@ -143,6 +143,11 @@ impl LanderClient {
         }
     }
 
+    /// Whether this lander's states and commands go over its own topics.
+    pub fn has_streams(&self) -> bool {
+        self.streams.is_some()
+    }
+
     pub fn topics(&self) -> &LanderTopics {
         &self.topics
     }

@@ -509,8 +509,13 @@ impl Collector {
                         Box::pin(async move { Received::Batch(b.client.next().await, k) })
                             as Wait<'_>
                     });
-                    // Landers on their own topics (a batched lander's next_state never ends).
-                    let own = self.slots.iter().enumerate().map(|(i, s)| {
+                    // Landers on their own topics (a batched one's states come in its batch).
+                    let own = self
+                        .slots
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, s)| s.client.has_streams());
+                    let own = own.map(|(i, s)| {
                         Box::pin(async move { Received::One(s.client.next_state().await, i) })
                             as Wait<'_>
                     });
