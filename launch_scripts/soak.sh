@@ -4,11 +4,13 @@
 # and the learner sampled every 10 s. Prints a line per sample, then per process the values
 # after warm-up (the first sample at 20 s or later) and at the end, and the RSS slope, and
 # the sims' counters (refused commands by reason) with the learner's dropped episodes;
-# last line JSON. A benchmark, not a test. Usage: launch_scripts/soak.sh [STEPS]
+# last line JSON. A benchmark, not a test. Usage: launch_scripts/soak.sh [STEPS] [LEARN FLAGS...]
+# e.g. launch_scripts/soak.sh 3000000 --interface per-lander
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 steps=${1:-1000000}
+shift $(( $# < 1 ? $# : 1 ))
 landers=${LANDERS:-16}
 bash launch_scripts/setup.sh >&2
 cargo build --release >&2
@@ -17,13 +19,13 @@ source launch_scripts/isolate.sh
 out=$(mktemp -d)
 isolated bash -c '
     set -euo pipefail
-    out=$1; steps=$2; n=$3
+    out=$1; steps=$2; n=$3; shift 3
     target/release/lander sim --landers "$n" & sim=$!
     .venv/bin/python launch_scripts/soak_probe.py --watch "$out/stats.json" & watch=$!
     trap "kill $sim $watch 2>/dev/null || true" EXIT
     sleep 2  # the watcher subscribed (a cold rclpy import takes a second or two)
     target/release/lander learn --landers "$n" --total-steps "$steps" --eval-every 0 \
-        --policy "$out/p" --csv "$out/p.csv" --serve-episodes 1 --quiet > /dev/null & learner=$!
+        --policy "$out/p" --csv "$out/p.csv" --serve-episodes 1 --quiet "$@" > /dev/null & learner=$!
     start=$(date +%s)
     sample() {
         local t=$(( $(date +%s) - start ))
@@ -41,7 +43,7 @@ isolated bash -c '
     wait $learner
     sleep 1  # the last sim_status
     .venv/bin/python launch_scripts/soak_probe.py "$n" "$out/stats.json" > "$out/counters.json"
-' soak "$out" "$steps" "$landers"
+' soak "$out" "$steps" "$landers" "$@"
 python3 - "$out" <<'PY'
 import csv, json, sys
 out = sys.argv[1]

@@ -1,6 +1,7 @@
 //! Faults a long training run meets: the learner killed (`kill -9`) at random moments while
-//! it checkpoints, and SIGINT / SIGTERM to the learner, the sim and the recorder. Each test
-//! in its own network namespace and DDS domain.
+//! it checkpoints; SIGINT / SIGTERM to the learner, the sim and the recorder; a flood; two
+//! hosts over a link that is cut, or slow and lossy. Each test in its own network namespace
+//! and DDS domain.
 mod common;
 
 use common::{result_json, run_isolated};
@@ -270,4 +271,49 @@ fn training_over_a_link_survives_a_10_s_cut() {
     }
     assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
     assert!(c["commands_applied"].as_u64().unwrap() > 1000, "{c}");
+}
+
+/// A slow, lossy link (issue 13): the same two hosts joined instead through
+/// `launch_scripts/lossy_link.py`, which holds every frame 5 ms and drops 2% of them each way
+/// (netem's `delay 5ms loss 2%`; this kernel has no sch_netem). Lock-step training still
+/// completes and checkpoints; frames were really lost; every command the sim took answered
+/// the state it was paired with.
+#[test]
+fn training_completes_over_a_link_with_5_ms_delay_and_2_percent_loss() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = run_isolated(
+        &format!(
+            "if [ \"$(ip -o link | wc -l)\" != 1 ]; then echo 'RESULT \"skipped: not in a private network namespace\"'; exit 0; fi\n\
+             if [ ! -c /dev/net/tun ]; then echo 'RESULT \"skipped: no /dev/net/tun for the TAP devices\"'; exit 0; fi\n\
+             bash {}/launch_scripts/over_link.sh 2000 5 0.02 {}",
+            env!("CARGO_MANIFEST_DIR"),
+            tmp.path().display()
+        ),
+        85,
+    );
+    let r = result_json(&out);
+    if r.is_string() {
+        eprintln!("{r}");
+        return;
+    }
+    eprintln!("{r}");
+    assert_eq!(r["learner"], 0, "{r}");
+    assert!(r["steps"].as_u64().unwrap() >= 2000, "{r}");
+    let link = &r["link"];
+    for way in ["a_to_b", "b_to_a"] {
+        assert!(link[way]["forwarded"].as_u64().unwrap() > 500, "{r}");
+        assert!(link[way]["dropped"].as_u64().unwrap() > 0, "{r}");
+    }
+    let c = &r["sim"];
+    for refused in [
+        "rejected_future",
+        "rejected_other_episode",
+        "rejected_invalid_action",
+        "rejected_malformed",
+    ] {
+        assert_eq!(c[refused], 0, "{c}");
+    }
+    assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
+    let (_, saved) = checkpoint::load(&tmp.path().join("p")).unwrap();
+    assert!(saved.progress.env_steps >= 2000, "{:?}", saved.progress);
 }
