@@ -12,14 +12,9 @@ steps=${1:-20000}
 n=${2:-16}
 bash launch_scripts/setup.sh >&2
 cargo build --release >&2
-box2d_venv="$root/.build/venv-gymnasium-box2d"
-if [ ! -e "$box2d_venv/.ready" ]; then
-    echo "bench-gym: installing gymnasium==1.4.0 and box2d==2.3.10 into $box2d_venv" >&2
-    rm -rf "$box2d_venv"
-    python3 -m venv "$box2d_venv"
-    "$box2d_venv/bin/pip" install --quiet gymnasium==1.4.0 box2d==2.3.10 pygame
-    touch "$box2d_venv/.ready"
-fi
+# shellcheck source=launch_scripts/gymnasium_venv.sh
+source launch_scripts/gymnasium_venv.sh
+box2d_venv=$(gymnasium_venv "$root")
 gymnasium=$("$box2d_venv/bin/python" launch_scripts/bench_gym.py gymnasium "$steps" "$n")
 # shellcheck source=launch_scripts/isolate.sh
 source launch_scripts/isolate.sh

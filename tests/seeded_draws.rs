@@ -1,4 +1,5 @@
-//! `reset(seed)` draws what Gymnasium draws for that seed (NumPy's PCG64 reproduced).
+//! `reset(seed)` draws what Gymnasium draws for that seed (NumPy's PCG64 reproduced),
+//! including the wind's bounded integers and seeds of two 32-bit words (≥ 2^32).
 mod common;
 
 use lander::sim::rng::NumpyRng;
@@ -20,6 +21,11 @@ fn seed_gives_gymnasium_terrain_force_and_dispersion() {
         }
         let force = [rng.uniform(-1000.0, 1000.0), rng.uniform(-1000.0, 1000.0)];
         assert_eq!(force, ep.initial_force, "seed {}", ep.seed);
+        // With wind, Gymnasium draws its two indices next: NumPy's bounded integers.
+        if let Some(wind) = ep.wind {
+            let drawn = [rng.integers(-9999, 9999), rng.integers(-9999, 9999)];
+            assert_eq!(drawn, [wind.wind_idx, wind.torque_idx], "seed {}", ep.seed);
+        }
         for (k, d) in ep.dispersion.iter().enumerate() {
             let ours = [rng.uniform(-1.0, 1.0) / 30.0, rng.uniform(-1.0, 1.0) / 30.0];
             assert_eq!(&ours, d, "seed {} draw {k}", ep.seed);

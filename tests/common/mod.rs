@@ -1,19 +1,23 @@
-//! Shared by the integration tests: the recorded Gymnasium episodes shipped as fixtures.
+//! Shared by the integration tests: the recorded Gymnasium episodes shipped as fixtures
+//! (launch_scripts/record-gymnasium.sh records them).
 use lander::sim::scenario::RecordedEpisode;
 
 #[allow(dead_code)]
 pub fn reference_episodes() -> Vec<RecordedEpisode> {
     let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/reference");
+    let mut names: Vec<_> = std::fs::read_dir(dir)
+        .expect("the fixtures folder exists")
+        .map(|e| e.expect("a readable entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "jsonl"))
+        .collect();
+    names.sort();
     let mut episodes = Vec::new();
-    for name in [
-        "heuristic-discrete.jsonl",
-        "heuristic-continuous.jsonl",
-        "random-discrete.jsonl",
-    ] {
-        let text = std::fs::read_to_string(format!("{dir}/{name}")).expect("fixture exists");
+    for name in &names {
+        let text = std::fs::read_to_string(name).expect("fixture exists");
         episodes.extend(RecordedEpisode::parse_jsonl(&text).expect("fixture parses"));
     }
-    assert_eq!(episodes.len(), 40);
+    // launch_scripts/record-gymnasium.sh records 70: a missing file must not pass unseen.
+    assert_eq!(episodes.len(), 70, "{names:?}");
     episodes
 }
 
