@@ -174,6 +174,21 @@ fn a_flood_at_one_lander_leaves_the_sim_bounded_and_the_other_training() {
     );
 }
 
+/// The sims' counters (sim_counters.py): every command the sims took answered the state
+/// it was paired with. Nothing was refused but the repeats of an answered command (a resend
+/// after a lost or late datagram), which are answered again.
+fn assert_every_command_paired(c: &serde_json::Value) {
+    for refused in [
+        "rejected_future",
+        "rejected_other_episode",
+        "rejected_invalid_action",
+        "rejected_malformed",
+    ] {
+        assert_eq!(c[refused], 0, "{c}");
+    }
+    assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
+}
+
 /// Two hosts and a cut link (issue 13): the sim in this test's namespace, the learner in a
 /// second one, joined by a veth pair with addresses of their own (10.77.0.1 and .2) inside
 /// the test's private namespace, discovery over the subnet. Training works over the link;
@@ -258,18 +273,8 @@ fn training_over_a_link_survives_a_10_s_cut() {
         "{:?}",
         saved.progress
     );
-    // Every command the sims took answered the state it was paired with: nothing was
-    // refused across the gap but answers repeated.
     let c = result_json(&std::fs::read_to_string(dir.join("counters.txt")).unwrap());
-    for refused in [
-        "rejected_future",
-        "rejected_other_episode",
-        "rejected_invalid_action",
-        "rejected_malformed",
-    ] {
-        assert_eq!(c[refused], 0, "{c}");
-    }
-    assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
+    assert_every_command_paired(&c);
     assert!(c["commands_applied"].as_u64().unwrap() > 1000, "{c}");
 }
 
@@ -305,15 +310,7 @@ fn training_completes_over_a_link_with_5_ms_delay_and_2_percent_loss() {
         assert!(link[way]["dropped"].as_u64().unwrap() > 0, "{r}");
     }
     let c = &r["sim"];
-    for refused in [
-        "rejected_future",
-        "rejected_other_episode",
-        "rejected_invalid_action",
-        "rejected_malformed",
-    ] {
-        assert_eq!(c[refused], 0, "{c}");
-    }
-    assert_eq!(c["rejected_stale"], c["commands_repeated"], "{c}");
+    assert_every_command_paired(c);
     let (_, saved) = checkpoint::load(&tmp.path().join("p")).unwrap();
     assert!(saved.progress.env_steps >= 2000, "{:?}", saved.progress);
 }

@@ -83,6 +83,14 @@ impl EvalTally {
         self.episodes
     }
 
+    /// Counts in the episodes of `done` until the tally holds `limit` (None: every one).
+    /// Several landers can end an episode in the same round; the ones past the limit are
+    /// not counted.
+    pub fn add_up_to(&mut self, done: &[Finished], limit: Option<u64>) {
+        let room = limit.map_or(usize::MAX, |n| (n as usize).saturating_sub(self.episodes));
+        done.iter().take(room).for_each(|f| self.add(f));
+    }
+
     pub fn report(&self) -> EvalReport {
         let n = self.episodes.max(1) as f64;
         EvalReport {
@@ -156,6 +164,26 @@ mod tests {
             r.mean_length,
             done.iter().map(|f| f.episode.len()).sum::<usize>() as f64 / 50.0
         );
+    }
+
+    /// Regression: `lander learn --serve-episodes 1` on four landers reported 2 episodes
+    /// when two landers ended theirs in the same round (a CI run caught it).
+    #[test]
+    fn regression_a_tally_with_a_limit_counts_no_episode_past_it() {
+        let done = vec![
+            finished(vec![1.0], Ending::Landed),
+            finished(vec![2.0], Ending::Crashed),
+        ];
+        let mut tally = EvalTally::default();
+        tally.add_up_to(&done, Some(1));
+        assert_eq!(tally.report().episodes, 1);
+        assert_eq!(tally.report().landed, 1.0);
+        tally.add_up_to(&done, Some(1));
+        assert_eq!(tally.episodes(), 1, "full: nothing more");
+        tally.add_up_to(&done, Some(3));
+        assert_eq!(tally.episodes(), 3);
+        tally.add_up_to(&done, None);
+        assert_eq!(tally.episodes(), 5);
     }
 
     #[test]

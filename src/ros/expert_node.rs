@@ -203,7 +203,7 @@ pub async fn run(
                         .await?
                 }
             };
-            done.iter().for_each(|f| flown.add(f));
+            flown.add_up_to(&done, o.episodes);
         }
         Ok::<_, ExpertError>(flown)
     };

@@ -202,7 +202,7 @@ async fn serve(
         let done = collector
             .fly(actor, false, &mut |eps: &[Finished]| eps.len() >= want)
             .await?;
-        done.iter().for_each(|f| served.add(f));
+        served.add_up_to(&done, episodes);
         let report = served.report();
         if let Some((log, progress)) = log.as_mut() {
             log.serving(progress, &report, collector.dropped());
