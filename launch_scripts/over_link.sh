@@ -2,9 +2,9 @@
 # Training across a link between two hosts: `lander sim --landers 4` in this network namespace
 # (host A, 10.77.0.1) and `lander learn` in a second one (host B, 10.77.0.2), discovery over
 # the subnet. With DELAY_MS and LOSS both 0 the link is a veth pair (unless LINK=emulated is
-# in the environment); otherwise lossy_link.py
-# forwards the frames between two TAP devices after DELAY_MS, dropping each with probability
-# LOSS (netem's `delay` and `loss`, which this kernel lacks). Trains STEPS env steps with
+# in the environment); otherwise lossy_link.py forwards the frames between two TAP devices
+# after DELAY_MS, dropping each with probability LOSS (netem's `delay` and `loss`, which this
+# kernel lacks). Trains STEPS env steps with
 # 1000-step batches; the last line is `RESULT {json}`: steps, learning seconds and steps/s
 # from the learner's CSV, the link's frame counts, and the sim's counters.
 # Run inside a private network namespace (tests: run_isolated; by hand: bench-link.sh) with
@@ -19,8 +19,8 @@ if [ "$(ip -o link | wc -l)" != 1 ]; then
     exit 2
 fi
 unshare --net sleep 3600 & host_b=$!
-sim='' learner='' link=''
-trap 'kill $host_b $sim $learner $link 2>/dev/null || true' EXIT
+sim='' link=''
+trap 'kill $host_b $sim $link 2>/dev/null || true' EXIT
 if [ "$delay" = 0 ] && [ "$loss" = 0 ] && [ "${LINK:-}" != emulated ]; then
     ip link add lander_a type veth peer name lander_b
 else
