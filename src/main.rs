@@ -110,14 +110,14 @@ enum Command {
         /// JSONL files, one recorded episode per line.
         #[arg(required = true)]
         files: Vec<PathBuf>,
-        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
+        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Box2d.flag_name())]
         profile: PhysicsProfile,
     },
     /// Run Gymnasium's heuristic and a random policy on seeds 0..N beside Gymnasium's figures.
     Fidelity {
         #[arg(long, default_value_t = 100, value_parser = count::<u64>())]
         episodes: u64,
-        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Default.flag_name())]
+        #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Box2d.flag_name())]
         profile: PhysicsProfile,
     },
     /// Run the simulator as a ROS 2 node (default: /lander/sim, lock-step).
@@ -239,10 +239,10 @@ struct LanderArgs {
     #[arg(long, default_value_t = TURBULENCE_POWER.default,
           value_parser = float(&TURBULENCE_POWER), help = TURBULENCE_POWER.to_string())]
     turbulence_power: f64,
-    /// How rapier solves each step: default, or exact (Box2D's own solve in free flight).
+    /// Which solver steps the world: box2d (Box2D 2.3's own step, by hand) or rapier.
     /// (`--physics-profile` is the same: the sim node's parameter is `physics_profile`.)
     #[arg(long, alias = "physics-profile", value_parser = choice::<PhysicsProfile>(),
-          default_value = PhysicsProfile::Default.flag_name())]
+          default_value = PhysicsProfile::Box2d.flag_name())]
     profile: PhysicsProfile,
 }
 
@@ -759,7 +759,7 @@ fn fidelity_table(episodes: u64, profile: PhysicsProfile) -> Result<()> {
 
 fn bench_sim(steps: u64) -> Result<()> {
     let mut figures = serde_json::Map::new();
-    for profile in [PhysicsProfile::Default, PhysicsProfile::Exact] {
+    for &profile in PhysicsProfile::ALL {
         let config = LanderConfig {
             profile,
             ..Default::default()
@@ -781,7 +781,7 @@ fn bench_sim(steps: u64) -> Result<()> {
             rate
         );
         let key = match profile {
-            PhysicsProfile::Default => "steps_per_s".to_string(),
+            PhysicsProfile::Box2d => "steps_per_s".to_string(),
             other => format!("steps_per_s_{}", other.name()),
         };
         figures.insert(key, rate.round().into());

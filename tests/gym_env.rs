@@ -38,7 +38,7 @@ fn check_env_passes_for_discrete_and_continuous() {
 
 /// The Python env against Gymnasium itself: the first two steps of every windless recorded
 /// Gymnasium episode in tests/fixtures/reference (seeded reset, the recorded actions) give
-/// Gymnasium's observations (the default profile solves them with Box2D's own island).
+/// Gymnasium's observations.
 #[test]
 fn first_steps_match_recorded_gymnasium_episodes() {
     let episodes: Vec<_> = reference_episodes()

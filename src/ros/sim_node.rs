@@ -172,7 +172,7 @@ pub static PARAMETERS: [ParamSpec; 8] = [
     },
     ParamSpec {
         name: "physics_profile",
-        description: "How rapier solves each step: default, or exact (Box2D's own solve in free flight); from the next episode",
+        description: "Which solver steps the world: box2d (Box2D 2.3's own step) or rapier; from the next episode",
         kind: ParamKind::Choice(names::<PhysicsProfile>),
     },
     ParamSpec {
@@ -648,7 +648,10 @@ mod tests {
             .is_err());
         assert!(spec("seed").check(&ParameterValue::Integer(-1)).is_err());
         assert!(spec("physics_profile")
-            .check(&ParameterValue::String("exact".into()))
+            .check(&ParameterValue::String("rapier".into()))
             .is_ok());
+        assert!(spec("physics_profile")
+            .check(&ParameterValue::String("exact".into()))
+            .is_err());
     }
 }

@@ -1,19 +1,25 @@
-//! Who solves the next step. Box2D's island solve by hand takes Gymnasium's reset step and
-//! the first agent steps (and, in the exact profile, all of free flight); rapier's world takes
-//! over for good once a contact could begin. Both offer the same operations.
+//! Who solves the next step. Box2D's solve by hand takes Gymnasium's reset step and the
+//! first agent steps; in the default profile rapier's world takes over for good after them,
+//! in the exact profile Box2D goes on solving, contacts included. Both offer the same
+//! operations.
 use glam::DVec2;
 
-use super::box2d_island::{BodyState, Island, Loads, RevoluteJoint, SETTLING_STEPS};
+use super::box2d::collide::{Edge, Polygon};
+use super::box2d::island::{BodyState, Loads, RevoluteJoint, SETTLING_STEPS};
+use super::box2d::world::{Fixture, GroundEdge, World};
 use super::config::LanderConfig;
 use super::physics::{self, LanderKinematics, LanderWorld, MassProperties, LEG_SIGNS};
-use super::terrain::Terrain;
-use super::{FPS, H, LEG_AWAY, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, SCALE, W};
+use super::terrain::{Terrain, CHUNKS};
+use super::{
+    BOTTOM_EDGE_FRICTION, FPS, H, LANDER_FRICTION, LEG_AWAY, LEG_FRICTION, LEG_MOTOR_SPEED,
+    LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, SCALE, TERRAIN_FRICTION, W,
+};
 
 // One per lander, replaced once an episode: boxing either variant buys nothing.
 #[allow(clippy::large_enum_variant)]
 pub enum Backend {
     Box2d {
-        island: Island,
+        world: World,
         /// The bodies as the reset step left them. Rapier's world starts from them and is
         /// moved to the island's state at the hand-over (building it from the hand-over
         /// state instead rounds the legs' f32 joint coordinates differently, which moves
@@ -21,6 +27,15 @@ pub enum Backend {
         after_reset: [BodyState; 3],
     },
     Rapier(LanderWorld),
+}
+
+/// What a step leaves for Box2D's sleep rule.
+#[derive(Clone, Copy, Debug)]
+pub struct Settling {
+    /// Every body below Box2D's sleep tolerances.
+    pub below_sleep_tolerance: bool,
+    /// The position iterations converged (an island sleeps only after such a step).
+    pub position_solved: bool,
 }
 
 /// The three bodies as Gymnasium creates them, before the reset step: `[lander, legs[0], legs[1]]`.
@@ -66,33 +81,40 @@ fn leg_joints_in_island_order() -> [RevoluteJoint; 2] {
     [joint(1), joint(0)]
 }
 
-/// Whether no collider of the island can come within both contact skins of the ground during
-/// the next step (with a margin for what engines and wind can add in one step).
-fn no_contact_next_step(island: &Island, terrain: &Terrain) -> bool {
-    const SKINS: f64 = 0.02;
-    const MARGIN: f64 = 0.05;
-    const REACH: f64 = 1.0; // no point of the lander or a leg is farther from its centre
-    let mut clearance = f64::INFINITY;
-    let mut speed: f64 = 0.0;
-    let half = physics::leg_half_extents();
-    let leg = [
-        DVec2::new(-half.x, -half.y),
-        DVec2::new(half.x, -half.y),
-        half,
-        DVec2::new(-half.x, half.y),
-    ];
-    for (i, b) in island.bodies.iter().enumerate() {
-        let local = if i == 0 {
-            physics::lander_vertices()
-        } else {
-            leg.to_vec()
-        };
-        let (o, turn) = (b.origin(), DVec2::from_angle(b.a));
-        let world: Vec<DVec2> = local.iter().map(|&p| o + turn.rotate(p)).collect();
-        clearance = clearance.min(terrain.distance_to_polygon(&world));
-        speed = speed.max(b.v.length() + b.w.abs() * REACH);
-    }
-    clearance > SKINS + MARGIN + 2.0 * speed / FPS
+/// The lander's and the legs' fixtures, `[lander, legs[0], legs[1]]`.
+fn fixtures(mass: &MassProperties) -> [Fixture; 3] {
+    let leg = Fixture {
+        polygon: Polygon::boxed(physics::leg_half_extents()),
+        friction: LEG_FRICTION,
+    };
+    [
+        Fixture {
+            polygon: Polygon::new(&physics::lander_vertices(), mass.lander_com),
+            friction: LANDER_FRICTION,
+        },
+        leg.clone(),
+        leg,
+    ]
+}
+
+/// Gymnasium's moon: the bottom edge it is created with, then one edge per terrain chunk.
+fn ground(terrain: &Terrain) -> Vec<GroundEdge> {
+    let bottom = GroundEdge {
+        edge: Edge {
+            v1: DVec2::ZERO,
+            v2: DVec2::new(W, 0.0),
+        },
+        friction: BOTTOM_EDGE_FRICTION,
+    };
+    std::iter::once(bottom)
+        .chain((0..CHUNKS - 1).map(|i| GroundEdge {
+            edge: Edge {
+                v1: terrain.vertex(i),
+                v2: terrain.vertex(i + 1),
+            },
+            friction: TERRAIN_FRICTION,
+        }))
+        .collect()
 }
 
 fn wrap_angle(a: f64) -> f64 {
@@ -103,22 +125,25 @@ fn wrap_angle(a: f64) -> f64 {
 impl Backend {
     /// Gymnasium's reset ends with step(0): one physics step with the initial force (and
     /// wind), no engine. Box2D's solve of it is reproduced by hand.
-    pub fn after_reset_step(loads: &Loads) -> Self {
-        let mut island = Island::new(
-            initial_bodies(MassProperties::get()),
+    pub fn after_reset_step(loads: &Loads, terrain: &Terrain) -> Self {
+        let mass = MassProperties::get();
+        let mut world = World::new(
+            initial_bodies(mass),
             &leg_joints_in_island_order(),
+            fixtures(mass),
+            ground(terrain),
         );
-        island.step(loads, 1.0 / FPS);
+        world.step(loads, 1.0 / FPS);
         Backend::Box2d {
-            after_reset: island.bodies,
-            island,
+            after_reset: world.island.bodies,
+            world,
         }
     }
 
     pub fn kinematics(&self) -> LanderKinematics {
         match self {
-            Backend::Box2d { island, .. } => {
-                let b = &island.bodies[0];
+            Backend::Box2d { world, .. } => {
+                let b = &world.island.bodies[0];
                 LanderKinematics {
                     origin: b.origin(),
                     linvel: b.v,
@@ -132,7 +157,7 @@ impl Backend {
     /// The lander's centre of mass in world coordinates.
     pub fn center_of_mass(&self) -> DVec2 {
         match self {
-            Backend::Box2d { island, .. } => island.bodies[0].c,
+            Backend::Box2d { world, .. } => world.island.bodies[0].c,
             Backend::Rapier(world) => world.lander_com_world(),
         }
     }
@@ -140,14 +165,13 @@ impl Backend {
     /// The lander's angle, unwrapped.
     pub fn initial_angle(&self) -> f64 {
         match self {
-            Backend::Box2d { island, .. } => island.bodies[0].a,
+            Backend::Box2d { world, .. } => world.island.bodies[0].a,
             Backend::Rapier(world) => world.lander_angle(),
         }
     }
 
     /// One agent step (`done` agent steps came before it); `angle` is the lander's unwrapped
-    /// angle, brought up to date. Returns whether every body is below Box2D's sleep
-    /// tolerances afterwards.
+    /// angle, brought up to date.
     pub fn step(
         &mut self,
         loads: &Loads,
@@ -155,31 +179,31 @@ impl Backend {
         done: u32,
         config: &LanderConfig,
         terrain: &Terrain,
-    ) -> bool {
+    ) -> Settling {
         match self {
-            Backend::Box2d {
-                island,
-                after_reset,
-            } => {
-                // Far above the terrain: no contacts.
-                island.step(loads, 1.0 / FPS);
-                *angle = island.bodies[0].a;
-                let at_rest = island.below_sleep_tolerance();
-                let keep = done + 1 < SETTLING_STEPS
-                    || (config.profile.box2d_free_flight()
-                        && no_contact_next_step(island, terrain));
+            Backend::Box2d { world, after_reset } => {
+                let position_solved = world.step(loads, 1.0 / FPS);
+                *angle = world.island.bodies[0].a;
+                let settling = Settling {
+                    below_sleep_tolerance: world.island.below_sleep_tolerance(),
+                    position_solved,
+                };
+                let keep = done + 1 < SETTLING_STEPS || config.profile.box2d_throughout();
                 if !keep {
-                    let mut world = LanderWorld::new(config.gravity, terrain, after_reset);
-                    world.set_state(&island.bodies);
-                    *self = Backend::Rapier(world);
+                    let mut rapier = LanderWorld::new(config.gravity, terrain, after_reset);
+                    rapier.set_state(&world.island.bodies);
+                    *self = Backend::Rapier(rapier);
                 }
-                at_rest
+                settling
             }
             Backend::Rapier(world) => {
                 let before = world.lander_angle();
                 world.step(loads.force, loads.torque);
                 *angle += wrap_angle(world.lander_angle() - before);
-                world.all_below_sleep_tolerance()
+                Settling {
+                    below_sleep_tolerance: world.all_below_sleep_tolerance(),
+                    position_solved: true,
+                }
             }
         }
     }
@@ -187,17 +211,17 @@ impl Backend {
     /// Each leg's origin and angle, `[legs[0], legs[1]]`.
     pub fn leg_poses(&self) -> [(DVec2, f64); 2] {
         match self {
-            Backend::Box2d { island, .. } => {
-                [1, 2].map(|i| (island.bodies[i].origin(), island.bodies[i].a))
+            Backend::Box2d { world, .. } => {
+                [1, 2].map(|i| (world.island.bodies[i].origin(), world.island.bodies[i].a))
             }
             Backend::Rapier(world) => world.leg_poses(),
         }
     }
 
-    /// Each leg's contact flag (none while Box2D's island flies: it has no ground).
+    /// Each leg's contact flag, as Gymnasium's observation has it.
     pub fn leg_contact(&self) -> [bool; 2] {
         match self {
-            Backend::Box2d { .. } => [false; 2],
+            Backend::Box2d { world, .. } => world.leg_contact(),
             Backend::Rapier(world) => world.leg_contact(),
         }
     }
@@ -205,7 +229,7 @@ impl Backend {
     /// Whether the lander body has touched the ground (Gymnasium's game over).
     pub fn body_contact(&self) -> bool {
         match self {
-            Backend::Box2d { .. } => false,
+            Backend::Box2d { world, .. } => world.body_contact(),
             Backend::Rapier(world) => world.body_contact(),
         }
     }

@@ -26,31 +26,34 @@ pub const TURBULENCE_POWER: FloatSpec = FloatSpec {
     range: Range::AtLeast(0.0),
 };
 
-/// How rapier is asked to solve each step (see `physics.rs` for the choices both share).
+/// Which solver steps the world (docs/simulator.md compares them).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PhysicsProfile {
-    /// What the nodes and training use: rapier from the third agent step on.
+    /// Box2D 2.3's step, by hand (`sim/box2d/`): the island of lander and legs, its
+    /// contacts with the ground and continuous collision, as Gymnasium's world solves them.
+    /// What the nodes and training use: the closer to Gymnasium, and the faster.
     #[default]
-    Default,
-    /// Box2D's island solve, by hand, for as long as no contact can begin; rapier after.
-    Exact,
+    Box2d,
+    /// rapier2d's multibody and contact solver from the third agent step on (Box2D's
+    /// solve takes the reset step and the first two).
+    Rapier,
 }
 
 impl PhysicsProfile {
-    /// Whether free flight is solved by Box2D's own island solve.
-    pub fn box2d_free_flight(self) -> bool {
-        self == PhysicsProfile::Exact
+    /// Whether every step is solved by Box2D's own solve, contacts included.
+    pub fn box2d_throughout(self) -> bool {
+        self == PhysicsProfile::Box2d
     }
 }
 
 impl Choice for PhysicsProfile {
-    const ALL: &'static [Self] = &[PhysicsProfile::Default, PhysicsProfile::Exact];
+    const ALL: &'static [Self] = &[PhysicsProfile::Box2d, PhysicsProfile::Rapier];
 
     fn name(self) -> &'static str {
         match self {
-            PhysicsProfile::Default => "default",
-            PhysicsProfile::Exact => "exact",
+            PhysicsProfile::Box2d => "box2d",
+            PhysicsProfile::Rapier => "rapier",
         }
     }
 }
@@ -73,7 +76,7 @@ impl Default for LanderConfig {
             enable_wind: false,
             wind_power: WIND_POWER.default,
             turbulence_power: TURBULENCE_POWER.default,
-            profile: PhysicsProfile::Default,
+            profile: PhysicsProfile::Box2d,
         }
     }
 }

@@ -3,7 +3,7 @@
 use glam::DVec2;
 
 use super::action::Thrust;
-use super::box2d_island::Loads;
+use super::box2d::island::Loads;
 use super::{
     FPS, MAIN_ENGINE_POWER, MAIN_ENGINE_Y_LOCATION, SCALE, SIDE_ENGINE_AWAY, SIDE_ENGINE_HEIGHT,
     SIDE_ENGINE_POWER,

@@ -3,8 +3,8 @@ use serde::{Deserialize, Serialize};
 
 use super::action::{Action, ActionSpace, Thrust};
 use super::backend::Backend;
-use super::box2d_island::Loads;
-use super::box2d_settings::STEPS_TO_SLEEP;
+use super::box2d::island::Loads;
+use super::box2d::STEPS_TO_SLEEP;
 use super::config::LanderConfig;
 use super::engines::{self, Attitude};
 use super::rng::NumpyRng;
@@ -147,11 +147,14 @@ impl LunarLander {
         // wind), no engine, two dispersion draws.
         let mut wind_state = wind;
         let (wind_force, wind_torque) = next_wind(&config, &mut wind_state, [false; 2]);
-        let backend = Backend::after_reset_step(&Loads {
-            gravity: config.gravity,
-            force: glam::DVec2::new(force[0] + wind_force, force[1]),
-            torque: wind_torque,
-        });
+        let backend = Backend::after_reset_step(
+            &Loads {
+                gravity: config.gravity,
+                force: glam::DVec2::new(force[0] + wind_force, force[1]),
+                torque: wind_torque,
+            },
+            &terrain,
+        );
         let mut env = LunarLander {
             config,
             space,
@@ -275,14 +278,18 @@ impl LunarLander {
             angle: self.angle,
         };
         let loads = engines::loads(&thrust, &attitude, dispersion, wind, self.config.gravity);
-        let at_rest = self.backend.step(
+        let settling = self.backend.step(
             &loads,
             &mut self.angle,
             self.steps,
             &self.config,
             &self.terrain,
         );
-        self.rest_steps = if at_rest { self.rest_steps + 1 } else { 0 };
+        self.rest_steps = if settling.below_sleep_tolerance {
+            self.rest_steps + 1
+        } else {
+            0
+        };
         self.steps += 1;
 
         let state = self.state();
@@ -296,7 +303,9 @@ impl LunarLander {
             outcome = Some(Outcome::Crashed);
             reward = -100.0;
         }
-        if self.rest_steps >= STEPS_TO_SLEEP {
+        // Box2D's island sleeps once every body has been slow for 0.5 s, at a step whose
+        // position iterations converged.
+        if self.rest_steps >= STEPS_TO_SLEEP && settling.position_solved {
             outcome = Some(Outcome::Landed);
             reward = 100.0;
         }

@@ -6,8 +6,7 @@
 
 pub mod action;
 mod backend;
-mod box2d_island;
-mod box2d_settings;
+mod box2d;
 pub mod config;
 mod engines;
 pub mod env;

@@ -18,10 +18,8 @@
 use glam::DVec2;
 use rapier2d::prelude::*;
 
-use super::box2d_island::BodyState;
-use super::box2d_settings::{
-    ANGULAR_SLEEP_TOLERANCE, ANGULAR_SLOP, LINEAR_SLEEP_TOLERANCE, POLYGON_RADIUS,
-};
+use super::box2d::island::BodyState;
+use super::box2d::{ANGULAR_SLEEP_TOLERANCE, ANGULAR_SLOP, LINEAR_SLEEP_TOLERANCE, POLYGON_RADIUS};
 use super::terrain::{Terrain, CHUNKS};
 use super::{
     BOTTOM_EDGE_FRICTION, FPS, LANDER_DENSITY, LANDER_FRICTION, LANDER_POLY, LEG_AWAY, LEG_DENSITY,

@@ -50,30 +50,6 @@ impl Terrain {
         }
     }
 
-    /// Distance from a convex polygon (world vertices, in order) to the nearest ground edge,
-    /// the bottom edge included: 0 when they overlap.
-    pub fn distance_to_polygon(&self, polygon: &[DVec2]) -> f64 {
-        let mut edges: Vec<(DVec2, DVec2)> = (0..CHUNKS - 1)
-            .map(|i| (self.vertex(i), self.vertex(i + 1)))
-            .collect();
-        edges.push((DVec2::ZERO, DVec2::new(W, 0.0)));
-        let n = polygon.len();
-        let mut best = f64::INFINITY;
-        for &(a, b) in &edges {
-            for i in 0..n {
-                let (p, q) = (polygon[i], polygon[(i + 1) % n]);
-                if segments_intersect(a, b, p, q) {
-                    return 0.0;
-                }
-                best = best
-                    .min(point_segment_distance(p, a, b))
-                    .min(point_segment_distance(a, p, q))
-                    .min(point_segment_distance(b, p, q));
-            }
-        }
-        best
-    }
-
     /// Terrain given by its vertex heights directly (a scenario); they must be finite and
     /// leave room for the lander, which starts at y = H.
     pub fn from_smooth_y(smooth_y: [f64; CHUNKS]) -> Result<Self, SimError> {
@@ -93,37 +69,9 @@ impl Terrain {
     }
 }
 
-fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let (ab, ap) = (b - a, p - a);
-    let len2 = ab.length_squared();
-    let t = if len2 > 0.0 {
-        (ap.dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (ap - t * ab).length()
-}
-
-fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let orient = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
-    let (d1, d2) = (orient(a, b, c), orient(a, b, d));
-    let (d3, d4) = (orient(c, d, a), orient(c, d, b));
-    d1 * d2 < 0.0 && d3 * d4 < 0.0
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn polygon_distance_to_the_ground() {
-        let t = Terrain::from_heights([1.0; CHUNKS + 1]);
-        let square =
-            |y: f64| [[9.0, y], [11.0, y], [11.0, y + 1.0], [9.0, y + 1.0]].map(DVec2::from_array);
-        let pad = 0.99 * HELIPAD_Y;
-        assert!((t.distance_to_polygon(&square(pad + 0.5)) - 0.5).abs() < 1e-12);
-        assert_eq!(t.distance_to_polygon(&square(pad - 0.5)), 0.0);
-    }
 
     #[test]
     fn helipad_is_flat_at_099_of_its_height() {

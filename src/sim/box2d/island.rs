@@ -1,22 +1,21 @@
-//! Box2D 2.3's island solve for the lander and its legs, computed by hand for the first steps.
+//! Box2D 2.3's island solve (`b2Island::Solve`) for the lander and its legs: three bodies,
+//! two revolute joints with motor and limits, and the touching contacts with the ground.
 //!
+//! The box2d profile solves every step here. The rapier profile solves only the reset step
+//! and the first [`SETTLING_STEPS`] agent steps here, then writes the result into rapier:
 //! Gymnasium creates the legs with their joint anchors 0.6 m apart and the joint angles
-//! outside their limits; Box2D's reset step snaps them into place with 180 velocity and up
-//! to 60 position iterations (position corrections move bodies without adding velocity).
+//! outside their limits, and Box2D's reset step snaps them into place with 180 velocity and
+//! up to 60 position iterations (position corrections move bodies without adding velocity).
 //! Rapier corrects joint errors with bias velocities instead, which leaves the legs and the
 //! lander's spin visibly different for the whole flight. The snap's impulses are then
 //! warm-started into the next steps, where Box2D's motor has not converged yet (the legs turn
 //! at ±0.296 rad/s instead of ±0.3 in the first agent step) and rapier's exact multibody
-//! motor would differ. So the reset step and the first [`SETTLING_STEPS`] agent steps are
-//! solved here the way `b2Island::Solve` does it (three bodies, two revolute joints, no
-//! contacts: the lander starts ~6 m above the highest terrain), and the result is written
-//! into rapier. The `exact` physics profile goes on solving here for as long as no contact
-//! can begin, which rapier's multibody (it treats Coriolis terms semi-implicitly) cannot
-//! match to 1e-3 when the engines turn the lander.
+//! motor would differ.
 
 use glam::DVec2;
 
-use super::box2d_settings::{
+use super::contact::{self, Contact, ContactSolver};
+use super::{
     below_sleep_tolerance, ANGULAR_SLOP, LINEAR_SLOP, MAX_ANGULAR_CORRECTION, MAX_ROTATION,
     MAX_TRANSLATION, POSITION_ITERATIONS, VELOCITY_ITERATIONS,
 };
@@ -45,6 +44,20 @@ pub struct BodyState {
 impl BodyState {
     pub fn origin(&self) -> DVec2 {
         self.c - rot(self.a, self.local_center)
+    }
+
+    /// Moves the body on at its velocity, which Box2D first caps at 2 m and 90° a step.
+    pub fn integrate(&mut self, dt: f64) {
+        let t2 = (dt * self.v).length_squared();
+        if t2 > MAX_TRANSLATION * MAX_TRANSLATION {
+            self.v *= MAX_TRANSLATION / t2.sqrt();
+        }
+        let r = dt * self.w;
+        if r * r > MAX_ROTATION * MAX_ROTATION {
+            self.w *= MAX_ROTATION / r.abs();
+        }
+        self.c += dt * self.v;
+        self.a += dt * self.w;
     }
 }
 
@@ -316,8 +329,10 @@ impl Island {
         }
     }
 
-    /// `b2Island::Solve` with Gymnasium's iteration counts.
-    pub fn step(&mut self, loads: &Loads, dt: f64) {
+    /// `b2Island::Solve` with Gymnasium's iteration counts and the touching `contacts` in
+    /// island order (their impulses are kept for the next step). Returns whether the
+    /// position iterations converged, which Box2D requires before an island may sleep.
+    pub fn step(&mut self, loads: &Loads, dt: f64, contacts: &mut [Contact]) -> bool {
         let bodies = &mut self.bodies;
         for (i, b) in bodies.iter_mut().enumerate() {
             let (f, t) = if i == 0 {
@@ -330,6 +345,7 @@ impl Island {
             b.v.y += dt * (loads.gravity + b.inv_mass * f.y);
             b.w += dt * b.inv_i * t;
         }
+        let mut contact_solver = ContactSolver::new(contacts, bodies, self.stepped);
         for s in &mut self.solvers {
             let [lander, rest @ ..] = bodies;
             s.prepare(lander, &mut rest[s.joint.leg - 1], self.stepped);
@@ -340,28 +356,22 @@ impl Island {
                 let [lander, rest @ ..] = bodies;
                 s.solve_velocity(lander, &mut rest[s.joint.leg - 1], dt);
             }
+            contact_solver.solve_velocity(contacts, bodies);
         }
+        contact_solver.store_impulses(contacts);
         for b in bodies.iter_mut() {
-            let t2 = (dt * b.v).length_squared();
-            if t2 > MAX_TRANSLATION * MAX_TRANSLATION {
-                b.v *= MAX_TRANSLATION / t2.sqrt();
-            }
-            let r = dt * b.w;
-            if r * r > MAX_ROTATION * MAX_ROTATION {
-                b.w *= MAX_ROTATION / r.abs();
-            }
-            b.c += dt * b.v;
-            b.a += dt * b.w;
+            b.integrate(dt);
         }
         for _ in 0..POSITION_ITERATIONS {
-            let mut ok = true;
+            let mut ok = contact::solve_positions(contacts, bodies, contact::DISCRETE);
             for s in &self.solvers {
                 let [lander, rest @ ..] = bodies;
                 ok &= s.solve_position(lander, &mut rest[s.joint.leg - 1]);
             }
             if ok {
-                break;
+                return true;
             }
         }
+        false
     }
 }

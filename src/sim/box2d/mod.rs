@@ -1,5 +1,14 @@
-//! Box2D 2.3's constants (b2Settings.h) that the lander's behaviour depends on, and the
-//! iteration counts Gymnasium steps its world with. Both solvers read them from here.
+//! Box2D 2.3's step, by hand, for the lander (the box2d physics profile): its constants
+//! (b2Settings.h) and the iteration counts Gymnasium steps its world with (rapier's world
+//! reads them too); the narrow phase of a polygon on a ground edge, the contact solver, the
+//! island solve of lander, legs and contacts, continuous collision, and the world that
+//! steps them in Box2D's order. Computed in f64 where Box2D uses float32.
+
+pub mod collide;
+pub mod contact;
+pub mod island;
+pub mod toi;
+pub mod world;
 
 /// b2_polygonRadius: the contact skin around every polygon.
 pub const POLYGON_RADIUS: f64 = 2.0 * LINEAR_SLOP;
