@@ -7,8 +7,8 @@
 #   dagger    one DAgger run whose iterations end at the budgets (labels from `lander expert`);
 #   eval      every BC and DAgger policy, greedy, on seeds 10000..10099 (`lander eval`);
 #   finetune  REINFORCE from the 20k-label DAgger policy (`lander learn --init-from`, 200k
-#             steps; by default --lr 0.001 --eval-every 5: a policy that already lands is
-#             fine-tuned gently), its served policy evaluated the same way.
+#             steps, no entropy bonus; by default --lr 0.001 --eval-every 5: a policy that
+#             already lands is fine-tuned gently), its served policy evaluated the same way.
 # Prints a table and, last, one JSON line; the figure (greedy mean return against labels,
 # behaviour cloning, DAgger and the expert) goes to imitation.svg in the folder it names. Usage: launch_scripts/bench-imitation.sh
 # [BUDGETS (default "1000 2000 5000 10000 20000 50000")] [FINETUNE LEARN FLAGS...]
@@ -74,8 +74,10 @@ isolated bash -c '
 
     echo "fine-tuning the 20000-label DAgger policy with REINFORCE" >&2
     t=$(now)
+    # No entropy bonus: it is for exploring from scratch, and would blur the DAgger policy.
     "$lander" learn --landers "$n" --init-from "$out/dagger-20000" --total-steps 200000 \
-        --policy "$out/finetune" --csv "$out/finetune.csv" --serve-episodes 1 --quiet "$@" > /dev/null
+        --entropy-coef 0 --policy "$out/finetune" --csv "$out/finetune.csv" --serve-episodes 1 \
+        --quiet "$@" > /dev/null
     served="$out/finetune-best"; [ -e "$served.safetensors" ] || served="$out/finetune"
     eval_greedy "$served" "$out/eval-finetune.json"
     phase finetune "$t"

@@ -13,6 +13,7 @@ use lander::learn::config::{
 use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
 };
+use lander::learn::policy::ActorKind;
 use lander::learn::report::EvalReport;
 use lander::learn::run_log::Display;
 use lander::learn::trainer::{EvalSchedule, Serve};
@@ -350,9 +351,8 @@ struct TrainArgs {
     #[arg(long, value_parser = limit(&TARGET_KL),
           default_value_t = Limit(ReinforceConfig::default().target_kl))]
     target_kl: Limit,
-    #[arg(long, default_value_t = ReinforceConfig::default().entropy_coef,
-          value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
-    entropy_coef: f64,
+    #[arg(long, value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
+    entropy_coef: Option<f64>,
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_until,
           value_parser = float(&ENTROPY_UNTIL), help = ENTROPY_UNTIL.to_string())]
     entropy_until: f64,
@@ -396,7 +396,10 @@ impl TrainArgs {
             max_weight: self.max_weight.0,
             target_kl: self.target_kl.0,
             baseline: self.baseline,
-            entropy_coef: self.entropy_coef,
+            entropy_coef: self.entropy_coef.unwrap_or_else(|| {
+                let kind = ActorKind::for_continuous(self.continuous);
+                ReinforceConfig::defaults_for(kind).entropy_coef
+            }),
             entropy_until: self.entropy_until,
         }
     }
@@ -1106,7 +1109,6 @@ fn render(
     config: &LanderConfig,
     out: &std::path::Path,
 ) -> Result<()> {
-    use lander::learn::policy::ActorKind;
     use lander::render::{render_episodes, Pilot};
     tch::set_num_threads(1);
     let loaded = policy.map(lander::learn::checkpoint::load).transpose()?;

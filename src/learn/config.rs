@@ -2,6 +2,7 @@
 //! them), the learning-rate schedule, and what checkpoints from before an option read as.
 use serde::{Deserialize, Serialize};
 
+use super::policy::ActorKind;
 use crate::spec::{Choice, FloatSpec, OutOfRange, Range};
 
 #[derive(Debug, thiserror::Error)]
@@ -31,11 +32,11 @@ pub const MAX_WEIGHT: FloatSpec = FloatSpec {
     default: f64::INFINITY,
     range: Range::AtLeast(1.0),
 };
+/// The discrete lander's default; the continuous one's is 0 ([`ReinforceConfig::defaults_for`]).
 pub const ENTROPY_COEF: FloatSpec = FloatSpec {
     name: "entropy_coef",
-    description:
-        "Weight of the policy's mean entropy, subtracted from the loss (0: none, the tutorial's)",
-    default: 0.0,
+    description: "Weight of the policy's mean entropy, subtracted from the loss (0: none, the tutorial's; default 0.02 for the discrete lander, 0 for the continuous)",
+    default: 0.02,
     range: Range::AtLeast(0.0),
 };
 /// A bonus that keeps every action likely while the policy is young, then stops so that it
@@ -44,7 +45,7 @@ pub const ENTROPY_COEF: FloatSpec = FloatSpec {
 pub const ENTROPY_UNTIL: FloatSpec = FloatSpec {
     name: "entropy_until",
     description: "Fraction of --total-steps after which the entropy bonus stops (1: throughout)",
-    default: 1.0,
+    default: 0.5,
     range: Range::Within(0.0, 1.0),
 };
 pub const TARGET_KL: FloatSpec = FloatSpec {
@@ -155,6 +156,20 @@ impl Default for ReinforceConfig {
             entropy_coef: ENTROPY_COEF.default,
             entropy_until: ENTROPY_UNTIL.default,
         }
+    }
+}
+
+impl ReinforceConfig {
+    /// The defaults for an actor. The entropy bonus is the categorical actor's only: it keeps
+    /// "no engine" likely while the policy is young, where the Gaussian actor's widens its
+    /// throttle noise (continuous, seeds 0..2: 1 of 3 served policies landed with it, 2
+    /// without; docs/benchmarks.md).
+    pub fn defaults_for(kind: ActorKind) -> Self {
+        let mut c = ReinforceConfig::default();
+        if kind == ActorKind::Gaussian {
+            c.entropy_coef = 0.0;
+        }
+        c
     }
 }
 

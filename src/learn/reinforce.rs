@@ -371,13 +371,14 @@ impl Reinforce {
 mod tests {
     use super::*;
 
-    /// One gradient step against the batch's mean return (the defaults before reuse and the
-    /// value baseline): the loss these tests know by hand.
+    /// One gradient step against the batch's mean return, no entropy bonus (the defaults
+    /// before reuse, the value baseline and the bonus): the loss these tests know by hand.
     fn one_step() -> ReinforceConfig {
         ReinforceConfig {
             epochs: 1,
             target_kl: None,
             baseline: Baseline::Mean,
+            entropy_coef: 0.0,
             ..ReinforceConfig::default()
         }
     }

@@ -318,6 +318,17 @@ fn distance(
     p_a.distance(p_b)
 }
 
+/// The normal of the face `v1`–`v2` (in the frame of its body, at `xf`), turned to point at
+/// `other` (a world point of the other shape), and the face's midpoint.
+fn face_axis(v1: DVec2, v2: DVec2, xf: &Transform, other: DVec2) -> (DVec2, DVec2) {
+    let mut axis = DVec2::new((v2 - v1).y, -(v2 - v1).x).normalize_or_zero();
+    let mid = 0.5 * (v1 + v2);
+    if (other - xf.apply(mid)).dot(xf.q.rotate(axis)) < 0.0 {
+        axis = -axis;
+    }
+    (axis, mid)
+}
+
 #[derive(Clone, Copy, PartialEq)]
 enum SeparationKind {
     Points,
@@ -357,25 +368,13 @@ impl<'a> Separation<'a> {
         } else if cache.index_a[0] == cache.index_a[1] {
             f.kind = SeparationKind::FaceB;
             let (b1, b2) = (pb.vertices[cache.index_b[0]], pb.vertices[cache.index_b[1]]);
-            f.axis = DVec2::new((b2 - b1).y, -(b2 - b1).x).normalize_or_zero();
-            let normal = xf_b.q.rotate(f.axis);
-            f.local_point = 0.5 * (b1 + b2);
-            let point_b = xf_b.apply(f.local_point);
             let point_a = xf_a.apply(pa.vertices[cache.index_a[0]]);
-            if (point_a - point_b).dot(normal) < 0.0 {
-                f.axis = -f.axis;
-            }
+            (f.axis, f.local_point) = face_axis(b1, b2, &xf_b, point_a);
         } else {
             f.kind = SeparationKind::FaceA;
             let (a1, a2) = (pa.vertices[cache.index_a[0]], pa.vertices[cache.index_a[1]]);
-            f.axis = DVec2::new((a2 - a1).y, -(a2 - a1).x).normalize_or_zero();
-            let normal = xf_a.q.rotate(f.axis);
-            f.local_point = 0.5 * (a1 + a2);
-            let point_a = xf_a.apply(f.local_point);
             let point_b = xf_b.apply(pb.vertices[cache.index_b[0]]);
-            if (point_b - point_a).dot(normal) < 0.0 {
-                f.axis = -f.axis;
-            }
+            (f.axis, f.local_point) = face_axis(a1, a2, &xf_a, point_b);
         }
         f
     }
