@@ -32,7 +32,8 @@ pub const TURBULENCE_POWER: FloatSpec = FloatSpec {
 pub enum PhysicsProfile {
     /// Box2D 2.3's step, by hand (`sim/box2d/`): the island of lander and legs, its
     /// contacts with the ground and continuous collision, as Gymnasium's world solves them.
-    /// What the nodes and training use: the closer to Gymnasium, and the faster.
+    /// What the nodes and training use: it meets the fidelity goals rapier misses, at ~15%
+    /// more time a step in-process (docs/simulator.md).
     #[default]
     Box2d,
     /// rapier2d's multibody and contact solver from the third agent step on (Box2D's

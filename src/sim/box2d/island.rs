@@ -95,42 +95,96 @@ struct JointSolver {
     joint: RevoluteJoint,
     r_a: DVec2,
     r_b: DVec2,
-    k: [[f64; 3]; 3],
+    mass: EffectiveMass,
     motor_mass: f64,
     impulse: [f64; 3],
     motor_impulse: f64,
     limit_state: LimitState,
 }
 
-fn solve33(k: &[[f64; 3]; 3], b: [f64; 3]) -> [f64; 3] {
-    // Columns ex, ey, ez of b2Mat33.
-    let col = |j: usize| [k[0][j], k[1][j], k[2][j]];
-    let (ex, ey, ez) = (col(0), col(1), col(2));
-    let cross3 = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let dot3 = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let mut det = dot3(ex, cross3(ey, ez));
-    if det != 0.0 {
-        det = 1.0 / det;
-    }
+fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [
-        det * dot3(b, cross3(ey, ez)),
-        det * dot3(ex, cross3(b, ez)),
-        det * dot3(ex, cross3(ey, b)),
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
     ]
 }
 
-fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
-    let mut det = a11 * a22 - a12 * a21;
+fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// 1/x, or 0 for a singular matrix's determinant (as b2Mat33's solves do).
+fn inverse_or_zero(det: f64) -> f64 {
     if det != 0.0 {
-        det = 1.0 / det;
+        1.0 / det
+    } else {
+        det
     }
-    DVec2::new(det * (a22 * b.x - a12 * b.y), det * (a11 * b.y - a21 * b.x))
+}
+
+/// `b2Mat33::Solve33` and `Solve22` of the joint's effective mass, with what depends on the
+/// matrix alone computed once a step rather than in each of the 180 iterations (the same
+/// operations, so the same results).
+struct EffectiveMass {
+    k: [[f64; 3]; 3],
+    ey_cross_ez: [f64; 3],
+    inv_det33: f64,
+    inv_det22: f64,
+}
+
+impl EffectiveMass {
+    fn new(k: [[f64; 3]; 3]) -> Self {
+        let ey_cross_ez = cross3(Self::col(&k, 1), Self::col(&k, 2));
+        EffectiveMass {
+            inv_det33: inverse_or_zero(dot3(Self::col(&k, 0), ey_cross_ez)),
+            inv_det22: inverse_or_zero(k[0][0] * k[1][1] - k[0][1] * k[1][0]),
+            ey_cross_ez,
+            k,
+        }
+    }
+
+    /// Columns ex, ey, ez of b2Mat33.
+    fn col(k: &[[f64; 3]; 3], j: usize) -> [f64; 3] {
+        [k[0][j], k[1][j], k[2][j]]
+    }
+
+    fn solve33(&self, b: [f64; 3]) -> [f64; 3] {
+        let (ex, ey, ez) = (
+            Self::col(&self.k, 0),
+            Self::col(&self.k, 1),
+            Self::col(&self.k, 2),
+        );
+        let det = self.inv_det33;
+        [
+            det * dot3(b, self.ey_cross_ez),
+            det * dot3(ex, cross3(b, ez)),
+            det * dot3(ex, cross3(ey, b)),
+        ]
+    }
+
+    fn solve22(&self, b: DVec2) -> DVec2 {
+        let k = &self.k;
+        solve22_with(self.inv_det22, k[0][0], k[0][1], k[1][0], k[1][1], b)
+    }
+}
+
+fn solve22_with(inv_det: f64, a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
+    DVec2::new(
+        inv_det * (a22 * b.x - a12 * b.y),
+        inv_det * (a11 * b.y - a21 * b.x),
+    )
+}
+
+fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
+    solve22_with(
+        inverse_or_zero(a11 * a22 - a12 * a21),
+        a11,
+        a12,
+        a21,
+        a22,
+        b,
+    )
 }
 
 impl JointSolver {
@@ -139,7 +193,7 @@ impl JointSolver {
             joint,
             r_a: DVec2::ZERO,
             r_b: DVec2::ZERO,
-            k: [[0.0; 3]; 3],
+            mass: EffectiveMass::new([[0.0; 3]; 3]),
             motor_mass: 0.0,
             impulse: [0.0; 3],
             motor_impulse: 0.0,
@@ -164,7 +218,7 @@ impl JointSolver {
         k[2][2] = i_a + i_b;
         self.r_a = r_a;
         self.r_b = r_b;
-        self.k = k;
+        self.mass = EffectiveMass::new(k);
         self.motor_mass = if i_a + i_b > 0.0 {
             1.0 / (i_a + i_b)
         } else {
@@ -213,10 +267,11 @@ impl JointSolver {
         let vel_b = b.w * self.r_b.perp();
         let vel_a = a.w * self.r_a.perp();
         let cdot1 = b.v + vel_b - a.v - vel_a;
-        let k = &self.k;
+        let mass = &self.mass;
+        let k = &mass.k;
         let (p, pz) = if self.limit_state != LimitState::Inactive {
             let cdot2 = b.w - a.w;
-            let mut imp = solve33(k, [cdot1.x, cdot1.y, cdot2]).map(|x| -x);
+            let mut imp = mass.solve33([cdot1.x, cdot1.y, cdot2]).map(|x| -x);
             let new_z = self.impulse[2] + imp[2];
             let clamp = match self.limit_state {
                 LimitState::AtLower => new_z < 0.0,
@@ -228,7 +283,7 @@ impl JointSolver {
                     -cdot1.x + self.impulse[2] * k[0][2],
                     -cdot1.y + self.impulse[2] * k[1][2],
                 );
-                let reduced = solve22(k[0][0], k[0][1], k[1][0], k[1][1], rhs);
+                let reduced = mass.solve22(rhs);
                 imp = [reduced.x, reduced.y, -self.impulse[2]];
                 self.impulse[0] += reduced.x;
                 self.impulse[1] += reduced.y;
@@ -240,7 +295,7 @@ impl JointSolver {
             }
             (DVec2::new(imp[0], imp[1]), imp[2])
         } else {
-            let imp = solve22(k[0][0], k[0][1], k[1][0], k[1][1], -cdot1);
+            let imp = mass.solve22(-cdot1);
             self.impulse[0] += imp.x;
             self.impulse[1] += imp.y;
             (imp, 0.0)
