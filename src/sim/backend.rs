@@ -1,6 +1,6 @@
 //! Who solves the next step. Box2D's solve by hand takes Gymnasium's reset step and the
-//! first agent steps; in the default profile rapier's world takes over for good after them,
-//! in the exact profile Box2D goes on solving, contacts included. Both offer the same
+//! first agent steps; in the box2d profile it goes on solving, contacts included, in the
+//! rapier profile rapier's world takes over for good after them. Both offer the same
 //! operations.
 use glam::DVec2;
 
