@@ -19,7 +19,10 @@ if len(sys.argv) > 2:
     pathlib.Path(sys.argv[2]).touch()
 spin_until(node, lambda: len(got) >= 1, 60.0, "the first learner stats")
 # What `ros2 node list` shows while the learner runs (it may be done by the last message).
-nodes = sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+# A node's name comes in its own discovery message, which can trail its first data.
+node_list = lambda: sorted(f"{ns.rstrip('/')}/{name}" for name, ns in node.get_node_names_and_namespaces())
+spin_until(node, lambda: any("learner" in n for n in node_list()), 30.0, "a learner node")
+nodes = node_list()
 spin_until(node, lambda: len(got) >= want, 60.0, f"{want} learner stats")
 finite = lambda x: x if x == x else None  # NaN (no evaluation) as null
 report({"stats": [{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
