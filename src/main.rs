@@ -120,6 +120,9 @@ enum Command {
         episodes: u64,
         #[arg(long, value_parser = choice::<PhysicsProfile>(), default_value = PhysicsProfile::Box2d.flag_name())]
         profile: PhysicsProfile,
+        /// First print every episode as a JSON line (variant, seed, return, length, outcome).
+        #[arg(long)]
+        per_episode: bool,
     },
     /// Run the simulator as a ROS 2 node (default: /lander/sim, lock-step).
     Sim(SimArgs),
@@ -716,7 +719,16 @@ fn replay(files: &[PathBuf], profile: PhysicsProfile) -> Result<()> {
     Ok(())
 }
 
-fn fidelity_table(episodes: u64, profile: PhysicsProfile) -> Result<()> {
+fn fidelity_table(episodes: u64, profile: PhysicsProfile, per_episode: bool) -> Result<()> {
+    let runs: Vec<_> = VARIANTS
+        .iter()
+        .map(|v| (v, fidelity::run_episodes(v, episodes, profile)))
+        .collect();
+    if per_episode {
+        for record in runs.iter().flat_map(|(_, records)| records) {
+            out!("{}", serde_json::to_string(record)?);
+        }
+    }
     out!(
         "{:<27} {:>15} {:>13} {:>8} {:>13} {:>13}",
         "policy (seeds 0..N)",
@@ -736,8 +748,8 @@ fn fidelity_table(episodes: u64, profile: PhysicsProfile) -> Result<()> {
         "ours / gym"
     );
     let mut rows = Vec::new();
-    for variant in &VARIANTS {
-        let s = fidelity::run_variant(variant, episodes, profile);
+    for (variant, records) in &runs {
+        let s = fidelity::summarize(variant, records);
         out!(
             "{:<27} {:>7.1} /{:>6.1} {:>6.1} /{:>5.1} {:>7.0}% {:>5.0}% /{:>4.0}% {:>6.0} /{:>5.0}",
             s.name,
@@ -1086,7 +1098,11 @@ fn main() -> Result<()> {
             Ok(())
         }
         Command::Replay { files, profile } => replay(&files, profile),
-        Command::Fidelity { episodes, profile } => fidelity_table(episodes, profile),
+        Command::Fidelity {
+            episodes,
+            profile,
+            per_episode,
+        } => fidelity_table(episodes, profile, per_episode),
         Command::Bench {
             what: Bench::Sim { steps },
         } => bench_sim(steps),

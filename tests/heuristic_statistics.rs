@@ -2,8 +2,9 @@
 //! each figure within a band around Gymnasium's own (`GymFigures`, from the spec), on both
 //! sides, so that a change making the lander easier *or* harder shows. The box2d profile is
 //! held to issue 14's goal bands: mean return within ±1 standard error of Gymnasium's mean,
-//! std within ±25%, landed within ±3 points, mean length within ±10 steps (±12 for the
-//! discrete heuristic, which measures −11: see its test). `lander fidelity` prints the table.
+//! std within ±25%, landed within ±3 points, mean length within ±10 steps. It measures
+//! Gymnasium's figures to their last printed digit: its episodes are Gymnasium's to the bit
+//! (`tests/replay_reference.rs`). `lander fidelity` prints the table.
 use lander::sim::fidelity::{run_variant, VariantStats, VARIANTS};
 use lander::sim::PhysicsProfile;
 
@@ -31,13 +32,11 @@ fn assert_near_gymnasium(s: &VariantStats, band: (f64, f64, f64, f64)) {
     }
 }
 
-// Measured: 247.2, std 92.8, 94%, 242 steps against 252.8, 78.5, 95%, 253. Seeds 33 and 37
-// end early (crashed where Gymnasium truncates or lands after 632 steps), which takes 10 of
-// the 11 steps of mean length: a leg within float32 noise of its joint limit.
+// Measured: 252.8, std 78.5, 95%, 253 steps against 252.8, 78.5, 95%, 253.
 #[test]
 fn heuristic_discrete_scores_like_gymnasium() {
     let s = stats("heuristic_discrete", PhysicsProfile::Box2d);
-    assert_near_gymnasium(&s, (8.0, 0.25, 0.03, 12.0));
+    assert_near_gymnasium(&s, (8.0, 0.25, 0.03, 10.0));
 }
 
 // Measured: 280.3, 48.4, 99%, 207 steps against 280.3, 48.4, 99%, 207.
@@ -47,14 +46,14 @@ fn heuristic_continuous_scores_like_gymnasium() {
     assert_near_gymnasium(&s, (5.0, 0.25, 0.03, 10.0));
 }
 
-// Measured: 99.1, 164.9, 48%, 208 steps against 94.3, 167.5, 47%, 213.
+// Measured: 94.3, 167.5, 47%, 213 steps against 94.3, 167.5, 47%, 213.
 #[test]
 fn heuristic_discrete_with_wind_scores_like_gymnasium() {
     let s = stats("heuristic_discrete_wind", PhysicsProfile::Box2d);
     assert_near_gymnasium(&s, (17.0, 0.25, 0.03, 10.0));
 }
 
-// Measured: 205.6, 142.8, 87%, 344 steps against 205.0, 142.9, 86%, 344.
+// Measured: 205.0, 142.9, 86%, 344 steps against 205.0, 142.9, 86%, 344.
 #[test]
 fn heuristic_continuous_with_wind_scores_like_gymnasium() {
     let s = stats("heuristic_continuous_wind", PhysicsProfile::Box2d);
@@ -82,4 +81,30 @@ fn rapier_profile_scores_where_it_did() {
     ] {
         assert_near_gymnasium(&stats(name, PhysicsProfile::Rapier), band);
     }
+}
+
+/// `lander fidelity --per-episode` prints each episode before the table, as
+/// `launch_scripts/compare-gymnasium.sh` matches them against Gymnasium's own: seed 0 of the
+/// discrete heuristic is Gymnasium's episode (gymnasium 1.4.0, box2d 2.3.10: return
+/// 297.353059, 152 steps, landed).
+#[test]
+fn per_episode_lines_are_gymnasiums_episodes() {
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_lander"))
+        .args(["fidelity", "--episodes", "2", "--per-episode"])
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{run:?}");
+    let records: Vec<serde_json::Value> = String::from_utf8_lossy(&run.stdout)
+        .lines()
+        .filter(|l| l.starts_with("{\"variant\""))
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(records.len(), 2 * VARIANTS.len());
+    let first = &records[0];
+    assert_eq!(first["variant"], "heuristic_discrete");
+    assert_eq!(first["seed"], 0);
+    assert_eq!(first["length"], 152);
+    assert_eq!(first["outcome"], "landed");
+    let ret = first["return"].as_f64().unwrap();
+    assert!((ret - 297.353059).abs() < 1e-6, "{ret}");
 }

@@ -2,17 +2,19 @@
 //! first agent steps; in the box2d profile it goes on solving, contacts included, in the
 //! rapier profile rapier's world takes over for good after them. Both offer the same
 //! operations.
-use glam::DVec2;
+use glam::{DVec2, Vec2};
 
 use super::box2d::collide::{Edge, Polygon};
-use super::box2d::island::{BodyState, Loads, RevoluteJoint, SETTLING_STEPS};
+use super::box2d::island::{BodyState, RevoluteJoint, SETTLING_STEPS};
 use super::box2d::world::{Fixture, GroundEdge, World};
 use super::config::LanderConfig;
-use super::physics::{self, LanderKinematics, LanderWorld, MassProperties, LEG_SIGNS};
+use super::engines::Loads;
+use super::physics::{self, LanderKinematics, LanderWorld, LEG_SIGNS};
 use super::terrain::{Terrain, CHUNKS};
 use super::{
-    BOTTOM_EDGE_FRICTION, FPS, H, LANDER_FRICTION, LEG_AWAY, LEG_FRICTION, LEG_MOTOR_SPEED,
-    LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, SCALE, TERRAIN_FRICTION, W,
+    BOTTOM_EDGE_FRICTION, FPS, H, LANDER_DENSITY, LANDER_FRICTION, LEG_AWAY, LEG_DENSITY,
+    LEG_FRICTION, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, SCALE, TERRAIN_FRICTION,
+    W,
 };
 
 // One per lander, replaced once an episode: boxing either variant buys nothing.
@@ -38,27 +40,57 @@ pub struct Settling {
     pub position_solved: bool,
 }
 
-/// The three bodies as Gymnasium creates them, before the reset step: `[lander, legs[0], legs[1]]`.
-fn initial_bodies(mass: &MassProperties) -> [BodyState; 3] {
-    let lander = BodyState {
-        c: DVec2::new(W / 2.0, H) + mass.lander_com,
-        a: 0.0,
-        v: DVec2::ZERO,
-        w: 0.0,
-        inv_mass: 1.0 / mass.lander_mass,
-        inv_i: 1.0 / mass.lander_inertia,
-        local_center: mass.lander_com,
+/// The lander's and the legs' fixtures, `[lander, legs[0], legs[1]]`, and their densities.
+fn fixtures() -> [(Fixture, f64); 3] {
+    let leg = Fixture {
+        polygon: Polygon::boxed(physics::leg_half_extents().as_vec2()),
+        friction: LEG_FRICTION as f32,
     };
-    let leg = |sign: f64| BodyState {
-        c: DVec2::new(W / 2.0 - sign * LEG_AWAY / SCALE, H),
-        a: sign * LEG_REFERENCE_ANGLE,
-        v: DVec2::ZERO,
-        w: 0.0,
-        inv_mass: 1.0 / mass.leg_mass,
-        inv_i: 1.0 / mass.leg_inertia,
-        local_center: DVec2::ZERO,
-    };
-    [lander, leg(LEG_SIGNS[0]), leg(LEG_SIGNS[1])]
+    let lander_vertices: Vec<Vec2> = physics::lander_vertices()
+        .into_iter()
+        .map(|v| v.as_vec2())
+        .collect();
+    [
+        (
+            Fixture {
+                polygon: Polygon::new(&lander_vertices),
+                friction: LANDER_FRICTION as f32,
+            },
+            LANDER_DENSITY,
+        ),
+        (leg.clone(), LEG_DENSITY),
+        (leg, LEG_DENSITY),
+    ]
+}
+
+/// The three bodies as Gymnasium creates them, before the reset step: `[lander, legs[0],
+/// legs[1]]`, each at its origin with its fixture's mass.
+#[cfg(test)]
+pub fn initial_bodies() -> [BodyState; 3] {
+    bodies_of(&fixtures())
+}
+
+fn bodies_of(fixtures: &[(Fixture, f64); 3]) -> [BodyState; 3] {
+    let origins = [
+        (DVec2::new(W / 2.0, H), 0.0),
+        (
+            DVec2::new(W / 2.0 - LEG_SIGNS[0] * LEG_AWAY / SCALE, H),
+            LEG_SIGNS[0] * LEG_REFERENCE_ANGLE,
+        ),
+        (
+            DVec2::new(W / 2.0 - LEG_SIGNS[1] * LEG_AWAY / SCALE, H),
+            LEG_SIGNS[1] * LEG_REFERENCE_ANGLE,
+        ),
+    ];
+    std::array::from_fn(|i| {
+        let (fixture, density) = &fixtures[i];
+        let (origin, angle) = origins[i];
+        BodyState::new(
+            origin.as_vec2(),
+            angle as f32,
+            &fixture.polygon.mass(*density as f32),
+        )
+    })
 }
 
 /// Box2D builds islands from the most recently created body and joint first, so the joint of
@@ -69,52 +101,51 @@ fn leg_joints_in_island_order() -> [RevoluteJoint; 2] {
         let [lower, upper] = physics::leg_limits(sign);
         RevoluteJoint {
             leg: k + 1,
-            local_anchor_a: DVec2::ZERO,
-            local_anchor_b: physics::leg_anchor(sign),
-            reference_angle: sign * LEG_REFERENCE_ANGLE,
-            lower,
-            upper,
-            motor_speed: LEG_MOTOR_SPEED * sign,
-            max_motor_torque: LEG_SPRING_TORQUE,
+            local_anchor_a: Vec2::ZERO,
+            local_anchor_b: physics::leg_anchor(sign).as_vec2(),
+            reference_angle: (sign * LEG_REFERENCE_ANGLE) as f32,
+            lower: lower as f32,
+            upper: upper as f32,
+            motor_speed: (LEG_MOTOR_SPEED * sign) as f32,
+            max_motor_torque: LEG_SPRING_TORQUE as f32,
         }
     };
     [joint(1), joint(0)]
-}
-
-/// The lander's and the legs' fixtures, `[lander, legs[0], legs[1]]`.
-fn fixtures(mass: &MassProperties) -> [Fixture; 3] {
-    let leg = Fixture {
-        polygon: Polygon::boxed(physics::leg_half_extents()),
-        friction: LEG_FRICTION,
-    };
-    [
-        Fixture {
-            polygon: Polygon::new(&physics::lander_vertices(), mass.lander_com),
-            friction: LANDER_FRICTION,
-        },
-        leg.clone(),
-        leg,
-    ]
 }
 
 /// Gymnasium's moon: the bottom edge it is created with, then one edge per terrain chunk.
 fn ground(terrain: &Terrain) -> Vec<GroundEdge> {
     let bottom = GroundEdge {
         edge: Edge {
-            v1: DVec2::ZERO,
-            v2: DVec2::new(W, 0.0),
+            v1: Vec2::ZERO,
+            v2: Vec2::new(W as f32, 0.0),
         },
-        friction: BOTTOM_EDGE_FRICTION,
+        friction: BOTTOM_EDGE_FRICTION as f32,
     };
     std::iter::once(bottom)
         .chain((0..CHUNKS - 1).map(|i| GroundEdge {
             edge: Edge {
-                v1: terrain.vertex(i),
-                v2: terrain.vertex(i + 1),
+                v1: terrain.vertex(i).as_vec2(),
+                v2: terrain.vertex(i + 1).as_vec2(),
             },
-            friction: TERRAIN_FRICTION,
+            friction: TERRAIN_FRICTION as f32,
         }))
         .collect()
+}
+
+/// Gymnasium's loads handed to Box2D as it takes them (each value rounded to float32 on the
+/// way in): forces and torque accumulate on the lander, impulses change its velocity at
+/// once; then one `b2World::Step`. Returns whether the positions converged.
+fn step_box2d(world: &mut World, loads: &Loads) -> bool {
+    let lander = &mut world.island.bodies[0];
+    for f in &loads.forces {
+        lander.force += f.as_vec2();
+    }
+    lander.torque += loads.torque as f32;
+    for (point, impulse) in &loads.impulses {
+        lander.apply_linear_impulse(impulse.as_vec2(), point.as_vec2());
+    }
+    world.step(Vec2::new(0.0, loads.gravity as f32), (1.0 / FPS) as f32)
 }
 
 fn wrap_angle(a: f64) -> f64 {
@@ -126,14 +157,14 @@ impl Backend {
     /// Gymnasium's reset ends with step(0): one physics step with the initial force (and
     /// wind), no engine. Box2D's solve of it is reproduced by hand.
     pub fn after_reset_step(loads: &Loads, terrain: &Terrain) -> Self {
-        let mass = MassProperties::get();
+        let fixtures = fixtures();
         let mut world = World::new(
-            initial_bodies(mass),
+            bodies_of(&fixtures),
             &leg_joints_in_island_order(),
-            fixtures(mass),
+            fixtures.map(|(f, _)| f),
             ground(terrain),
         );
-        world.step(loads, 1.0 / FPS);
+        step_box2d(&mut world, loads);
         Backend::Box2d {
             after_reset: world.island.bodies,
             world,
@@ -145,27 +176,19 @@ impl Backend {
             Backend::Box2d { world, .. } => {
                 let b = &world.island.bodies[0];
                 LanderKinematics {
-                    origin: b.origin(),
-                    linvel: b.v,
-                    angvel: b.w,
+                    origin: b.origin().as_dvec2(),
+                    linvel: b.v.as_dvec2(),
+                    angvel: b.w as f64,
                 }
             }
             Backend::Rapier(world) => world.lander(),
         }
     }
 
-    /// The lander's centre of mass in world coordinates.
-    pub fn center_of_mass(&self) -> DVec2 {
-        match self {
-            Backend::Box2d { world, .. } => world.island.bodies[0].c,
-            Backend::Rapier(world) => world.lander_com_world(),
-        }
-    }
-
     /// The lander's angle, unwrapped.
     pub fn initial_angle(&self) -> f64 {
         match self {
-            Backend::Box2d { world, .. } => world.island.bodies[0].a,
+            Backend::Box2d { world, .. } => world.island.bodies[0].a as f64,
             Backend::Rapier(world) => world.lander_angle(),
         }
     }
@@ -182,8 +205,8 @@ impl Backend {
     ) -> Settling {
         match self {
             Backend::Box2d { world, after_reset } => {
-                let position_solved = world.step(loads, 1.0 / FPS);
-                *angle = world.island.bodies[0].a;
+                let position_solved = step_box2d(world, loads);
+                *angle = world.island.bodies[0].a as f64;
                 let settling = Settling {
                     below_sleep_tolerance: world.island.below_sleep_tolerance(),
                     position_solved,
@@ -198,7 +221,8 @@ impl Backend {
             }
             Backend::Rapier(world) => {
                 let before = world.lander_angle();
-                world.step(loads.force, loads.torque);
+                let (force, torque) = loads.resultant(world.lander_com_world());
+                world.step(force, torque);
                 *angle += wrap_angle(world.lander_angle() - before);
                 Settling {
                     below_sleep_tolerance: world.all_below_sleep_tolerance(),
@@ -211,9 +235,10 @@ impl Backend {
     /// Each leg's origin and angle, `[legs[0], legs[1]]`.
     pub fn leg_poses(&self) -> [(DVec2, f64); 2] {
         match self {
-            Backend::Box2d { world, .. } => {
-                [1, 2].map(|i| (world.island.bodies[i].origin(), world.island.bodies[i].a))
-            }
+            Backend::Box2d { world, .. } => [1, 2].map(|i| {
+                let b = &world.island.bodies[i];
+                (b.origin().as_dvec2(), b.a as f64)
+            }),
             Backend::Rapier(world) => world.leg_poses(),
         }
     }

@@ -1,9 +1,8 @@
 //! Gymnasium's engines: where each burn's impulse acts (with the dispersion draws), and the
-//! step's loads on the lander that the impulses and the wind add up to.
+//! step's loads on the lander: the impulses and the wind.
 use glam::DVec2;
 
 use super::action::Thrust;
-use super::box2d::island::Loads;
 use super::{
     FPS, MAIN_ENGINE_POWER, MAIN_ENGINE_Y_LOCATION, SCALE, SIDE_ENGINE_AWAY, SIDE_ENGINE_HEIGHT,
     SIDE_ENGINE_POWER,
@@ -13,7 +12,6 @@ use super::{
 pub struct Attitude {
     /// Body origin.
     pub origin: DVec2,
-    pub center_of_mass: DVec2,
     /// Unwrapped angle.
     pub angle: f64,
 }
@@ -51,8 +49,34 @@ fn impulses(thrust: &Thrust, at: &Attitude, d: [f64; 2]) -> Vec<(DVec2, DVec2)> 
     out
 }
 
-/// The step's loads: an impulse J at point p over one step is the force J/dt with torque
-/// (p − c) × J/dt; the wind pushes sideways and turbulence turns.
+/// What acts on the lander during one step, in float64 as Gymnasium computes it, each in
+/// the order Gymnasium applies it (Box2D rounds every value to float32 as it takes it).
+pub struct Loads {
+    pub gravity: f64,
+    /// Forces at the centre of mass: the reset's push, the wind.
+    pub forces: Vec<DVec2>,
+    /// The wind's turbulence.
+    pub torque: f64,
+    /// The burns' impulses `(point, impulse)`, main engine first.
+    pub impulses: Vec<(DVec2, DVec2)>,
+}
+
+impl Loads {
+    /// The loads as one force and torque over the step: an impulse J at point p is the
+    /// force J/dt with torque (p − c) × J/dt about the centre of mass `c`.
+    pub fn resultant(&self, center_of_mass: DVec2) -> (DVec2, f64) {
+        let mut force = self.forces.iter().fold(DVec2::ZERO, |sum, &f| sum + f);
+        let mut torque = self.torque;
+        for &(p, j) in &self.impulses {
+            force += j * FPS;
+            torque += (p - center_of_mass).perp_dot(j) * FPS;
+        }
+        (force, torque)
+    }
+}
+
+/// The step's loads: the burns of `thrust` with this step's dispersion draws, and the wind,
+/// which pushes sideways and turns.
 pub fn loads(
     thrust: &Thrust,
     at: &Attitude,
@@ -60,15 +84,10 @@ pub fn loads(
     (wind_force, wind_torque): (f64, f64),
     gravity: f64,
 ) -> Loads {
-    let mut force = DVec2::new(wind_force, 0.0);
-    let mut torque = wind_torque;
-    for (p, j) in impulses(thrust, at, dispersion) {
-        force += j * FPS;
-        torque += (p - at.center_of_mass).perp_dot(j) * FPS;
-    }
     Loads {
         gravity,
-        force,
-        torque,
+        forces: vec![DVec2::new(wind_force, 0.0)],
+        torque: wind_torque,
+        impulses: impulses(thrust, at, dispersion),
     }
 }

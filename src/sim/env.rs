@@ -3,10 +3,10 @@ use serde::{Deserialize, Serialize};
 
 use super::action::{Action, ActionSpace, Thrust};
 use super::backend::Backend;
-use super::box2d::island::Loads;
 use super::box2d::STEPS_TO_SLEEP;
 use super::config::LanderConfig;
-use super::engines::{self, Attitude};
+use super::engines::{self, Attitude, Loads};
+use super::physics::LanderKinematics;
 use super::rng::NumpyRng;
 use super::scenario::Scenario;
 use super::terrain::{Terrain, HELIPAD_Y};
@@ -76,6 +76,8 @@ pub struct LunarLander {
     prev_shaping: f64,
     steps: u32,
     rest_steps: u32,
+    /// Box2D put the island to sleep (the lander landed), which zeroes its velocities.
+    asleep: bool,
     done: bool,
     observation: Observation,
 }
@@ -150,8 +152,9 @@ impl LunarLander {
         let backend = Backend::after_reset_step(
             &Loads {
                 gravity: config.gravity,
-                force: glam::DVec2::new(force[0] + wind_force, force[1]),
+                forces: vec![glam::DVec2::from(force), glam::DVec2::new(wind_force, 0.0)],
                 torque: wind_torque,
+                impulses: Vec::new(),
             },
             &terrain,
         );
@@ -168,6 +171,7 @@ impl LunarLander {
             prev_shaping: 0.0,
             steps: 0,
             rest_steps: 0,
+            asleep: false,
             done: false,
             observation: [0.0; 8],
         };
@@ -209,7 +213,7 @@ impl LunarLander {
 
     /// What a picture of the lander shows now, in metres (`scene.rs`).
     pub fn scene(&self) -> super::scene::Scene {
-        let k = self.backend.kinematics();
+        let k = self.kinematics();
         super::scene::Scene::new(
             &self.terrain,
             (k.origin, self.angle),
@@ -219,7 +223,7 @@ impl LunarLander {
     }
 
     pub fn pose(&self) -> LanderPose {
-        let k = self.backend.kinematics();
+        let k = self.kinematics();
         LanderPose {
             position: k.origin.to_array(),
             velocity: k.linvel.to_array(),
@@ -248,9 +252,24 @@ impl LunarLander {
         d
     }
 
+    /// The lander's origin and velocities; `b2Body::SetAwake(false)` zeroes the velocities of
+    /// a body put to sleep.
+    fn kinematics(&self) -> LanderKinematics {
+        let k = self.backend.kinematics();
+        if self.asleep {
+            LanderKinematics {
+                linvel: glam::DVec2::ZERO,
+                angvel: 0.0,
+                ..k
+            }
+        } else {
+            k
+        }
+    }
+
     /// The observation in float64, as Gymnasium computes it before the float32 cast.
     fn state(&self) -> [f64; 8] {
-        let k = self.backend.kinematics();
+        let k = self.kinematics();
         let legs = self.backend.leg_contact();
         [
             (k.origin.x - W / 2.0) / (W / 2.0),
@@ -273,8 +292,7 @@ impl LunarLander {
         let wind = next_wind(&self.config, &mut self.wind, self.backend.leg_contact());
         let dispersion = self.draw_dispersion();
         let attitude = Attitude {
-            origin: self.backend.kinematics().origin,
-            center_of_mass: self.backend.center_of_mass(),
+            origin: self.kinematics().origin,
             angle: self.angle,
         };
         let loads = engines::loads(&thrust, &attitude, dispersion, wind, self.config.gravity);
@@ -291,6 +309,9 @@ impl LunarLander {
             0
         };
         self.steps += 1;
+        // Box2D's island sleeps once every body has been slow for 0.5 s, at a step whose
+        // position iterations converged.
+        self.asleep = self.rest_steps >= STEPS_TO_SLEEP && settling.position_solved;
 
         let state = self.state();
         let shaping = shaping(&state);
@@ -303,9 +324,7 @@ impl LunarLander {
             outcome = Some(Outcome::Crashed);
             reward = -100.0;
         }
-        // Box2D's island sleeps once every body has been slow for 0.5 s, at a step whose
-        // position iterations converged.
-        if self.rest_steps >= STEPS_TO_SLEEP && settling.position_solved {
+        if self.asleep {
             outcome = Some(Outcome::Landed);
             reward = 100.0;
         }
@@ -337,6 +356,7 @@ fn shaping(s: &[f64; 8]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::heuristic::heuristic;
     use super::*;
 
     #[test]
@@ -353,6 +373,23 @@ mod tests {
             out
         };
         assert_eq!(run(), run());
+    }
+
+    /// Box2D zeroes the velocities of an island it puts to sleep, and Gymnasium's last
+    /// observation of a landing is taken after that.
+    #[test]
+    fn a_landed_lander_reports_zero_velocities() {
+        let mut env = LunarLander::new(LanderConfig::default(), 0).unwrap();
+        let last = loop {
+            let step = env.step(heuristic(&env.observation(), false)).unwrap();
+            if step.terminated || step.truncated {
+                break step;
+            }
+        };
+        assert_eq!(last.outcome, Some(Outcome::Landed));
+        let o = last.observation;
+        assert_eq!([o[2], o[3], o[5]], [0.0; 3]);
+        assert_eq!(env.pose().velocity, [0.0; 2]);
     }
 
     #[test]

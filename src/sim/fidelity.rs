@@ -199,51 +199,80 @@ pub struct VariantStats {
     pub gym: GymFigures,
 }
 
+/// One episode of a variant: what `lander fidelity --per-episode` prints, and what
+/// `launch_scripts/compare-gymnasium.sh` matches against Gymnasium's own episode.
+#[derive(Clone, Debug, Serialize)]
+pub struct EpisodeRecord {
+    pub variant: &'static str,
+    pub seed: u64,
+    #[serde(rename = "return")]
+    pub ret: f64,
+    pub length: u32,
+    pub outcome: Outcome,
+}
+
 /// Runs `variant` on seeds `0..episodes` with `reset(seed)` each, like the spec's table.
-pub fn run_variant(variant: &Variant, episodes: u64, profile: PhysicsProfile) -> VariantStats {
+pub fn run_episodes(
+    variant: &Variant,
+    episodes: u64,
+    profile: PhysicsProfile,
+) -> Vec<EpisodeRecord> {
     let config = LanderConfig {
         continuous: variant.continuous,
         enable_wind: variant.wind,
         profile,
         ..Default::default()
     };
-    let mut returns = Vec::new();
-    let mut outcomes = Vec::new();
-    let mut lengths = Vec::new();
-    for seed in 0..episodes {
-        let mut env = LunarLander::new(config, seed).expect("the default config is valid");
-        // The random policy draws from its own stream, like Gymnasium's action_space.sample().
-        let mut action_rng = NumpyRng::from_seed(seed);
-        let (mut ret, mut outcome) = (0.0, Outcome::Truncated);
-        while !env.is_done() {
-            let action = match variant.policy {
-                Policy::Heuristic => heuristic(&env.observation(), variant.continuous),
-                Policy::RandomUniform => Action::Discrete(action_rng.integers(0, 4)),
-            };
-            let step = env.step(action).expect("policy actions are valid");
-            ret += step.reward;
-            if let Some(o) = step.outcome {
-                outcome = o;
+    (0..episodes)
+        .map(|seed| {
+            let mut env = LunarLander::new(config, seed).expect("the default config is valid");
+            // The random policy draws from its own stream, like Gymnasium's
+            // action_space.sample() after action_space.seed(seed).
+            let mut action_rng = NumpyRng::from_seed(seed);
+            let (mut ret, mut outcome) = (0.0, Outcome::Truncated);
+            while !env.is_done() {
+                let action = match variant.policy {
+                    Policy::Heuristic => heuristic(&env.observation(), variant.continuous),
+                    Policy::RandomUniform => Action::Discrete(action_rng.integers(0, 4)),
+                };
+                let step = env.step(action).expect("policy actions are valid");
+                ret += step.reward;
+                if let Some(o) = step.outcome {
+                    outcome = o;
+                }
             }
-        }
-        returns.push(ret);
-        outcomes.push(outcome);
-        lengths.push(env.steps() as f64);
-    }
+            EpisodeRecord {
+                variant: variant.name,
+                seed,
+                ret,
+                length: env.steps(),
+                outcome,
+            }
+        })
+        .collect()
+}
+
+/// The table's row for `records` of `variant`.
+pub fn summarize(variant: &Variant, records: &[EpisodeRecord]) -> VariantStats {
+    let returns: Vec<f64> = records.iter().map(|r| r.ret).collect();
     let n = returns.len() as f64;
     let mean = returns.iter().sum::<f64>() / n;
     let std = (returns.iter().map(|r| (r - mean).powi(2)).sum::<f64>() / n).sqrt();
-    let frac = |o: Outcome| outcomes.iter().filter(|&&x| x == o).count() as f64 / n;
+    let frac = |o: Outcome| records.iter().filter(|r| r.outcome == o).count() as f64 / n;
     VariantStats {
         name: variant.name,
-        episodes: returns.len(),
+        episodes: records.len(),
         mean_return: mean,
         std_return: std,
         return_ge_200: returns.iter().filter(|&&r| r >= 200.0).count() as f64 / n,
         landed: frac(Outcome::Landed),
         crashed: frac(Outcome::Crashed),
         truncated: frac(Outcome::Truncated),
-        mean_length: lengths.iter().sum::<f64>() / n,
+        mean_length: records.iter().map(|r| r.length as f64).sum::<f64>() / n,
         gym: variant.gym,
     }
+}
+
+pub fn run_variant(variant: &Variant, episodes: u64, profile: PhysicsProfile) -> VariantStats {
+    summarize(variant, &run_episodes(variant, episodes, profile))
 }

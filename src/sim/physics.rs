@@ -28,7 +28,7 @@ use super::{
 };
 
 /// Every collider's contact skin.
-const SKIN: f32 = POLYGON_RADIUS as f32;
+const SKIN: f32 = POLYGON_RADIUS;
 /// Rapier's internal solver iterations per step: 4 leave landers rocking on their legs (78%
 /// landed instead of Gymnasium's 95%), 32 land like Box2D, 64 change nothing measurable.
 const SOLVER_ITERATIONS: usize = 32;
@@ -125,49 +125,6 @@ fn body_collider(shape: ColliderBuilder, density: f64, friction: f64) -> Collide
         ))
 }
 
-/// Mass properties as Box2D computes them from the fixtures (no skin): used by the reset step.
-pub struct MassProperties {
-    pub lander_mass: f64,
-    pub lander_inertia: f64,
-    pub lander_com: DVec2,
-    pub leg_mass: f64,
-    pub leg_inertia: f64,
-}
-
-impl MassProperties {
-    /// Computed once: every episode's bodies are the same.
-    pub fn get() -> &'static Self {
-        static MASS: std::sync::OnceLock<MassProperties> = std::sync::OnceLock::new();
-        MASS.get_or_init(Self::compute)
-    }
-
-    fn compute() -> Self {
-        let lander = body_collider(
-            ColliderBuilder::convex_hull(&lander_vertices().into_iter().map(v).collect::<Vec<_>>())
-                .expect("the lander polygon is convex"),
-            LANDER_DENSITY,
-            LANDER_FRICTION,
-        )
-        .build();
-        let half = leg_half_extents().as_vec2();
-        let leg = body_collider(
-            ColliderBuilder::cuboid(half.x, half.y),
-            LEG_DENSITY,
-            LEG_FRICTION,
-        )
-        .build();
-        let lp = lander.mass_properties();
-        let gp = leg.mass_properties();
-        MassProperties {
-            lander_mass: lp.mass() as f64,
-            lander_inertia: lp.principal_inertia() as f64,
-            lander_com: lp.local_com.as_dvec2(),
-            leg_mass: gp.mass() as f64,
-            leg_inertia: gp.principal_inertia() as f64,
-        }
-    }
-}
-
 impl LanderWorld {
     /// Builds the world with the three bodies in the state Box2D's reset step left them.
     /// `bodies` is `[lander, legs[0], legs[1]]`, positions at the centres of mass.
@@ -193,14 +150,14 @@ impl LanderWorld {
         let bottom = ground_collider(DVec2::ZERO, DVec2::new(W, 0.0), BOTTOM_EDGE_FRICTION);
         ground_colliders.push(world.insert_collider(bottom, Some(ground)));
 
-        let mass = MassProperties::get();
         let [lander_state, leg_states @ ..] = bodies;
+        let lander_com = lander_state.local_center.as_dvec2();
         let lander = world.insert_body(
             RigidBodyBuilder::dynamic()
-                .pose(Pose::new(v(lander_state.c), lander_state.a as f32))
+                .pose(Pose::new(lander_state.c, lander_state.a))
                 .can_sleep(false),
         );
-        let com = v(mass.lander_com);
+        let com = v(lander_com);
         let hull: Vec<Vector> = lander_vertices().into_iter().map(|p| v(p) - com).collect();
         let lander_collider = world.insert_collider(
             body_collider(
@@ -217,7 +174,7 @@ impl LanderWorld {
         for (k, (state, &sign)) in leg_states.iter().zip(&LEG_SIGNS).enumerate() {
             legs[k] = world.insert_body(
                 RigidBodyBuilder::dynamic()
-                    .pose(Pose::new(v(state.c), state.a as f32))
+                    .pose(Pose::new(state.c, state.a))
                     .can_sleep(false),
             );
             leg_colliders[k] = world.insert_collider(
@@ -233,7 +190,7 @@ impl LanderWorld {
                 .local_anchor2(v(leg_anchor(sign)))
                 .motor_velocity((LEG_MOTOR_SPEED * sign) as f32, MOTOR_FACTOR)
                 .motor_max_force(LEG_SPRING_TORQUE as f32)
-                .limits([(lo - ANGULAR_SLOP) as f32, (hi + ANGULAR_SLOP) as f32])
+                .limits([lo as f32 - ANGULAR_SLOP, hi as f32 + ANGULAR_SLOP])
                 .build()
                 .into();
             // Box2D's localAnchorA is the lander origin; its reference angle is the leg's
@@ -254,7 +211,7 @@ impl LanderWorld {
             lander_collider,
             leg_colliders,
             ground_colliders,
-            lander_com: mass.lander_com,
+            lander_com,
             leg_held: [false; 2],
             leg_edges: [Vec::new(), Vec::new()],
             leg_contact: [false; 2],
@@ -267,7 +224,7 @@ impl LanderWorld {
     /// Writes Box2D's post-reset poses and velocities into the multibody.
     pub fn set_state(&mut self, bodies: &[BodyState; 3]) {
         let lander = &bodies[0];
-        self.world.bodies[self.lander].set_position(Pose::new(v(lander.c), lander.a as f32), true);
+        self.world.bodies[self.lander].set_position(Pose::new(lander.c, lander.a), true);
         let (mb, _) = self
             .world
             .multibody_joints
@@ -276,9 +233,9 @@ impl LanderWorld {
         // Rapier's default angular damping on multibody dofs would slow the spin and the legs.
         mb.damping_mut().fill(0.0);
         let mut vel = vec![0.0f32; mb.ndofs()];
-        vel[0] = lander.v.x as f32;
-        vel[1] = lander.v.y as f32;
-        vel[2] = lander.w as f32;
+        vel[0] = lander.v.x;
+        vel[1] = lander.v.y;
+        vel[2] = lander.w;
         for (k, handle) in self.leg_joints.iter().enumerate() {
             let leg = &bodies[k + 1];
             let (mb, link_id) = self
@@ -287,11 +244,11 @@ impl LanderWorld {
                 .get_mut(*handle)
                 .expect("leg joint exists");
             let link = mb.link_mut(link_id).expect("leg link exists");
-            let angle = leg.a - lander.a - LEG_REFERENCE_ANGLE * LEG_SIGNS[k];
+            let angle = leg.a as f64 - lander.a as f64 - LEG_REFERENCE_ANGLE * LEG_SIGNS[k];
             let current = link.joint.coords()[2] as f64;
             link.joint.apply_displacement(&[(angle - current) as f32]);
             let dof = link.assembly_id();
-            vel[dof] = (leg.w - lander.w) as f32;
+            vel[dof] = leg.w - lander.w;
         }
         let (mb, _) = self
             .world
@@ -304,15 +261,15 @@ impl LanderWorld {
         // coordinate, which the next integration starts from: set that too.
         let root = &mut mb.root_mut().joint;
         let current = root.coords()[2] as f64;
-        root.apply_displacement(&[0.0, 0.0, (lander.a - current) as f32]);
+        root.apply_displacement(&[0.0, 0.0, (lander.a as f64 - current) as f32]);
         mb.forward_kinematics(&self.world.bodies, false);
         mb.update_rigid_bodies(&mut self.world.bodies, true);
         // The solver starts from the bodies' velocities as well as the multibody's.
         let handles = [self.lander, self.legs[0], self.legs[1]];
         for (h, b) in handles.iter().zip(bodies) {
             let rb = &mut self.world.bodies[*h];
-            rb.set_linvel(v(b.v), true);
-            rb.set_angvel(b.w as f32, true);
+            rb.set_linvel(b.v, true);
+            rb.set_angvel(b.w, true);
         }
     }
 
@@ -401,8 +358,8 @@ impl LanderWorld {
     /// Every body below Box2D's sleep tolerances.
     pub fn all_below_sleep_tolerance(&self) -> bool {
         // Compared in f32, the precision rapier's velocities have.
-        const LIN: f32 = LINEAR_SLEEP_TOLERANCE as f32;
-        const ANG: f32 = ANGULAR_SLEEP_TOLERANCE as f32;
+        const LIN: f32 = LINEAR_SLEEP_TOLERANCE;
+        const ANG: f32 = ANGULAR_SLEEP_TOLERANCE;
         self.body_velocities()
             .iter()
             .all(|(v, w)| v.length_squared() <= LIN * LIN && w * w <= ANG * ANG)
@@ -421,7 +378,11 @@ impl LanderWorld {
             } else {
                 upper - angle
             };
-            let slack = if self.leg_held[k] { ANGULAR_SLOP } else { 0.0 };
+            let slack = if self.leg_held[k] {
+                ANGULAR_SLOP as f64
+            } else {
+                0.0
+            };
             self.leg_held[k] = away <= slack;
             self.set_leg_motor(k, self.leg_held[k]);
         }
@@ -512,28 +473,22 @@ mod tests {
     use super::*;
 
     /// The lander and legs at rest relative to each other, the lander turned by `angle`.
-    fn world_with(angle: f64, angvel: f64) -> LanderWorld {
-        let mass = MassProperties::get();
-        let lander = BodyState {
-            c: DVec2::new(10.0, 12.0) + DVec2::from_angle(angle).rotate(mass.lander_com),
-            a: angle,
-            v: DVec2::ZERO,
-            w: angvel,
-            inv_mass: 1.0 / mass.lander_mass,
-            inv_i: 1.0 / mass.lander_inertia,
-            local_center: mass.lander_com,
-        };
+    fn world_with(angle: f32, angvel: f32) -> LanderWorld {
+        let [mut lander, leg0, leg1] = super::super::backend::initial_bodies();
+        lander.c = Vec2::new(10.0, 12.0) + Vec2::from_angle(angle).rotate(lander.local_center);
+        lander.a = angle;
+        lander.w = angvel;
         // Legs 0.01 rad past their resting limits, where the motors hold them (rapier's own
         // limits sit a slop further out); set_state places them at the anchors.
-        let leg = |sign: f64| BodyState {
-            a: angle + LEG_REFERENCE_ANGLE * sign - 0.39 * sign,
-            inv_mass: 1.0 / mass.leg_mass,
-            inv_i: 1.0 / mass.leg_inertia,
-            local_center: DVec2::ZERO,
+        let leg = |leg: BodyState, sign: f64| BodyState {
+            a: angle + (LEG_REFERENCE_ANGLE * sign - 0.39 * sign) as f32,
+            inv_mass: leg.inv_mass,
+            inv_i: leg.inv_i,
+            local_center: leg.local_center,
             ..lander
         };
         let terrain = Terrain::from_heights([1.0; CHUNKS + 1]);
-        let bodies = [lander, leg(LEG_SIGNS[0]), leg(LEG_SIGNS[1])];
+        let bodies = [lander, leg(leg0, LEG_SIGNS[0]), leg(leg1, LEG_SIGNS[1])];
         LanderWorld::new(-10.0, &terrain, &bodies)
     }
 

@@ -2,38 +2,38 @@
 //! vertices, as Gymnasium creates them) against a convex polygon (the lander or a leg).
 //! `b2CollideEdgeAndPolygon`'s collider, its feature ids (which carry the impulses from one
 //! step to the next) and `b2WorldManifold`'s contact points.
-use glam::DVec2;
+use glam::Vec2;
 
 use super::{ANGULAR_SLOP, POLYGON_RADIUS};
 
 /// A body's pose as Box2D keeps it: the origin `p` and the rotation `q` (cos, sin).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
-    pub p: DVec2,
-    pub q: DVec2,
+    pub p: Vec2,
+    pub q: Vec2,
 }
 
 impl Transform {
-    pub fn new(p: DVec2, angle: f64) -> Self {
+    pub fn new(p: Vec2, angle: f32) -> Self {
         Transform {
             p,
-            q: DVec2::from_angle(angle),
+            q: Vec2::from_angle(angle),
         }
     }
 
     /// A local point in world coordinates.
-    pub fn apply(&self, v: DVec2) -> DVec2 {
+    pub fn apply(&self, v: Vec2) -> Vec2 {
         self.q.rotate(v) + self.p
     }
 
     /// A world point in local coordinates.
-    pub fn apply_inverse(&self, v: DVec2) -> DVec2 {
+    pub fn apply_inverse(&self, v: Vec2) -> Vec2 {
         self.rotate_inverse(v - self.p)
     }
 
     /// A world direction in local axes.
-    pub fn rotate_inverse(&self, v: DVec2) -> DVec2 {
-        DVec2::new(self.q.x, -self.q.y).rotate(v)
+    pub fn rotate_inverse(&self, v: Vec2) -> Vec2 {
+        Vec2::new(self.q.x, -self.q.y).rotate(v)
     }
 }
 
@@ -41,15 +41,15 @@ impl Transform {
 /// leaves them.
 #[derive(Clone, Debug)]
 pub struct Polygon {
-    pub vertices: Vec<DVec2>,
-    pub normals: Vec<DVec2>,
-    pub centroid: DVec2,
+    pub vertices: Vec<Vec2>,
+    pub normals: Vec<Vec2>,
+    pub centroid: Vec2,
 }
 
 impl Polygon {
     /// `b2PolygonShape::Set`: the hull is wrapped counter-clockwise from the rightmost vertex
     /// (the lowest of equals), which fixes the feature indices Box2D matches impulses by.
-    pub fn new(points: &[DVec2], centroid: DVec2) -> Self {
+    pub fn new(points: &[Vec2]) -> Self {
         let mut start = 0;
         for (i, p) in points.iter().enumerate() {
             let best = points[start];
@@ -79,43 +79,75 @@ impl Polygon {
                 break;
             }
         }
-        let vertices: Vec<DVec2> = hull.iter().map(|&i| points[i]).collect();
+        let vertices: Vec<Vec2> = hull.iter().map(|&i| points[i]).collect();
         let normals = (0..vertices.len())
             .map(|i| {
                 let edge = vertices[(i + 1) % vertices.len()] - vertices[i];
-                DVec2::new(edge.y, -edge.x).normalize()
+                Vec2::new(edge.y, -edge.x).normalize()
             })
             .collect();
         Polygon {
+            centroid: centroid(&vertices),
             vertices,
             normals,
-            centroid,
+        }
+    }
+
+    /// `b2PolygonShape::ComputeMass`: triangles from the vertices' mean, the inertia about the
+    /// body origin.
+    pub fn mass(&self, density: f32) -> MassData {
+        let n = self.vertices.len();
+        let mut s = Vec2::ZERO;
+        for &v in &self.vertices {
+            s += v;
+        }
+        s *= 1.0 / n as f32;
+        let inv3 = 1.0 / 3.0;
+        let (mut center, mut area, mut inertia) = (Vec2::ZERO, 0.0, 0.0);
+        for i in 0..n {
+            let e1 = self.vertices[i] - s;
+            let e2 = self.vertices[(i + 1) % n] - s;
+            let d = e1.perp_dot(e2);
+            let triangle_area = 0.5 * d;
+            area += triangle_area;
+            center += triangle_area * inv3 * (e1 + e2);
+            let intx2 = e1.x * e1.x + e2.x * e1.x + e2.x * e2.x;
+            let inty2 = e1.y * e1.y + e2.y * e1.y + e2.y * e2.y;
+            inertia += (0.25 * inv3 * d) * (intx2 + inty2);
+        }
+        let mass = density * area;
+        center *= 1.0 / area;
+        let body_center = center + s;
+        MassData {
+            mass,
+            center: body_center,
+            inertia: density * inertia + mass * (body_center.dot(body_center) - center.dot(center)),
         }
     }
 
     /// `b2PolygonShape::SetAsBox`.
-    pub fn boxed(half: DVec2) -> Self {
+    pub fn boxed(half: Vec2) -> Self {
         Polygon {
             vertices: vec![
-                DVec2::new(-half.x, -half.y),
-                DVec2::new(half.x, -half.y),
+                Vec2::new(-half.x, -half.y),
+                Vec2::new(half.x, -half.y),
                 half,
-                DVec2::new(-half.x, half.y),
+                Vec2::new(-half.x, half.y),
             ],
             normals: vec![
-                DVec2::new(0.0, -1.0),
-                DVec2::new(1.0, 0.0),
-                DVec2::new(0.0, 1.0),
-                DVec2::new(-1.0, 0.0),
+                Vec2::new(0.0, -1.0),
+                Vec2::new(1.0, 0.0),
+                Vec2::new(0.0, 1.0),
+                Vec2::new(-1.0, 0.0),
             ],
-            centroid: DVec2::ZERO,
+            centroid: Vec2::ZERO,
         }
     }
 
     /// The bounding box at `xf`, grown by the skin (`b2PolygonShape::ComputeAABB`).
     pub fn aabb(&self, xf: &Transform) -> Aabb {
-        let mut lower = DVec2::splat(f64::INFINITY);
-        let mut upper = DVec2::splat(f64::NEG_INFINITY);
+        let mut lower = Vec2::splat(f32::INFINITY);
+        let mut upper = Vec2::splat(f32::NEG_INFINITY);
         for &v in &self.vertices {
             let w = xf.apply(v);
             lower = lower.min(w);
@@ -125,14 +157,37 @@ impl Polygon {
     }
 }
 
+/// `b2PolygonShape`'s `ComputeCentroid`: triangles from the origin.
+fn centroid(vertices: &[Vec2]) -> Vec2 {
+    let n = vertices.len();
+    let inv3 = 1.0 / 3.0;
+    let (mut c, mut area) = (Vec2::ZERO, 0.0);
+    for i in 0..n {
+        let (p1, p2, p3) = (Vec2::ZERO, vertices[i], vertices[(i + 1) % n]);
+        let d = (p2 - p1).perp_dot(p3 - p1);
+        let triangle_area = 0.5 * d;
+        area += triangle_area;
+        c += triangle_area * inv3 * (p1 + p2 + p3);
+    }
+    c * (1.0 / area)
+}
+
+/// `b2MassData`: a fixture's mass, centre of mass and inertia about the body origin.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MassData {
+    pub mass: f32,
+    pub center: Vec2,
+    pub inertia: f32,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Aabb {
-    pub lower: DVec2,
-    pub upper: DVec2,
+    pub lower: Vec2,
+    pub upper: Vec2,
 }
 
 impl Aabb {
-    pub fn grown(self, r: f64) -> Aabb {
+    pub fn grown(self, r: f32) -> Aabb {
         Aabb {
             lower: self.lower - r,
             upper: self.upper + r,
@@ -161,8 +216,8 @@ impl Aabb {
 /// A ground edge, in world coordinates (the ground body sits at the origin).
 #[derive(Clone, Copy, Debug)]
 pub struct Edge {
-    pub v1: DVec2,
-    pub v2: DVec2,
+    pub v1: Vec2,
+    pub v2: Vec2,
 }
 
 impl Edge {
@@ -194,9 +249,9 @@ pub enum Feature {
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ManifoldPoint {
     /// In the frame of the body that does not own the reference face.
-    pub local_point: DVec2,
-    pub normal_impulse: f64,
-    pub tangent_impulse: f64,
+    pub local_point: Vec2,
+    pub normal_impulse: f32,
+    pub tangent_impulse: f32,
     pub id: FeatureId,
 }
 
@@ -212,8 +267,8 @@ pub enum ManifoldKind {
 pub struct Manifold {
     pub points: [ManifoldPoint; 2],
     pub point_count: usize,
-    pub local_normal: DVec2,
-    pub local_point: DVec2,
+    pub local_normal: Vec2,
+    pub local_point: Vec2,
     pub kind: ManifoldKind,
 }
 
@@ -237,8 +292,8 @@ impl Manifold {
 
     /// `b2WorldManifold::Initialize` with the ground (A) at the origin: the world normal
     /// from the edge towards the polygon and each point midway between the two surfaces.
-    pub fn world_points(&self, xf_b: &Transform, radius: f64) -> (DVec2, [DVec2; 2]) {
-        let mut points = [DVec2::ZERO; 2];
+    pub fn world_points(&self, xf_b: &Transform, radius: f32) -> (Vec2, [Vec2; 2]) {
+        let mut points = [Vec2::ZERO; 2];
         match self.kind {
             ManifoldKind::FaceA => {
                 let normal = self.local_normal;
@@ -268,15 +323,15 @@ impl Manifold {
 
 #[derive(Clone, Copy)]
 struct ClipVertex {
-    v: DVec2,
+    v: Vec2,
     id: FeatureId,
 }
 
 /// `b2ClipSegmentToLine`: the part of the segment behind the plane (normal, offset).
 fn clip_segment_to_line(
     input: &[ClipVertex; 2],
-    normal: DVec2,
-    offset: f64,
+    normal: Vec2,
+    offset: f32,
     vertex_index_a: usize,
 ) -> Option<[ClipVertex; 2]> {
     let mut out = Vec::with_capacity(2);
@@ -314,7 +369,7 @@ enum AxisKind {
 struct Axis {
     kind: AxisKind,
     index: usize,
-    separation: f64,
+    separation: f32,
 }
 
 /// `b2CollideEdgeAndPolygon` for an edge without neighbours: the manifold of `polygon` at
@@ -324,7 +379,7 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
     let (v1, v2) = (edge.v1, edge.v2);
     let centroid_b = xf_b.apply(polygon.centroid);
     let edge1 = (v2 - v1).normalize();
-    let normal1 = DVec2::new(edge1.y, -edge1.x);
+    let normal1 = Vec2::new(edge1.y, -edge1.x);
     let front = normal1.dot(centroid_b - v1) >= 0.0;
     // Without neighbours the normal may only be the edge's own, on the polygon's side.
     let (normal, lower_limit, upper_limit) = if front {
@@ -332,8 +387,8 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
     } else {
         (-normal1, normal1, normal1)
     };
-    let vertices: Vec<DVec2> = polygon.vertices.iter().map(|&v| xf_b.apply(v)).collect();
-    let normals: Vec<DVec2> = polygon.normals.iter().map(|&n| xf_b.q.rotate(n)).collect();
+    let vertices: Vec<Vec2> = polygon.vertices.iter().map(|&v| xf_b.apply(v)).collect();
+    let normals: Vec<Vec2> = polygon.normals.iter().map(|&n| xf_b.q.rotate(n)).collect();
     let count = vertices.len();
     let radius = 2.0 * POLYGON_RADIUS;
 
@@ -343,7 +398,7 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
         separation: vertices
             .iter()
             .map(|&v| normal.dot(v - v1))
-            .fold(f64::MAX, f64::min),
+            .fold(f32::MAX, f32::min),
     };
     if edge_axis.separation > radius {
         return manifold;
@@ -352,9 +407,9 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
         let mut axis = Axis {
             kind: AxisKind::Unknown,
             index: 0,
-            separation: f64::MIN,
+            separation: f32::MIN,
         };
-        let perp = DVec2::new(-normal.y, normal.x);
+        let perp = Vec2::new(-normal.y, normal.x);
         for i in 0..count {
             let n = -normals[i];
             let s = n.dot(vertices[i] - v1).min(n.dot(vertices[i] - v2));
@@ -388,8 +443,8 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
         return manifold;
     }
     // Box2D's hysteresis against flipping between axes.
-    const RELATIVE_TOL: f64 = 0.98;
-    const ABSOLUTE_TOL: f64 = 0.001;
+    const RELATIVE_TOL: f32 = 0.98;
+    const ABSOLUTE_TOL: f32 = 0.001;
     let primary = if polygon_axis.kind != AxisKind::Unknown
         && polygon_axis.separation > RELATIVE_TOL * edge_axis.separation + ABSOLUTE_TOL
     {
@@ -398,7 +453,7 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
         edge_axis
     };
 
-    let clip = |v: DVec2, index_a: usize, index_b: usize, type_a, type_b| ClipVertex {
+    let clip = |v: Vec2, index_a: usize, index_b: usize, type_a, type_b| ClipVertex {
         v,
         id: FeatureId {
             index_a: index_a as u8,
@@ -438,7 +493,7 @@ pub fn collide_edge_and_polygon(edge: &Edge, polygon: &Polygon, xf_b: &Transform
         (incident, (i, i2, vertices[i], vertices[i2], normals[i]))
     };
     let (i1, i2, rv1, rv2, rnormal) = rf;
-    let side1 = DVec2::new(rnormal.y, -rnormal.x);
+    let side1 = Vec2::new(rnormal.y, -rnormal.x);
     let side2 = -side1;
     let Some(clipped) = clip_segment_to_line(&incident, side1, side1.dot(rv1), i1) else {
         return manifold;
@@ -480,29 +535,29 @@ mod tests {
 
     fn ground() -> Edge {
         Edge {
-            v1: DVec2::new(-5.0, 0.0),
-            v2: DVec2::new(5.0, 0.0),
+            v1: Vec2::new(-5.0, 0.0),
+            v2: Vec2::new(5.0, 0.0),
         }
     }
 
     #[test]
     fn a_box_resting_on_an_edge_touches_at_two_points_on_the_edge_face() {
-        let square = Polygon::boxed(DVec2::splat(0.5));
-        let xf = Transform::new(DVec2::new(0.0, 0.515), 0.0);
+        let square = Polygon::boxed(Vec2::splat(0.5));
+        let xf = Transform::new(Vec2::new(0.0, 0.515), 0.0);
         let m = collide_edge_and_polygon(&ground(), &square, &xf);
         assert_eq!(m.point_count, 2);
         assert_eq!(m.kind, ManifoldKind::FaceA);
         let (normal, points) = m.world_points(&xf, POLYGON_RADIUS);
-        assert!((normal - DVec2::Y).length() < 1e-12);
+        assert!((normal - Vec2::Y).length() < 1e-6);
         for p in points {
             // Midway between the box's skin (0.005) and the edge's (0.01).
-            assert!((p.y - 0.0075).abs() < 1e-12, "{p}");
+            assert!((p.y - 0.0075).abs() < 1e-6, "{p}");
         }
         // Feature ids stay put as the box moves a little, so impulses carry over.
         let moved = collide_edge_and_polygon(
             &ground(),
             &square,
-            &Transform::new(DVec2::new(0.01, 0.514), 0.0),
+            &Transform::new(Vec2::new(0.01, 0.514), 0.0),
         );
         assert_eq!(m.points[0].id, moved.points[0].id);
         assert_eq!(m.points[1].id, moved.points[1].id);
@@ -510,13 +565,13 @@ mod tests {
 
     #[test]
     fn a_box_beyond_both_skins_makes_no_points() {
-        let square = Polygon::boxed(DVec2::splat(0.5));
-        let xf = Transform::new(DVec2::new(0.0, 0.5201), 0.0);
+        let square = Polygon::boxed(Vec2::splat(0.5));
+        let xf = Transform::new(Vec2::new(0.0, 0.5201), 0.0);
         assert_eq!(
             collide_edge_and_polygon(&ground(), &square, &xf).point_count,
             0
         );
-        let xf = Transform::new(DVec2::new(0.0, 0.519), 0.0);
+        let xf = Transform::new(Vec2::new(0.0, 0.519), 0.0);
         assert_eq!(
             collide_edge_and_polygon(&ground(), &square, &xf).point_count,
             2
@@ -525,27 +580,46 @@ mod tests {
 
     #[test]
     fn a_tilted_box_touches_with_its_corner() {
-        let square = Polygon::boxed(DVec2::splat(0.5));
-        let corner = 0.5 * std::f64::consts::SQRT_2;
-        let xf = Transform::new(DVec2::new(0.0, corner + 0.01), std::f64::consts::FRAC_PI_4);
+        let square = Polygon::boxed(Vec2::splat(0.5));
+        let corner = 0.5 * std::f32::consts::SQRT_2;
+        let xf = Transform::new(Vec2::new(0.0, corner + 0.01), std::f32::consts::FRAC_PI_4);
         let m = collide_edge_and_polygon(&ground(), &square, &xf);
         assert_eq!(m.point_count, 1);
         let (_, points) = m.world_points(&xf, POLYGON_RADIUS);
-        assert!(points[0].x.abs() < 1e-9 && (points[0].y - 0.005).abs() < 1e-9);
+        assert!(points[0].x.abs() < 1e-6 && (points[0].y - 0.005).abs() < 1e-6);
     }
 
     #[test]
     fn polygon_vertices_start_at_the_rightmost_lowest() {
         let pts = [
-            DVec2::new(-1.0, 1.0),
-            DVec2::new(-1.0, -1.0),
-            DVec2::new(1.0, -1.0),
-            DVec2::new(1.0, 0.0),
+            Vec2::new(-1.0, 1.0),
+            Vec2::new(-1.0, -1.0),
+            Vec2::new(1.0, -1.0),
+            Vec2::new(1.0, 0.0),
         ];
-        let p = Polygon::new(&pts, DVec2::ZERO);
-        assert_eq!(p.vertices[0], DVec2::new(1.0, -1.0));
-        assert_eq!(p.vertices[1], DVec2::new(1.0, 0.0));
+        let p = Polygon::new(&pts);
+        assert_eq!(p.vertices[0], Vec2::new(1.0, -1.0));
+        assert_eq!(p.vertices[1], Vec2::new(1.0, 0.0));
         assert_eq!(p.vertices.len(), 4);
-        assert!((p.normals[0] - DVec2::X).length() < 1e-12);
+        assert!((p.normals[0] - Vec2::X).length() < 1e-6);
+    }
+
+    /// A 2 m × 1 m box of density 3 away from the origin: mass 6 at the box's centre, the
+    /// inertia about the body origin m(w² + h²)/12 + m|c|², the centroid at the centre.
+    #[test]
+    fn an_offset_box_has_its_closed_form_mass() {
+        let p = Polygon::new(&[
+            Vec2::new(1.0, 1.0),
+            Vec2::new(3.0, 1.0),
+            Vec2::new(3.0, 2.0),
+            Vec2::new(1.0, 2.0),
+        ]);
+        let m = p.mass(3.0);
+        let center = Vec2::new(2.0, 1.5);
+        assert!((m.mass - 6.0).abs() < 1e-5, "{}", m.mass);
+        assert!((m.center - center).length() < 1e-6, "{}", m.center);
+        let about_origin = 6.0 * (4.0 + 1.0) / 12.0 + 6.0 * center.length_squared();
+        assert!((m.inertia - about_origin).abs() < 1e-4, "{}", m.inertia);
+        assert!((p.centroid - center).length() < 1e-6, "{}", p.centroid);
     }
 }

@@ -2,7 +2,7 @@
 //! body of the island (body B): friction, the two-point block solver, warm starting and
 //! Baumgarte position correction. Restitution is 0 on every fixture of the lander, so the
 //! restitution bias is always 0 and left out.
-use glam::DVec2;
+use glam::Vec2;
 
 use super::collide::{Manifold, ManifoldKind, Transform};
 use super::island::BodyState;
@@ -12,8 +12,8 @@ use super::{LINEAR_SLOP, POLYGON_RADIUS};
 /// (b2_baumgarte, three slops) or a time of impact's (b2_toiBaumgarte, one and a half).
 #[derive(Clone, Copy)]
 pub struct PositionCorrection {
-    pub baumgarte: f64,
-    pub tolerance: f64,
+    pub baumgarte: f32,
+    pub tolerance: f32,
 }
 
 pub const DISCRETE: PositionCorrection = PositionCorrection {
@@ -26,42 +26,42 @@ pub const TIME_OF_IMPACT: PositionCorrection = PositionCorrection {
     tolerance: 1.5 * LINEAR_SLOP,
 };
 /// b2_maxLinearCorrection.
-const MAX_LINEAR_CORRECTION: f64 = 0.2;
+const MAX_LINEAR_CORRECTION: f32 = 0.2;
 /// The block solver gives up on two points this badly conditioned and keeps one.
-const MAX_CONDITION_NUMBER: f64 = 1000.0;
+const MAX_CONDITION_NUMBER: f32 = 1000.0;
 
 /// A touching contact as the island solves it.
 #[derive(Clone, Debug)]
 pub struct Contact {
     /// The island body the polygon belongs to.
     pub body: usize,
-    pub friction: f64,
+    pub friction: f32,
     pub manifold: Manifold,
 }
 
 #[derive(Clone, Copy, Default)]
 struct VelocityPoint {
-    r_b: DVec2,
-    normal_impulse: f64,
-    tangent_impulse: f64,
-    normal_mass: f64,
-    tangent_mass: f64,
+    r_b: Vec2,
+    normal_impulse: f32,
+    tangent_impulse: f32,
+    normal_mass: f32,
+    tangent_mass: f32,
 }
 
 struct Constraint {
-    normal: DVec2,
+    normal: Vec2,
     points: [VelocityPoint; 2],
     /// Points the velocity solve uses (one, when the block would be ill-conditioned).
     count: usize,
-    k: [[f64; 2]; 2],
-    inverse_k: [[f64; 2]; 2],
+    k: [[f32; 2]; 2],
+    inverse_k: [[f32; 2]; 2],
 }
 
-fn mul22(m: &[[f64; 2]; 2], v: DVec2) -> DVec2 {
-    DVec2::new(m[0][0] * v.x + m[0][1] * v.y, m[1][0] * v.x + m[1][1] * v.y)
+fn mul22(m: &[[f32; 2]; 2], v: Vec2) -> Vec2 {
+    Vec2::new(m[0][0] * v.x + m[0][1] * v.y, m[1][0] * v.x + m[1][1] * v.y)
 }
 
-fn inverse22(m: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
+fn inverse22(m: &[[f32; 2]; 2]) -> [[f32; 2]; 2] {
     let (a, b, c, d) = (m[0][0], m[0][1], m[1][0], m[1][1]);
     let mut det = a * d - b * c;
     if det != 0.0 {
@@ -71,7 +71,7 @@ fn inverse22(m: &[[f64; 2]; 2]) -> [[f64; 2]; 2] {
 }
 
 fn transform(b: &BodyState) -> Transform {
-    let q = DVec2::from_angle(b.a);
+    let q = Vec2::from_angle(b.a);
     Transform {
         p: b.c - q.rotate(b.local_center),
         q,
@@ -79,7 +79,7 @@ fn transform(b: &BodyState) -> Transform {
 }
 
 /// `b2Cross(w, r)`: the velocity of arm `r` spinning at `w`.
-fn spin(w: f64, r: DVec2) -> DVec2 {
+fn spin(w: f32, r: Vec2) -> Vec2 {
     w * r.perp()
 }
 
@@ -98,7 +98,7 @@ impl ContactSolver {
             let (normal, world) = contact
                 .manifold
                 .world_points(&transform(body), POLYGON_RADIUS);
-            let tangent = DVec2::new(normal.y, -normal.x);
+            let tangent = Vec2::new(normal.y, -normal.x);
             let mut points = [VelocityPoint::default(); 2];
             for (vp, (mp, w)) in points
                 .iter_mut()
@@ -146,7 +146,7 @@ impl ContactSolver {
         if warm_start {
             for (c, contact) in constraints.iter().zip(contacts) {
                 let b = &mut bodies[contact.body];
-                let tangent = DVec2::new(c.normal.y, -c.normal.x);
+                let tangent = Vec2::new(c.normal.y, -c.normal.x);
                 for vp in &c.points[..c.count] {
                     let p = vp.normal_impulse * c.normal + vp.tangent_impulse * tangent;
                     b.w += b.inv_i * vp.r_b.perp_dot(p);
@@ -164,7 +164,7 @@ impl ContactSolver {
             let (m_b, i_b) = (b.inv_mass, b.inv_i);
             let (mut v, mut w) = (b.v, b.w);
             let normal = c.normal;
-            let tangent = DVec2::new(normal.y, -normal.x);
+            let tangent = Vec2::new(normal.y, -normal.x);
             for vp in &mut c.points[..c.count] {
                 let dv = v + spin(w, vp.r_b);
                 let lambda = vp.tangent_mass * -dv.dot(tangent);
@@ -188,10 +188,10 @@ impl ContactSolver {
                 w += i_b * vp.r_b.perp_dot(p);
             } else {
                 let [cp1, cp2] = &mut c.points;
-                let a = DVec2::new(cp1.normal_impulse, cp2.normal_impulse);
+                let a = Vec2::new(cp1.normal_impulse, cp2.normal_impulse);
                 let vn1 = (v + spin(w, cp1.r_b)).dot(normal);
                 let vn2 = (v + spin(w, cp2.r_b)).dot(normal);
-                let b_ = DVec2::new(vn1, vn2) - mul22(&c.k, a);
+                let b_ = Vec2::new(vn1, vn2) - mul22(&c.k, a);
                 // Total enumeration of the 2-point LCP: both active, one, or none.
                 let x = -mul22(&c.inverse_k, b_);
                 let candidates = [
@@ -199,14 +199,14 @@ impl ContactSolver {
                     {
                         let x1 = -cp1.normal_mass * b_.x;
                         let vn2 = c.k[1][0] * x1 + b_.y;
-                        (DVec2::new(x1, 0.0), x1 >= 0.0 && vn2 >= 0.0)
+                        (Vec2::new(x1, 0.0), x1 >= 0.0 && vn2 >= 0.0)
                     },
                     {
                         let x2 = -cp2.normal_mass * b_.y;
                         let vn1 = c.k[0][1] * x2 + b_.x;
-                        (DVec2::new(0.0, x2), x2 >= 0.0 && vn1 >= 0.0)
+                        (Vec2::new(0.0, x2), x2 >= 0.0 && vn1 >= 0.0)
                     },
-                    (DVec2::ZERO, b_.x >= 0.0 && b_.y >= 0.0),
+                    (Vec2::ZERO, b_.x >= 0.0 && b_.y >= 0.0),
                 ];
                 // No solution is possible in degenerate cases; Box2D then applies nothing.
                 if let Some(&(x, _)) = candidates.iter().find(|(_, ok)| *ok) {
@@ -242,7 +242,7 @@ pub fn solve_positions(
     bodies: &mut [BodyState],
     correction: PositionCorrection,
 ) -> bool {
-    let mut min_separation: f64 = 0.0;
+    let mut min_separation: f32 = 0.0;
     for contact in contacts {
         let b = &mut bodies[contact.body];
         let (m_b, i_b) = (b.inv_mass, b.inv_i);
@@ -252,13 +252,15 @@ pub fn solve_positions(
             let (normal, point, separation) = match m.kind {
                 ManifoldKind::FaceA => {
                     let clip = xf.apply(mp.local_point);
-                    let s = (clip - m.local_point).dot(m.local_normal) - 2.0 * POLYGON_RADIUS;
+                    let s = (clip - m.local_point).dot(m.local_normal)
+                        - POLYGON_RADIUS
+                        - POLYGON_RADIUS;
                     (m.local_normal, clip, s)
                 }
                 ManifoldKind::FaceB => {
                     let normal = xf.q.rotate(m.local_normal);
                     let plane = xf.apply(m.local_point);
-                    let s = (mp.local_point - plane).dot(normal) - 2.0 * POLYGON_RADIUS;
+                    let s = (mp.local_point - plane).dot(normal) - POLYGON_RADIUS - POLYGON_RADIUS;
                     (-normal, mp.local_point, s)
                 }
             };
@@ -282,22 +284,24 @@ mod tests {
     use super::super::collide::{collide_edge_and_polygon, Edge, Polygon};
     use super::*;
 
-    fn resting_box(y: f64) -> (BodyState, Contact) {
+    fn resting_box(y: f32) -> (BodyState, Contact) {
         let body = BodyState {
-            c: DVec2::new(0.0, y),
+            c: Vec2::new(0.0, y),
             a: 0.0,
-            v: DVec2::new(0.0, -1.0),
+            v: Vec2::new(0.0, -1.0),
             w: 0.0,
             inv_mass: 1.0,
             inv_i: 6.0,
-            local_center: DVec2::ZERO,
+            local_center: Vec2::ZERO,
+            force: Vec2::ZERO,
+            torque: 0.0,
         };
         let edge = Edge {
-            v1: DVec2::new(-5.0, 0.0),
-            v2: DVec2::new(5.0, 0.0),
+            v1: Vec2::new(-5.0, 0.0),
+            v2: Vec2::new(5.0, 0.0),
         };
         let manifold =
-            collide_edge_and_polygon(&edge, &Polygon::boxed(DVec2::splat(0.5)), &transform(&body));
+            collide_edge_and_polygon(&edge, &Polygon::boxed(Vec2::splat(0.5)), &transform(&body));
         (
             body,
             Contact {
@@ -318,14 +322,14 @@ mod tests {
             solver.solve_velocity(&contacts, &mut bodies);
         }
         solver.store_impulses(&mut contacts);
-        assert!(bodies[0].v.length() < 1e-12 && bodies[0].w.abs() < 1e-12);
-        let total: f64 = contacts[0]
+        assert!(bodies[0].v.length() < 1e-6 && bodies[0].w.abs() < 1e-6);
+        let total: f32 = contacts[0]
             .manifold
             .points()
             .iter()
             .map(|p| p.normal_impulse)
             .sum();
-        assert!((total - 1.0).abs() < 1e-12, "impulse {total}");
+        assert!((total - 1.0).abs() < 1e-6, "impulse {total}");
     }
 
     #[test]
@@ -336,7 +340,7 @@ mod tests {
         // 0.03 inside both skins: each iteration corrects a fifth of what passes the slop.
         assert!(!solve_positions(contacts, &mut bodies, DISCRETE));
         let first = bodies[0].c.y - 0.49;
-        assert!(first > 0.0 && first <= 0.2 * 0.025 + 1e-12, "{first}");
+        assert!(first > 0.0 && first <= 0.2 * 0.025 + 1e-6, "{first}");
         let solved = (0..60).any(|_| solve_positions(contacts, &mut bodies, DISCRETE));
         assert!(solved);
         assert!(bodies[0].c.y > 0.5 && bodies[0].a.abs() < 1e-3);

@@ -12,8 +12,9 @@
 //! at ±0.296 rad/s instead of ±0.3 in the first agent step) and rapier's exact multibody
 //! motor would differ.
 
-use glam::DVec2;
+use glam::Vec2;
 
+use super::collide::{MassData, Transform};
 use super::contact::{self, Contact, ContactSolver};
 use super::{
     below_sleep_tolerance, ANGULAR_SLOP, LINEAR_SLOP, MAX_ANGULAR_CORRECTION, MAX_ROTATION,
@@ -25,32 +26,60 @@ use super::{
 pub const SETTLING_STEPS: u32 = 2;
 
 /// `v` turned by `a` radians.
-fn rot(a: f64, v: DVec2) -> DVec2 {
-    DVec2::from_angle(a).rotate(v)
+fn rot(a: f32, v: Vec2) -> Vec2 {
+    Vec2::from_angle(a).rotate(v)
 }
 
-/// One body's state: the centre of mass `c` in world coordinates, as Box2D's solver keeps it.
+/// One body's state: the centre of mass `c` in world coordinates, as Box2D's solver keeps it,
+/// and the force and torque applied since the last step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BodyState {
-    pub c: DVec2,
-    pub a: f64,
-    pub v: DVec2,
-    pub w: f64,
-    pub inv_mass: f64,
-    pub inv_i: f64,
-    pub local_center: DVec2,
+    pub c: Vec2,
+    pub a: f32,
+    pub v: Vec2,
+    pub w: f32,
+    pub inv_mass: f32,
+    pub inv_i: f32,
+    pub local_center: Vec2,
+    pub force: Vec2,
+    pub torque: f32,
 }
 
 impl BodyState {
-    pub fn origin(&self) -> DVec2 {
+    /// A body at rest with its origin at `origin`, given its one fixture's mass
+    /// (`b2Body::ResetMassData`).
+    pub fn new(origin: Vec2, angle: f32, fixture: &MassData) -> Self {
+        let inv_mass = 1.0 / fixture.mass;
+        let local_center = fixture.mass * fixture.center * inv_mass;
+        let inertia = fixture.inertia - fixture.mass * local_center.dot(local_center);
+        BodyState {
+            c: Transform::new(origin, angle).apply(local_center),
+            a: angle,
+            v: Vec2::ZERO,
+            w: 0.0,
+            inv_mass,
+            inv_i: 1.0 / inertia,
+            local_center,
+            force: Vec2::ZERO,
+            torque: 0.0,
+        }
+    }
+
+    pub fn origin(&self) -> Vec2 {
         self.c - rot(self.a, self.local_center)
     }
 
+    /// `b2Body::ApplyLinearImpulse`.
+    pub fn apply_linear_impulse(&mut self, impulse: Vec2, point: Vec2) {
+        self.v += self.inv_mass * impulse;
+        self.w += self.inv_i * (point - self.c).perp_dot(impulse);
+    }
+
     /// Moves the body on at its velocity, which Box2D first caps at 2 m and 90° a step.
-    pub fn integrate(&mut self, dt: f64) {
-        let t2 = (dt * self.v).length_squared();
-        if t2 > MAX_TRANSLATION * MAX_TRANSLATION {
-            self.v *= MAX_TRANSLATION / t2.sqrt();
+    pub fn integrate(&mut self, dt: f32) {
+        let translation = dt * self.v;
+        if translation.dot(translation) > MAX_TRANSLATION * MAX_TRANSLATION {
+            self.v *= MAX_TRANSLATION / translation.length();
         }
         let r = dt * self.w;
         if r * r > MAX_ROTATION * MAX_ROTATION {
@@ -65,19 +94,19 @@ impl BodyState {
 #[derive(Clone, Copy, Debug)]
 pub struct RevoluteJoint {
     pub leg: usize,
-    pub local_anchor_a: DVec2,
-    pub local_anchor_b: DVec2,
-    pub reference_angle: f64,
-    pub lower: f64,
-    pub upper: f64,
-    pub motor_speed: f64,
-    pub max_motor_torque: f64,
+    pub local_anchor_a: Vec2,
+    pub local_anchor_b: Vec2,
+    pub reference_angle: f32,
+    pub lower: f32,
+    pub upper: f32,
+    pub motor_speed: f32,
+    pub max_motor_torque: f32,
 }
 
 impl RevoluteJoint {
     /// The anchors relative to each body's centre of mass, in world axes.
-    fn arms(&self, a: &BodyState, b: &BodyState) -> (DVec2, DVec2) {
-        let arm = |body: &BodyState, anchor: DVec2| rot(body.a, anchor - body.local_center);
+    fn arms(&self, a: &BodyState, b: &BodyState) -> (Vec2, Vec2) {
+        let arm = |body: &BodyState, anchor: Vec2| rot(body.a, anchor - body.local_center);
         (arm(a, self.local_anchor_a), arm(b, self.local_anchor_b))
     }
 }
@@ -93,16 +122,16 @@ enum LimitState {
 /// Per-joint solver data (b2RevoluteJoint's members set in InitVelocityConstraints).
 struct JointSolver {
     joint: RevoluteJoint,
-    r_a: DVec2,
-    r_b: DVec2,
+    r_a: Vec2,
+    r_b: Vec2,
     mass: EffectiveMass,
-    motor_mass: f64,
-    impulse: [f64; 3],
-    motor_impulse: f64,
+    motor_mass: f32,
+    impulse: [f32; 3],
+    motor_impulse: f32,
     limit_state: LimitState,
 }
 
-fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+fn cross3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -110,12 +139,12 @@ fn cross3(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     ]
 }
 
-fn dot3(a: [f64; 3], b: [f64; 3]) -> f64 {
+fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// 1/x, or 0 for a singular matrix's determinant (as b2Mat33's solves do).
-fn inverse_or_zero(det: f64) -> f64 {
+fn inverse_or_zero(det: f32) -> f32 {
     if det != 0.0 {
         1.0 / det
     } else {
@@ -127,14 +156,14 @@ fn inverse_or_zero(det: f64) -> f64 {
 /// matrix alone computed once a step rather than in each of the 180 iterations (the same
 /// operations, so the same results).
 struct EffectiveMass {
-    k: [[f64; 3]; 3],
-    ey_cross_ez: [f64; 3],
-    inv_det33: f64,
-    inv_det22: f64,
+    k: [[f32; 3]; 3],
+    ey_cross_ez: [f32; 3],
+    inv_det33: f32,
+    inv_det22: f32,
 }
 
 impl EffectiveMass {
-    fn new(k: [[f64; 3]; 3]) -> Self {
+    fn new(k: [[f32; 3]; 3]) -> Self {
         let ey_cross_ez = cross3(Self::col(&k, 1), Self::col(&k, 2));
         EffectiveMass {
             inv_det33: inverse_or_zero(dot3(Self::col(&k, 0), ey_cross_ez)),
@@ -145,11 +174,11 @@ impl EffectiveMass {
     }
 
     /// Columns ex, ey, ez of b2Mat33.
-    fn col(k: &[[f64; 3]; 3], j: usize) -> [f64; 3] {
+    fn col(k: &[[f32; 3]; 3], j: usize) -> [f32; 3] {
         [k[0][j], k[1][j], k[2][j]]
     }
 
-    fn solve33(&self, b: [f64; 3]) -> [f64; 3] {
+    fn solve33(&self, b: [f32; 3]) -> [f32; 3] {
         let (ex, ey, ez) = (
             Self::col(&self.k, 0),
             Self::col(&self.k, 1),
@@ -163,20 +192,20 @@ impl EffectiveMass {
         ]
     }
 
-    fn solve22(&self, b: DVec2) -> DVec2 {
+    fn solve22(&self, b: Vec2) -> Vec2 {
         let k = &self.k;
         solve22_with(self.inv_det22, k[0][0], k[0][1], k[1][0], k[1][1], b)
     }
 }
 
-fn solve22_with(inv_det: f64, a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
-    DVec2::new(
+fn solve22_with(inv_det: f32, a11: f32, a12: f32, a21: f32, a22: f32, b: Vec2) -> Vec2 {
+    Vec2::new(
         inv_det * (a22 * b.x - a12 * b.y),
         inv_det * (a11 * b.y - a21 * b.x),
     )
 }
 
-fn solve22(a11: f64, a12: f64, a21: f64, a22: f64, b: DVec2) -> DVec2 {
+fn solve22(a11: f32, a12: f32, a21: f32, a22: f32, b: Vec2) -> Vec2 {
     solve22_with(
         inverse_or_zero(a11 * a22 - a12 * a21),
         a11,
@@ -191,8 +220,8 @@ impl JointSolver {
     fn new(joint: RevoluteJoint) -> Self {
         JointSolver {
             joint,
-            r_a: DVec2::ZERO,
-            r_b: DVec2::ZERO,
+            r_a: Vec2::ZERO,
+            r_b: Vec2::ZERO,
             mass: EffectiveMass::new([[0.0; 3]; 3]),
             motor_mass: 0.0,
             impulse: [0.0; 3],
@@ -239,19 +268,19 @@ impl JointSolver {
         }
         self.limit_state = state;
         if warm_start {
-            let p = DVec2::new(self.impulse[0], self.impulse[1]);
-            let z = self.motor_impulse + self.impulse[2];
+            let p = Vec2::new(self.impulse[0], self.impulse[1]);
+            let (motor, z) = (self.motor_impulse, self.impulse[2]);
             a.v -= m_a * p;
-            a.w -= i_a * (r_a.perp_dot(p) + z);
+            a.w -= i_a * (r_a.perp_dot(p) + motor + z);
             b.v += m_b * p;
-            b.w += i_b * (r_b.perp_dot(p) + z);
+            b.w += i_b * (r_b.perp_dot(p) + motor + z);
         } else {
             self.impulse = [0.0; 3];
             self.motor_impulse = 0.0;
         }
     }
 
-    fn solve_velocity(&mut self, a: &mut BodyState, b: &mut BodyState, dt: f64) {
+    fn solve_velocity(&mut self, a: &mut BodyState, b: &mut BodyState, dt: f32) {
         let (m_a, m_b, i_a, i_b) = (a.inv_mass, b.inv_mass, a.inv_i, b.inv_i);
         if self.limit_state != LimitState::Equal {
             let cdot = b.w - a.w - self.joint.motor_speed;
@@ -279,7 +308,7 @@ impl JointSolver {
                 _ => false,
             };
             if clamp {
-                let rhs = DVec2::new(
+                let rhs = Vec2::new(
                     -cdot1.x + self.impulse[2] * k[0][2],
                     -cdot1.y + self.impulse[2] * k[1][2],
                 );
@@ -293,7 +322,7 @@ impl JointSolver {
                     *acc += d;
                 }
             }
-            (DVec2::new(imp[0], imp[1]), imp[2])
+            (Vec2::new(imp[0], imp[1]), imp[2])
         } else {
             let imp = mass.solve22(-cdot1);
             self.impulse[0] += imp.x;
@@ -350,14 +379,6 @@ impl JointSolver {
     }
 }
 
-/// External loads on body 0 (the lander) during the step, as Box2D forces (an impulse J
-/// applied before the step is the force J/dt).
-pub struct Loads {
-    pub gravity: f64,
-    pub force: DVec2,
-    pub torque: f64,
-}
-
 /// The lander and its legs as one Box2D island: bodies `[lander, legs[0], legs[1]]`.
 pub struct Island {
     pub bodies: [BodyState; 3],
@@ -387,18 +408,12 @@ impl Island {
     /// `b2Island::Solve` with Gymnasium's iteration counts and the touching `contacts` in
     /// island order (their impulses are kept for the next step). Returns whether the
     /// position iterations converged, which Box2D requires before an island may sleep.
-    pub fn step(&mut self, loads: &Loads, dt: f64, contacts: &mut [Contact]) -> bool {
+    pub fn step(&mut self, gravity: Vec2, dt: f32, contacts: &mut [Contact]) -> bool {
         let bodies = &mut self.bodies;
-        for (i, b) in bodies.iter_mut().enumerate() {
-            let (f, t) = if i == 0 {
-                (loads.force, loads.torque)
-            } else {
-                (DVec2::ZERO, 0.0)
-            };
-            // Gravity is an acceleration, the force is scaled by the inverse mass.
-            b.v.x += dt * b.inv_mass * f.x;
-            b.v.y += dt * (loads.gravity + b.inv_mass * f.y);
-            b.w += dt * b.inv_i * t;
+        for b in bodies.iter_mut() {
+            b.v += dt * (gravity + b.inv_mass * b.force);
+            b.w += dt * b.inv_i * b.torque;
+            (b.force, b.torque) = (Vec2::ZERO, 0.0);
         }
         let mut contact_solver = ContactSolver::new(contacts, bodies, self.stepped);
         for s in &mut self.solvers {
@@ -428,5 +443,38 @@ impl Island {
             }
         }
         false
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::box2d::collide::Polygon;
+
+    /// `ResetMassData` and `ApplyLinearImpulse`: a unit box whose centre is 1 m along the
+    /// body's x axis, the body turned 90°, has its centre of mass 1 m above its origin and
+    /// its inertia about that centre; an impulse through the centre only pushes, one off it
+    /// also turns.
+    #[test]
+    fn a_body_keeps_its_mass_about_its_centre_and_takes_impulses_there() {
+        let square = Polygon::new(&[
+            Vec2::new(0.5, -0.5),
+            Vec2::new(1.5, -0.5),
+            Vec2::new(1.5, 0.5),
+            Vec2::new(0.5, 0.5),
+        ]);
+        let mut b = BodyState::new(
+            Vec2::new(5.0, 5.0),
+            std::f32::consts::FRAC_PI_2,
+            &square.mass(2.0),
+        );
+        assert!((b.c - Vec2::new(5.0, 6.0)).length() < 1e-6, "{}", b.c);
+        assert!((b.origin() - Vec2::new(5.0, 5.0)).length() < 1e-6);
+        assert!((b.inv_mass - 0.5).abs() < 1e-6);
+        assert!((b.inv_i - 3.0).abs() < 1e-4, "{}", b.inv_i);
+        b.apply_linear_impulse(Vec2::new(0.0, 1.0), b.c);
+        assert_eq!((b.v, b.w), (Vec2::new(0.0, 0.5), 0.0));
+        b.apply_linear_impulse(Vec2::new(0.0, 1.0), b.c + Vec2::X);
+        assert!((b.w - 3.0).abs() < 1e-4, "{}", b.w);
     }
 }

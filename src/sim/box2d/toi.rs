@@ -4,34 +4,34 @@
 //! (`b2TimeOfImpact`). A leg that would pass deeper than three slops into the ground in one
 //! step is stopped at the time it gets there, which is how Box2D lets an impact through to
 //! the lander a step later than a contact would.
-use glam::DVec2;
+use glam::Vec2;
 
 use super::collide::Transform;
 use super::LINEAR_SLOP;
 
 /// FLT_EPSILON: Box2D's tolerances are float32's.
-pub const EPSILON: f64 = f32::EPSILON as f64;
+pub const EPSILON: f32 = f32::EPSILON;
 /// b2_maxPolygonVertices: bounds the push-back iterations of one separating axis.
 const MAX_POLYGON_VERTICES: usize = 8;
 
 /// A body's motion over the step: from `(c0, a0)` at fraction `alpha0` to `(c, a)` at 1.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sweep {
-    pub local_center: DVec2,
-    pub c0: DVec2,
-    pub c: DVec2,
-    pub a0: f64,
-    pub a: f64,
-    pub alpha0: f64,
+    pub local_center: Vec2,
+    pub c0: Vec2,
+    pub c: Vec2,
+    pub a0: f32,
+    pub a: f32,
+    pub alpha0: f32,
 }
 
 impl Sweep {
     /// A body that does not move (the ground).
     pub fn fixed() -> Self {
         Sweep {
-            local_center: DVec2::ZERO,
-            c0: DVec2::ZERO,
-            c: DVec2::ZERO,
+            local_center: Vec2::ZERO,
+            c0: Vec2::ZERO,
+            c: Vec2::ZERO,
             a0: 0.0,
             a: 0.0,
             alpha0: 0.0,
@@ -39,10 +39,10 @@ impl Sweep {
     }
 
     /// The pose at fraction `beta` of what is left of the step.
-    pub fn transform(&self, beta: f64) -> Transform {
+    pub fn transform(&self, beta: f32) -> Transform {
         let c = (1.0 - beta) * self.c0 + beta * self.c;
         let a = (1.0 - beta) * self.a0 + beta * self.a;
-        let q = DVec2::from_angle(a);
+        let q = Vec2::from_angle(a);
         Transform {
             p: c - q.rotate(self.local_center),
             q,
@@ -50,16 +50,16 @@ impl Sweep {
     }
 
     /// Moves the start of the sweep forward to fraction `alpha` of the step.
-    pub fn advance(&mut self, alpha: f64) {
+    pub fn advance(&mut self, alpha: f32) {
         let beta = (alpha - self.alpha0) / (1.0 - self.alpha0);
-        self.c0 += beta * (self.c - self.c0);
-        self.a0 += beta * (self.a - self.a0);
+        self.c0 = (1.0 - beta) * self.c0 + beta * self.c;
+        self.a0 = (1.0 - beta) * self.a0 + beta * self.a;
         self.alpha0 = alpha;
     }
 
     /// Angles brought into [0, 2π) together: large angles make the root finder fail.
     fn normalized(mut self) -> Self {
-        let two_pi = 2.0 * std::f64::consts::PI;
+        let two_pi = 2.0 * std::f32::consts::PI;
         let d = two_pi * (self.a0 / two_pi).floor();
         self.a0 -= d;
         self.a -= d;
@@ -70,12 +70,12 @@ impl Sweep {
 /// A convex shape as GJK sees it: its vertices (the skin `radius` aside).
 #[derive(Clone, Copy)]
 pub struct Proxy<'a> {
-    pub vertices: &'a [DVec2],
-    pub radius: f64,
+    pub vertices: &'a [Vec2],
+    pub radius: f32,
 }
 
 impl Proxy<'_> {
-    fn support(&self, d: DVec2) -> usize {
+    fn support(&self, d: Vec2) -> usize {
         let mut best = 0;
         for i in 1..self.vertices.len() {
             if self.vertices[i].dot(d) > self.vertices[best].dot(d) {
@@ -88,12 +88,12 @@ impl Proxy<'_> {
 
 #[derive(Clone, Copy, Default)]
 struct SimplexVertex {
-    w_a: DVec2,
-    w_b: DVec2,
+    w_a: Vec2,
+    w_b: Vec2,
     /// w_b − w_a.
-    w: DVec2,
+    w: Vec2,
     /// Barycentric coordinate of the closest point.
-    a: f64,
+    a: f32,
     index_a: usize,
     index_b: usize,
 }
@@ -101,7 +101,7 @@ struct SimplexVertex {
 /// What GJK keeps from one call to the next (`b2SimplexCache`).
 #[derive(Clone, Copy, Default)]
 struct SimplexCache {
-    metric: f64,
+    metric: f32,
     count: usize,
     index_a: [usize; 3],
     index_b: [usize; 3],
@@ -167,7 +167,7 @@ impl Simplex {
         }
     }
 
-    fn metric(&self) -> f64 {
+    fn metric(&self) -> f32 {
         match self.count {
             2 => self.v[0].w.distance(self.v[1].w),
             3 => (self.v[1].w - self.v[0].w).perp_dot(self.v[2].w - self.v[0].w),
@@ -175,7 +175,7 @@ impl Simplex {
         }
     }
 
-    fn search_direction(&self) -> DVec2 {
+    fn search_direction(&self) -> Vec2 {
         if self.count == 1 {
             return -self.v[0].w;
         }
@@ -187,7 +187,7 @@ impl Simplex {
         }
     }
 
-    fn witness_points(&self) -> (DVec2, DVec2) {
+    fn witness_points(&self) -> (Vec2, Vec2) {
         let v = &self.v;
         match self.count {
             1 => (v[0].w_a, v[0].w_b),
@@ -281,7 +281,7 @@ fn distance(
     cache: &mut SimplexCache,
     proxies: (&Proxy, &Proxy),
     xfs: (&Transform, &Transform),
-) -> f64 {
+) -> f32 {
     const MAX_ITERS: usize = 20;
     let mut simplex = Simplex::read_cache(cache, proxies, xfs);
     let mut iter = 0;
@@ -320,8 +320,8 @@ fn distance(
 
 /// The normal of the face `v1`–`v2` (in the frame of its body, at `xf`), turned to point at
 /// `other` (a world point of the other shape), and the face's midpoint.
-fn face_axis(v1: DVec2, v2: DVec2, xf: &Transform, other: DVec2) -> (DVec2, DVec2) {
-    let mut axis = DVec2::new((v2 - v1).y, -(v2 - v1).x).normalize_or_zero();
+fn face_axis(v1: Vec2, v2: Vec2, xf: &Transform, other: Vec2) -> (Vec2, Vec2) {
+    let mut axis = Vec2::new((v2 - v1).y, -(v2 - v1).x).normalize_or_zero();
     let mid = 0.5 * (v1 + v2);
     if (other - xf.apply(mid)).dot(xf.q.rotate(axis)) < 0.0 {
         axis = -axis;
@@ -341,8 +341,8 @@ struct Separation<'a> {
     proxies: (Proxy<'a>, Proxy<'a>),
     sweeps: (Sweep, Sweep),
     kind: SeparationKind,
-    local_point: DVec2,
-    axis: DVec2,
+    local_point: Vec2,
+    axis: Vec2,
 }
 
 impl<'a> Separation<'a> {
@@ -350,7 +350,7 @@ impl<'a> Separation<'a> {
         cache: &SimplexCache,
         proxies: (Proxy<'a>, Proxy<'a>),
         sweeps: (Sweep, Sweep),
-        t1: f64,
+        t1: f32,
     ) -> Self {
         let (xf_a, xf_b) = (sweeps.0.transform(t1), sweeps.1.transform(t1));
         let (pa, pb) = (&proxies.0, &proxies.1);
@@ -358,8 +358,8 @@ impl<'a> Separation<'a> {
             proxies,
             sweeps,
             kind: SeparationKind::Points,
-            local_point: DVec2::ZERO,
-            axis: DVec2::ZERO,
+            local_point: Vec2::ZERO,
+            axis: Vec2::ZERO,
         };
         if cache.count == 1 {
             let a = xf_a.apply(pa.vertices[cache.index_a[0]]);
@@ -380,7 +380,7 @@ impl<'a> Separation<'a> {
     }
 
     /// The deepest points along the axis at `t`, and their separation.
-    fn find_min_separation(&self, t: f64) -> (usize, usize, f64) {
+    fn find_min_separation(&self, t: f32) -> (usize, usize, f32) {
         let (xf_a, xf_b) = (self.sweeps.0.transform(t), self.sweeps.1.transform(t));
         let (pa, pb) = (&self.proxies.0, &self.proxies.1);
         match self.kind {
@@ -402,7 +402,7 @@ impl<'a> Separation<'a> {
         }
     }
 
-    fn evaluate(&self, ia: usize, ib: usize, t: f64) -> f64 {
+    fn evaluate(&self, ia: usize, ib: usize, t: f32) -> f32 {
         let (xf_a, xf_b) = (self.sweeps.0.transform(t), self.sweeps.1.transform(t));
         let (pa, pb) = (&self.proxies.0, &self.proxies.1);
         match self.kind {
@@ -427,7 +427,7 @@ impl<'a> Separation<'a> {
 
 /// When, as a fraction of what is left of the step, body B first comes within Box2D's
 /// target distance of A; `None` when it stays clear (or the search gives up).
-pub fn time_of_impact(a: Proxy, sweep_a: &Sweep, b: Proxy, sweep_b: &Sweep) -> Option<f64> {
+pub fn time_of_impact(a: Proxy, sweep_a: &Sweep, b: Proxy, sweep_b: &Sweep) -> Option<f32> {
     const MAX_ITERATIONS: usize = 20;
     let sweeps = (sweep_a.normalized(), sweep_b.normalized());
     let t_max = 1.0;
@@ -495,24 +495,24 @@ pub fn time_of_impact(a: Proxy, sweep_a: &Sweep, b: Proxy, sweep_b: &Sweep) -> O
 mod tests {
     use super::*;
 
-    fn falling_square(from: f64, to: f64) -> Sweep {
+    fn falling_square(from: f32, to: f32) -> Sweep {
         Sweep {
-            local_center: DVec2::ZERO,
-            c0: DVec2::new(0.0, from),
-            c: DVec2::new(0.0, to),
+            local_center: Vec2::ZERO,
+            c0: Vec2::new(0.0, from),
+            c: Vec2::new(0.0, to),
             a0: 0.0,
             a: 0.0,
             alpha0: 0.0,
         }
     }
 
-    const SQUARE: [DVec2; 4] = [
-        DVec2::new(-0.5, -0.5),
-        DVec2::new(0.5, -0.5),
-        DVec2::new(0.5, 0.5),
-        DVec2::new(-0.5, 0.5),
+    const SQUARE: [Vec2; 4] = [
+        Vec2::new(-0.5, -0.5),
+        Vec2::new(0.5, -0.5),
+        Vec2::new(0.5, 0.5),
+        Vec2::new(-0.5, 0.5),
     ];
-    const GROUND: [DVec2; 2] = [DVec2::new(-5.0, 0.0), DVec2::new(5.0, 0.0)];
+    const GROUND: [Vec2; 2] = [Vec2::new(-5.0, 0.0), Vec2::new(5.0, 0.0)];
 
     fn proxies() -> (Proxy<'static>, Proxy<'static>) {
         (
@@ -554,17 +554,17 @@ mod tests {
     fn gjk_finds_the_gap_between_a_square_and_an_edge() {
         let (ground, square) = proxies();
         let mut cache = SimplexCache::default();
-        let xf_b = Transform::new(DVec2::new(1.0, 0.8), 0.3);
+        let xf_b = Transform::new(Vec2::new(1.0, 0.8), 0.3);
         let d = distance(
             &mut cache,
             (&ground, &square),
-            (&Transform::new(DVec2::ZERO, 0.0), &xf_b),
+            (&Transform::new(Vec2::ZERO, 0.0), &xf_b),
         );
         let lowest = SQUARE
             .iter()
             .map(|&v| xf_b.apply(v).y)
-            .fold(f64::MAX, f64::min);
-        assert!((d - lowest).abs() < 1e-12, "{d} vs {lowest}");
+            .fold(f32::MAX, f32::min);
+        assert!((d - lowest).abs() < 1e-6, "{d} vs {lowest}");
     }
 
     #[test]
@@ -572,6 +572,25 @@ mod tests {
         let mut s = falling_square(1.0, 0.0);
         let mid = s.transform(0.5).p;
         s.advance(0.25);
-        assert!((s.transform(1.0 / 3.0).p - mid).length() < 1e-12);
+        assert!((s.transform(1.0 / 3.0).p - mid).length() < 1e-6);
+    }
+
+    /// Regression: `b2Sweep::Advance` interpolates c0 = (1 − β)·c0 + β·c, not c0 += β·(c − c0).
+    /// The two round differently in float32: in Gymnasium's seed 1, step 149, a leg's time of
+    /// impact started 2.4e-7 m off Box2D's, which moved its angle by two ulps and every
+    /// step after it (the leg's sweep and Box2D's advanced start are these).
+    #[test]
+    fn regression_a_sweep_advances_as_box2d_interpolates() {
+        let mut s = Sweep {
+            local_center: Vec2::ZERO,
+            c0: Vec2::new(11.970704, 3.595728),
+            c: Vec2::new(11.986952, 3.5540726),
+            a0: 0.3428784,
+            a: 0.32374805,
+            alpha0: 0.0,
+        };
+        s.advance(0.40152594);
+        assert_eq!(s.c0, Vec2::new(11.977228, 3.5790024));
+        assert_eq!(s.a0, 0.33519706);
     }
 }

@@ -6,20 +6,20 @@
 //! evaluated at the next step. Last, continuous collision (`SolveTOI`): a body that would
 //! pass too deep into an edge during the step is moved back to the time of impact and solved
 //! against the ground alone for the rest of the step.
-use glam::DVec2;
+use glam::Vec2;
 
 use super::collide::{collide_edge_and_polygon, Aabb, Edge, Manifold, Polygon, Transform};
 use super::contact::{self, Contact, ContactSolver};
-use super::island::{BodyState, Island, Loads, RevoluteJoint};
+use super::island::{BodyState, Island, RevoluteJoint};
 use super::toi::{time_of_impact, Proxy, Sweep, EPSILON};
 #[cfg(test)]
 use super::LINEAR_SLOP;
 use super::{POLYGON_RADIUS, VELOCITY_ITERATIONS};
 
 /// b2_aabbExtension: how far a fixture's broad-phase box reaches past the fixture.
-const AABB_EXTENSION: f64 = 0.1;
+const AABB_EXTENSION: f32 = 0.1;
 /// b2_aabbMultiplier: how far a moved box is stretched along the body's displacement.
-const AABB_MULTIPLIER: f64 = 2.0;
+const AABB_MULTIPLIER: f32 = 2.0;
 /// b2_maxSubSteps: time-of-impact events one contact may have in a step.
 const MAX_SUB_STEPS: u32 = 8;
 /// Position iterations of a time-of-impact solve.
@@ -29,14 +29,14 @@ const TOI_POSITION_ITERATIONS: usize = 20;
 #[derive(Clone, Debug)]
 pub struct Fixture {
     pub polygon: Polygon,
-    pub friction: f64,
+    pub friction: f32,
 }
 
 /// A ground edge and its friction, in the order Box2D created their proxies.
 #[derive(Clone, Copy, Debug)]
 pub struct GroundEdge {
     pub edge: Edge,
-    pub friction: f64,
+    pub friction: f32,
 }
 
 /// One `b2Contact`: a body's fixture and a ground edge whose fat boxes overlap.
@@ -51,7 +51,7 @@ struct Pair {
     /// Cleared when a time of impact finds it not touching, set again at its next update.
     enabled: bool,
     /// This step's time of impact, while still valid.
-    toi: Option<f64>,
+    toi: Option<f32>,
     toi_count: u32,
 }
 
@@ -108,8 +108,9 @@ impl World {
         world
     }
 
-    /// One `b2World::Step`; returns whether the island's positions converged.
-    pub fn step(&mut self, loads: &Loads, dt: f64) -> bool {
+    /// One `b2World::Step` with the forces applied to the bodies since the last; returns
+    /// whether the island's positions converged.
+    pub fn step(&mut self, gravity: Vec2, dt: f32) -> bool {
         self.collide();
         let mut order: Vec<usize> = (0..self.pairs.len())
             .filter(|&i| self.pairs[i].touching)
@@ -131,7 +132,7 @@ impl World {
             })
             .collect();
         let start = self.island.bodies;
-        let solved = self.island.step(loads, dt, &mut contacts);
+        let solved = self.island.step(gravity, dt, &mut contacts);
         for (&i, c) in order.iter().zip(&contacts) {
             self.pairs[i].manifold = c.manifold;
         }
@@ -230,7 +231,7 @@ impl World {
     /// back to it, solve that body against the ground for the rest of the step, and repeat
     /// until no contact has one left. The other bodies, joints included, wait for the next
     /// step. The ground's sweep is advanced with every event, as Box2D's static body's is.
-    fn solve_toi(&mut self, sweeps: &mut [Sweep; 3], dt: f64) {
+    fn solve_toi(&mut self, sweeps: &mut [Sweep; 3], dt: f32) {
         let mut ground = Sweep::fixed();
         for p in &mut self.pairs {
             p.toi = None;
@@ -238,7 +239,7 @@ impl World {
         }
         self.pairs.sort_by_key(|p| std::cmp::Reverse(p.created));
         loop {
-            let mut earliest: Option<(usize, f64)> = None;
+            let mut earliest: Option<(usize, f32)> = None;
             for k in 0..self.pairs.len() {
                 let p = &self.pairs[k];
                 if !p.enabled || p.toi_count > MAX_SUB_STEPS {
@@ -329,7 +330,7 @@ impl World {
     /// `b2Island::SolveTOI`: push `body` out of the ground (no other body moves), solve its
     /// velocity against the ground without warm starting, and move it on for `h`. Returns
     /// the pushed-out pose, where the body's sweep now starts.
-    fn solve_toi_island(&mut self, contacts: &[Contact], body: usize, h: f64) -> (DVec2, f64) {
+    fn solve_toi_island(&mut self, contacts: &[Contact], body: usize, h: f32) -> (Vec2, f32) {
         let bodies = &mut self.island.bodies;
         for _ in 0..TOI_POSITION_ITERATIONS {
             if contact::solve_positions(contacts, bodies, contact::TIME_OF_IMPACT) {
@@ -345,7 +346,7 @@ impl World {
         safe
     }
 
-    fn set_pose(&mut self, body: usize, c: DVec2, a: f64) {
+    fn set_pose(&mut self, body: usize, c: Vec2, a: f32) {
         let b = &mut self.island.bodies[body];
         b.c = c;
         b.a = a;
@@ -405,9 +406,9 @@ impl World {
 mod tests {
     use super::*;
 
-    const HALF: DVec2 = DVec2::new(2.0 / 30.0, 8.0 / 30.0);
+    const HALF: Vec2 = Vec2::new(2.0 / 30.0, 8.0 / 30.0);
 
-    fn body(c: DVec2, v: DVec2) -> BodyState {
+    fn body(c: Vec2, v: Vec2) -> BodyState {
         BodyState {
             c,
             a: 0.0,
@@ -415,17 +416,19 @@ mod tests {
             w: 0.0,
             inv_mass: 14.0,
             inv_i: 560.0,
-            local_center: DVec2::ZERO,
+            local_center: Vec2::ZERO,
+            force: Vec2::ZERO,
+            torque: 0.0,
         }
     }
 
     /// Three unjointed leg-sized boxes, `legs[0]` at `c` with velocity `v`, the others far up.
-    fn world(c: DVec2, v: DVec2, ground: &[(DVec2, DVec2)]) -> World {
+    fn world(c: Vec2, v: Vec2, ground: &[(Vec2, Vec2)]) -> World {
         let fixture = Fixture {
             polygon: Polygon::boxed(HALF),
             friction: 0.2,
         };
-        let far = body(DVec2::new(0.0, 50.0), DVec2::ZERO);
+        let far = body(Vec2::new(0.0, 50.0), Vec2::ZERO);
         World::new(
             [far, body(c, v), far],
             &[],
@@ -440,22 +443,14 @@ mod tests {
         )
     }
 
-    fn lowest(w: &World, i: usize) -> f64 {
+    fn lowest(w: &World, i: usize) -> f32 {
         let xf = transform(&w.island.bodies[i]);
         w.fixtures[i]
             .polygon
             .vertices
             .iter()
             .map(|&v| xf.apply(v).y)
-            .fold(f64::MAX, f64::min)
-    }
-
-    fn still() -> Loads {
-        Loads {
-            gravity: 0.0,
-            force: DVec2::ZERO,
-            torque: 0.0,
-        }
+            .fold(f32::MAX, f32::min)
     }
 
     /// A leg 5 cm above the ground at 5 m/s would end the step 5 cm inside it: no contact
@@ -463,19 +458,15 @@ mod tests {
     /// stops it, and the listener hears of the contact in this step.
     #[test]
     fn a_fast_leg_is_stopped_at_its_time_of_impact() {
-        let ground = [(DVec2::new(-5.0, 0.0), DVec2::new(5.0, 0.0))];
-        let mut w = world(
-            DVec2::new(0.0, HALF.y + 0.05),
-            DVec2::new(0.0, -5.0),
-            &ground,
-        );
+        let ground = [(Vec2::new(-5.0, 0.0), Vec2::new(5.0, 0.0))];
+        let mut w = world(Vec2::new(0.0, HALF.y + 0.05), Vec2::new(0.0, -5.0), &ground);
         assert_eq!(w.leg_contact(), [false, false]);
-        w.step(&still(), 0.02);
+        w.step(Vec2::ZERO, 0.02);
         assert_eq!(w.leg_contact(), [true, false]);
         let bottom = lowest(&w, 1);
         assert!(bottom > -2.0 * LINEAR_SLOP, "the leg went {bottom} m deep");
         assert!(
-            w.island.bodies[1].v.y.abs() < 1e-9,
+            w.island.bodies[1].v.y.abs() < 1e-6,
             "{}",
             w.island.bodies[1].v
         );
@@ -486,18 +477,14 @@ mod tests {
     #[test]
     fn leaving_one_of_two_edges_clears_the_flag() {
         let ground = [
-            (DVec2::new(-5.0, 0.0), DVec2::new(0.0, 0.0)),
-            (DVec2::new(0.0, 0.0), DVec2::new(5.0, 0.0)),
+            (Vec2::new(-5.0, 0.0), Vec2::new(0.0, 0.0)),
+            (Vec2::new(0.0, 0.0), Vec2::new(5.0, 0.0)),
         ];
-        let mut w = world(
-            DVec2::new(0.0, HALF.y + 0.015),
-            DVec2::new(2.0, 0.0),
-            &ground,
-        );
-        w.step(&still(), 0.02);
+        let mut w = world(Vec2::new(0.0, HALF.y + 0.015), Vec2::new(2.0, 0.0), &ground);
+        w.step(Vec2::ZERO, 0.02);
         assert_eq!(w.leg_contact(), [true, false]);
         for _ in 0..5 {
-            w.step(&still(), 0.02);
+            w.step(Vec2::ZERO, 0.02);
         }
         assert!(w.island.bodies[1].c.x - HALF.x > 0.0, "off the first edge");
         assert!(w.pairs.iter().any(|p| p.body == 1 && p.touching));
