@@ -41,7 +41,7 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
     let d = dir.display();
     let clone = |n| {
         format!(
-            "timeout 120 \"$LANDER\" clone --demos {d}/demos --policy {d}/bc{n} --csv {d}/bc{n}.csv --epochs 10 --quiet > /dev/null"
+            "timeout 120 \"$LANDER\" clone --demos {d}/demos --policy {d}/bc{n} --csv {d}/bc{n}.csv --epochs 30 --quiet > /dev/null"
         )
     };
     let out = run_isolated(
