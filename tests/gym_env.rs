@@ -36,11 +36,12 @@ fn check_env_passes_for_discrete_and_continuous() {
     );
 }
 
-/// The Python env against Gymnasium itself: the first two steps of every windless recorded
-/// Gymnasium episode in tests/fixtures/reference (seeded reset, the recorded actions) give
-/// Gymnasium's observations.
+/// The Python env against Gymnasium itself: every windless recorded Gymnasium episode in
+/// tests/fixtures/reference (seeded reset, the recorded actions), flown through
+/// `lander_gym` and the sim node over ROS 2, gives Gymnasium's episode bit for bit: every
+/// observation equal, every reward within 1e-9, the end on the same step.
 #[test]
-fn first_steps_match_recorded_gymnasium_episodes() {
+fn recorded_gymnasium_episodes_replay_bit_for_bit_through_lander_gym() {
     let episodes: Vec<_> = reference_episodes()
         .into_iter()
         .filter(|e| e.wind.is_none())
@@ -48,7 +49,8 @@ fn first_steps_match_recorded_gymnasium_episodes() {
     let cases: Vec<_> = episodes
         .iter()
         .map(|e| {
-            let actions: Vec<_> = e.steps[..2]
+            let actions: Vec<_> = e
+                .steps
                 .iter()
                 .map(|s| match s.action {
                     Action::Discrete(a) => json!(a),
@@ -72,23 +74,27 @@ fn first_steps_match_recorded_gymnasium_episodes() {
         76,
     );
     let flown = result_json(&out);
-    let mut worst = 0.0f64;
-    for (e, obs) in episodes.iter().zip(flown.as_array().unwrap()) {
-        for (k, o) in obs.as_array().unwrap().iter().enumerate() {
-            for (ours, gym) in o.as_array().unwrap().iter().zip(e.steps[k].obs) {
-                worst = worst.max((ours.as_f64().unwrap() - gym).abs());
-            }
+    let flown = flown.as_array().unwrap();
+    assert_eq!(episodes.len(), 50);
+    assert_eq!(flown.len(), episodes.len());
+    for (e, steps) in episodes.iter().zip(flown) {
+        let steps = steps.as_array().unwrap();
+        let name = format!("seed {} continuous {}", e.seed, e.continuous);
+        assert_eq!(steps.len(), e.steps.len(), "{name}");
+        for (k, (step, recorded)) in steps.iter().zip(&e.steps).enumerate() {
+            let obs: Vec<f64> = step["obs"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|x| x.as_f64().unwrap())
+                .collect();
+            assert_eq!(obs, recorded.obs, "{name}, step {k}");
+            let reward = step["reward"].as_f64().unwrap();
+            assert!((reward - recorded.reward).abs() <= 1e-9, "{name}, step {k}");
+            assert_eq!(step["terminated"], recorded.terminated, "{name}, step {k}");
+            assert_eq!(step["truncated"], recorded.truncated, "{name}, step {k}");
         }
     }
-    eprintln!(
-        "{} episodes, largest difference from Gymnasium {worst:.2e}",
-        episodes.len()
-    );
-    assert!(episodes.len() >= 20);
-    assert!(
-        worst < 1e-5,
-        "largest difference from Gymnasium's observations: {worst}"
-    );
 }
 
 /// The Python env's episodes are the core's: the first states of seeded resets, a whole

@@ -1,6 +1,7 @@
-"""lander_gym against Gymnasium's own recorded episodes: for each (seed, action space, first
-actions) in the JSON file given, reset(seed=...) and fly those actions; the observations.
-Discrete episodes fly on /d, continuous ones on /c."""
+"""lander_gym against Gymnasium's own recorded episodes: for each (seed, action space,
+actions) in the JSON file given, reset(seed=...) and fly those actions; each step's
+observation, reward, terminated and truncated. Discrete episodes fly on /d, continuous ones
+on /c."""
 import json
 import sys
 
@@ -15,7 +16,11 @@ out = []
 for case in cases:
     env = envs[case["continuous"]]
     env.reset(seed=case["seed"])
-    out.append([env.step(a)[0].tolist() for a in case["actions"]])
+    steps = []
+    for a in case["actions"]:
+        obs, reward, terminated, truncated, _ = env.step(a)
+        steps.append({"obs": obs.tolist(), "reward": float(reward), "terminated": terminated, "truncated": truncated})
+    out.append(steps)
 for env in envs.values():
     env.close()
 report(out)
