@@ -90,7 +90,7 @@ fn rapier_profile_free_flight_stays_close() {
 }
 
 /// Among the heuristic's episodes that end like Gymnasium's, the rapier profile's mean
-/// |return − Gymnasium's|: measured 8.9 without wind and 17.8 with it (its lander rests late
+/// |return − Gymnasium's|: measured 8.9 without wind and 21.0 with it (its lander rests late
 /// and the wind, applied until touchdown, pushes it longer). The box2d profile's is 0.
 #[test]
 fn rapier_profile_returns_are_close_to_gymnasium() {
