@@ -63,11 +63,16 @@ fn fixtures() -> [(Fixture, f64); 3] {
     ]
 }
 
-/// The three bodies as Gymnasium creates them, before the reset step: `[lander, legs[0],
-/// legs[1]]`, each at its origin with its fixture's mass.
-#[cfg(test)]
-pub fn initial_bodies() -> [BodyState; 3] {
-    bodies_of(&fixtures())
+/// The fixtures and the three bodies as Gymnasium creates them before the reset step,
+/// `[lander, legs[0], legs[1]]`, each body at its origin with its fixture's mass. The same
+/// every episode, so made once.
+pub(super) fn gymnasium_bodies() -> &'static ([Fixture; 3], [BodyState; 3]) {
+    static BODIES: std::sync::OnceLock<([Fixture; 3], [BodyState; 3])> = std::sync::OnceLock::new();
+    BODIES.get_or_init(|| {
+        let fixtures = fixtures();
+        let bodies = bodies_of(&fixtures);
+        (fixtures.map(|(f, _)| f), bodies)
+    })
 }
 
 fn bodies_of(fixtures: &[(Fixture, f64); 3]) -> [BodyState; 3] {
@@ -157,11 +162,11 @@ impl Backend {
     /// Gymnasium's reset ends with step(0): one physics step with the initial force (and
     /// wind), no engine. Box2D's solve of it is reproduced by hand.
     pub fn after_reset_step(loads: &Loads, terrain: &Terrain) -> Self {
-        let fixtures = fixtures();
+        let (fixtures, bodies) = gymnasium_bodies();
         let mut world = World::new(
-            bodies_of(&fixtures),
+            *bodies,
             &leg_joints_in_island_order(),
-            fixtures.map(|(f, _)| f),
+            fixtures.clone(),
             ground(terrain),
         );
         step_box2d(&mut world, loads);

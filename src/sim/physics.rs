@@ -474,7 +474,7 @@ mod tests {
 
     /// The lander and legs at rest relative to each other, the lander turned by `angle`.
     fn world_with(angle: f32, angvel: f32) -> LanderWorld {
-        let [mut lander, leg0, leg1] = super::super::backend::initial_bodies();
+        let [mut lander, leg0, leg1] = super::super::backend::gymnasium_bodies().1;
         lander.c = Vec2::new(10.0, 12.0) + Vec2::from_angle(angle).rotate(lander.local_center);
         lander.a = angle;
         lander.w = angvel;
