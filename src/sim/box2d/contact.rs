@@ -4,7 +4,7 @@
 //! restitution bias is always 0 and left out.
 use glam::Vec2;
 
-use super::collide::{Manifold, ManifoldKind, Transform};
+use super::collide::{Manifold, ManifoldKind};
 use super::island::BodyState;
 use super::{LINEAR_SLOP, POLYGON_RADIUS};
 
@@ -70,14 +70,6 @@ fn inverse22(m: &[[f32; 2]; 2]) -> [[f32; 2]; 2] {
     [[det * d, -det * b], [-det * c, det * a]]
 }
 
-fn transform(b: &BodyState) -> Transform {
-    let q = Vec2::from_angle(b.a);
-    Transform {
-        p: b.c - q.rotate(b.local_center),
-        q,
-    }
-}
-
 /// `b2Cross(w, r)`: the velocity of arm `r` spinning at `w`.
 fn spin(w: f32, r: Vec2) -> Vec2 {
     w * r.perp()
@@ -97,7 +89,7 @@ impl ContactSolver {
             let (m_b, i_b) = (body.inv_mass, body.inv_i);
             let (normal, world) = contact
                 .manifold
-                .world_points(&transform(body), POLYGON_RADIUS);
+                .world_points(&body.transform(), POLYGON_RADIUS);
             let tangent = Vec2::new(normal.y, -normal.x);
             let mut points = [VelocityPoint::default(); 2];
             for (vp, (mp, w)) in points
@@ -248,7 +240,7 @@ pub fn solve_positions(
         let (m_b, i_b) = (b.inv_mass, b.inv_i);
         let m = &contact.manifold;
         for mp in m.points() {
-            let xf = transform(b);
+            let xf = b.transform();
             let (normal, point, separation) = match m.kind {
                 ManifoldKind::FaceA => {
                     let clip = xf.apply(mp.local_point);
@@ -301,7 +293,7 @@ mod tests {
             v2: Vec2::new(5.0, 0.0),
         };
         let manifold =
-            collide_edge_and_polygon(&edge, &Polygon::boxed(Vec2::splat(0.5)), &transform(&body));
+            collide_edge_and_polygon(&edge, &Polygon::boxed(Vec2::splat(0.5)), &body.transform());
         (
             body,
             Contact {

@@ -69,6 +69,11 @@ impl BodyState {
         self.c - rot(self.a, self.local_center)
     }
 
+    /// The body's pose, as `b2Body::SynchronizeTransform` sets it from the sweep.
+    pub fn transform(&self) -> Transform {
+        Transform::new(self.origin(), self.a)
+    }
+
     /// `b2Body::ApplyLinearImpulse`.
     pub fn apply_linear_impulse(&mut self, impulse: Vec2, point: Vec2) {
         self.v += self.inv_mass * impulse;

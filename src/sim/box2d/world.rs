@@ -8,7 +8,7 @@
 //! against the ground alone for the rest of the step.
 use glam::Vec2;
 
-use super::collide::{collide_edge_and_polygon, Aabb, Edge, Manifold, Polygon, Transform};
+use super::collide::{collide_edge_and_polygon, Aabb, Edge, Manifold, Polygon};
 use super::contact::{self, Contact, ContactSolver};
 use super::island::{BodyState, Island, RevoluteJoint};
 use super::toi::{time_of_impact, Proxy, Sweep, EPSILON};
@@ -67,10 +67,6 @@ pub struct World {
     body_contact: bool,
 }
 
-fn transform(b: &BodyState) -> Transform {
-    Transform::new(b.origin(), b.a)
-}
-
 /// Island order of the bodies: the seed is the body created last (`legs[1]`), then the
 /// lander through its joint, then `legs[0]`; each body's contacts newest first.
 const ISLAND_RANK: [usize; 3] = [1, 2, 0];
@@ -86,7 +82,7 @@ impl World {
         let fat_boxes = std::array::from_fn(|i| {
             fixtures[i]
                 .polygon
-                .aabb(&transform(&bodies[i]))
+                .aabb(&bodies[i].transform())
                 .grown(AABB_EXTENSION)
         });
         let ground_boxes = ground
@@ -119,18 +115,7 @@ impl World {
             let p = &self.pairs[i];
             (ISLAND_RANK[p.body], std::cmp::Reverse(p.created))
         });
-        let mut contacts: Vec<Contact> = order
-            .iter()
-            .map(|&i| {
-                let p = &self.pairs[i];
-                Contact {
-                    body: p.body,
-                    friction: (self.fixtures[p.body].friction * self.ground[p.edge].friction)
-                        .sqrt(),
-                    manifold: p.manifold,
-                }
-            })
-            .collect();
+        let mut contacts: Vec<Contact> = order.iter().map(|&i| self.contact(i)).collect();
         let start = self.island.bodies;
         let solved = self.island.step(gravity, dt, &mut contacts);
         for (&i, c) in order.iter().zip(&contacts) {
@@ -202,7 +187,7 @@ impl World {
     /// and the listener told of a contact that began or ended touching.
     fn update(&mut self, k: usize) {
         let (body, edge) = (self.pairs[k].body, self.pairs[k].edge);
-        let xf = transform(&self.island.bodies[body]);
+        let xf = self.island.bodies[body].transform();
         let mut manifold =
             collide_edge_and_polygon(&self.ground[edge].edge, &self.fixtures[body].polygon, &xf);
         let pair = &mut self.pairs[k];
@@ -218,6 +203,7 @@ impl World {
         }
     }
 
+    /// Pair `k` as the solver takes it, with Box2D's mixed friction √(f_A·f_B).
     fn contact(&self, k: usize) -> Contact {
         let p = &self.pairs[k];
         Contact {
@@ -356,7 +342,7 @@ impl World {
     /// stretched along the displacement.
     fn synchronize(&mut self, i: usize, sweep: &Sweep) {
         let before = sweep.transform(0.0);
-        let after = transform(&self.island.bodies[i]);
+        let after = self.island.bodies[i].transform();
         let polygon = &self.fixtures[i].polygon;
         let swept = polygon.aabb(&before).union(polygon.aabb(&after));
         if self.fat_boxes[i].contains(&swept) {
@@ -444,7 +430,7 @@ mod tests {
     }
 
     fn lowest(w: &World, i: usize) -> f32 {
-        let xf = transform(&w.island.bodies[i]);
+        let xf = w.island.bodies[i].transform();
         w.fixtures[i]
             .polygon
             .vertices
