@@ -7,8 +7,8 @@ use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use lander::learn::config::{
-    Baseline, LrSchedule, ReinforceConfig, ENTROPY_COEF, ENTROPY_UNTIL, GAMMA, LEARNING_RATE,
-    MAX_WEIGHT, TARGET_KL,
+    Baseline, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL, GAE_LAMBDA,
+    GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
 };
 use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
@@ -356,6 +356,16 @@ struct TrainArgs {
     target_kl: Limit,
     #[arg(long, value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
     entropy_coef: Option<f64>,
+    /// PPO's clipped surrogate: the importance ratio's gain is cut at 1 ± this, in (0, 1)
+    /// (none: the weighted loss, truncated at --max-weight).
+    #[arg(long, value_parser = limit(&CLIP_RATIO),
+          default_value_t = Limit(ReinforceConfig::default().clip_ratio))]
+    clip_ratio: Limit,
+    /// Generalised advantage estimation's λ, in [0, 1], with --baseline value (none: the
+    /// reward-to-go minus V).
+    #[arg(long, value_parser = limit(&GAE_LAMBDA),
+          default_value_t = Limit(ReinforceConfig::default().gae_lambda))]
+    gae_lambda: Limit,
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_until,
           value_parser = float(&ENTROPY_UNTIL), help = ENTROPY_UNTIL.to_string())]
     entropy_until: f64,
@@ -404,6 +414,8 @@ impl TrainArgs {
                 ReinforceConfig::defaults_for(kind).entropy_coef
             }),
             entropy_until: self.entropy_until,
+            clip_ratio: self.clip_ratio.0,
+            gae_lambda: self.gae_lambda.0,
         }
     }
 
@@ -1380,15 +1392,20 @@ mod tests {
             "lander",
             "learn",
             "--target-kl",
-            "none",
+            "0.02",
             "--max-weight",
             "2",
+            "--clip-ratio",
+            "none",
+            "--gae-lambda",
+            "0.95",
         ])
         .command
         else {
             panic!("learn")
         };
-        assert_eq!(a.train.reinforce().target_kl, None);
-        assert_eq!(a.train.reinforce().max_weight, Some(2.0));
+        let c = a.train.reinforce();
+        assert_eq!((c.target_kl, c.max_weight), (Some(0.02), Some(2.0)));
+        assert_eq!((c.clip_ratio, c.gae_lambda), (None, Some(0.95)));
     }
 }

@@ -41,11 +41,13 @@ pub const ENTROPY_COEF: FloatSpec = FloatSpec {
 };
 /// A bonus that keeps every action likely while the policy is young, then stops so that it
 /// can sharpen: only a sharp policy keeps its engines off long enough (25 steps) to come to
-/// rest and earn the landing bonus (docs/benchmarks.md has what it did).
+/// rest and earn the landing bonus. With the clipped surrogate the bonus holds the policy
+/// near uniform while it lasts, so it stops at 30% of the run (docs/benchmarks.md has what
+/// each schedule did).
 pub const ENTROPY_UNTIL: FloatSpec = FloatSpec {
     name: "entropy_until",
     description: "Fraction of --total-steps after which the entropy bonus stops (1: throughout)",
-    default: 0.5,
+    default: 0.3,
     range: Range::Within(0.0, 1.0),
 };
 pub const TARGET_KL: FloatSpec = FloatSpec {
@@ -53,6 +55,19 @@ pub const TARGET_KL: FloatSpec = FloatSpec {
     description: "Stop a batch's epochs once the mean KL divergence from the policy the update started from passes this (default: never)",
     default: f64::INFINITY,
     range: Range::Above(0.0),
+};
+
+pub const CLIP_RATIO: FloatSpec = FloatSpec {
+    name: "clip_ratio",
+    description: "PPO's clipped surrogate: the importance ratio's gain is cut at 1 ± this (default: none, the weighted loss)",
+    default: f64::INFINITY,
+    range: Range::Between(0.0, 1.0),
+};
+pub const GAE_LAMBDA: FloatSpec = FloatSpec {
+    name: "gae_lambda",
+    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go)",
+    default: f64::INFINITY,
+    range: Range::Within(0.0, 1.0),
 };
 
 /// Hyperparameters; the defaults are what `lander learn` uses (docs/benchmarks.md has the
@@ -93,6 +108,12 @@ pub struct ReinforceConfig {
     /// Fraction of the run's steps after which the entropy bonus stops.
     #[serde(default = "before_options::throughout")]
     pub entropy_until: f64,
+    /// PPO's clip range ε (None: the importance-weighted loss).
+    #[serde(default)]
+    pub clip_ratio: Option<f64>,
+    /// GAE's λ for the value baseline's advantages (None: reward-to-go minus V).
+    #[serde(default)]
+    pub gae_lambda: Option<f64>,
 }
 
 /// What the advantage is measured against.
@@ -148,13 +169,15 @@ impl Default for ReinforceConfig {
             steps_per_batch: 6000,
             importance_weights: true,
             epochs: 8,
-            minibatches: 1,
+            minibatches: 4,
             reuse_batches: 1,
             max_weight: None,
-            target_kl: Some(0.02),
+            target_kl: None,
             baseline: Baseline::Value,
             entropy_coef: ENTROPY_COEF.default,
             entropy_until: ENTROPY_UNTIL.default,
+            clip_ratio: Some(0.2),
+            gae_lambda: None,
         }
     }
 }
@@ -206,6 +229,12 @@ impl ReinforceConfig {
         }
         if let Some(kl) = self.target_kl {
             TARGET_KL.check(kl)?;
+        }
+        if let Some(eps) = self.clip_ratio {
+            CLIP_RATIO.check(eps)?;
+        }
+        if let Some(lambda) = self.gae_lambda {
+            GAE_LAMBDA.check(lambda)?;
         }
         ENTROPY_COEF.check(self.entropy_coef)?;
         ENTROPY_UNTIL.check(self.entropy_until)?;
@@ -288,6 +317,7 @@ mod tests {
         // ...and the tutorial's one step on the batch alone, against its mean return.
         assert_eq!((c.epochs, c.reuse_batches), (1, 1));
         assert_eq!((c.max_weight, c.target_kl), (None, None));
+        assert_eq!((c.clip_ratio, c.gae_lambda), (None, None));
         assert_eq!(c.baseline, Baseline::Mean);
         assert_eq!((c.entropy_coef, c.entropy_until), (0.0, 1.0));
     }
@@ -313,6 +343,14 @@ mod tests {
             },
             ReinforceConfig {
                 entropy_until: 1.5,
+                ..Default::default()
+            },
+            ReinforceConfig {
+                clip_ratio: Some(0.0),
+                ..Default::default()
+            },
+            ReinforceConfig {
+                gae_lambda: Some(1.5),
                 ..Default::default()
             },
         ];

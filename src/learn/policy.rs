@@ -81,7 +81,17 @@ impl Actor {
 
     /// The policy's entropy per observation, [N] (the Gaussian's is the same everywhere).
     pub fn entropy(&self, obs: &Tensor) -> Tensor {
+        self.entropy_of(&self.head(obs))
+    }
+
+    /// log π(a | s) and the entropy per observation from one forward pass (the update
+    /// needs both, and the pass is most of their cost).
+    pub fn log_prob_and_entropy(&self, obs: &Tensor, actions: &Tensor) -> (Tensor, Tensor) {
         let head = self.head(obs);
+        (self.log_prob_of(&head, actions), self.entropy_of(&head))
+    }
+
+    fn entropy_of(&self, head: &Tensor) -> Tensor {
         match &self.log_std {
             None => {
                 let log_p = head.log_softmax(-1, Kind::Float);

@@ -9,12 +9,14 @@
 //! first steps were acted by an older one.
 //!
 //! Off-policy reuse, the tutorial's "take a lot more gradient steps using the same data":
-//! `epochs` gradient steps per batch, over the batch and the `reuse_batches − 1` batches
-//! before it, each weighted by its w. Its caution, that the weights grow as the policy moves
-//! away from the data, is met two ways: w can be truncated at `max_weight`, and the epochs
-//! stop once the mean KL divergence from the policy the update started from passes
-//! `target_kl`. The baseline b is the batch's mean return (the tutorial's) or a learned
-//! state value V(s) (`Baseline::Value`), fitted to the returns in the same steps.
+//! `epochs` passes over the batch and the `reuse_batches − 1` batches before it, each pass
+//! in `minibatches` gradient steps, each sample weighted by its w. Its caution, that the
+//! weights grow as the policy moves away from the data, is met by PPO's clipped surrogate
+//! (`clip_ratio`: a step gains nothing by moving w past 1 ± ε), or by truncating w at
+//! `max_weight`, and optionally by stopping the epochs once the mean KL divergence from the
+//! policy the update started from passes `target_kl`. The baseline b is the batch's mean
+//! return (the tutorial's) or a learned state value V(s) (`Baseline::Value`), fitted to the
+//! returns in the same steps, with generalised advantage estimates as an option.
 use std::collections::VecDeque;
 
 use serde::Serialize;
@@ -80,6 +82,40 @@ pub fn reward_to_go(rewards: &[f32], gamma: f32) -> Vec<f32> {
     out
 }
 
+/// PPO's clipped surrogate loss, −mean(min(r·A, clip(r, 1 − ε, 1 + ε)·A)) with r the
+/// importance ratio: r carries the gradient (inside the clip the step is the weighted
+/// loss's), and a step gains nothing by moving r past 1 ± ε in the advantage's direction.
+pub fn clipped_surrogate(log_ratio: &Tensor, adv: &Tensor, eps: f64) -> Tensor {
+    let ratio = log_ratio.exp();
+    let clipped = ratio.clamp(1.0 - eps, 1.0 + eps);
+    -(&ratio * adv).minimum(&(clipped * adv)).mean(Kind::Float)
+}
+
+/// Generalised advantage estimates per episode (Schulman et al.): δ_t = r_t + γ V(s_{t+1}) −
+/// V(s_t), with V = 0 after an episode's last step, and A_t = Σ_k (γλ)^k δ_{t+k}.
+pub fn gae_advantages(
+    rewards: &[f32],
+    values: &[f32],
+    lengths: &[usize],
+    gamma: f32,
+    lambda: f32,
+) -> Vec<f32> {
+    let mut out = vec![0.0; rewards.len()];
+    let mut end = 0;
+    for &len in lengths {
+        let (start, stop) = (end, end + len);
+        end = stop;
+        let (mut running, mut next_value) = (0.0f32, 0.0f32);
+        for t in (start..stop).rev() {
+            let delta = rewards[t] + gamma * next_value - values[t];
+            running = delta + gamma * lambda * running;
+            out[t] = running;
+            next_value = values[t];
+        }
+    }
+    out
+}
+
 /// (ret − mean) / (std + 1e-8), with torch's (unbiased) std as the tutorial uses.
 pub fn normalized_advantages(returns: &Tensor) -> Tensor {
     (returns - returns.mean(Kind::Float)) / (returns.std(true) + 1e-8)
@@ -93,8 +129,8 @@ pub struct UpdateStats {
     pub steps: usize,
     /// Mean undiscounted return of the batch's episodes.
     pub mean_return: f64,
-    /// Largest importance weight (before truncation) in the last epoch (1 when every action
-    /// was on-policy).
+    /// Largest importance weight (before truncation or clipping) in the update's gradient
+    /// steps (1 when every action was on-policy and one step was taken).
     pub max_weight: f64,
     /// Mean KL divergence of the updated policy from the one the update started from.
     pub kl: f64,
@@ -127,6 +163,10 @@ struct Samples {
     returns: Tensor,
     /// log π_b(a|s) of the policy that acted.
     behaviour: Tensor,
+    /// Each step's reward, episode after episode.
+    rewards: Vec<f32>,
+    /// Each episode's length, in order.
+    lengths: Vec<usize>,
 }
 
 /// Schulman's estimator of KL(π_ref ‖ π) from log-probabilities of actions: mean of
@@ -218,6 +258,8 @@ impl Reinforce {
         let mut discrete = Vec::new();
         let mut continuous = Vec::new();
         let mut behaviour = Vec::new();
+        let mut rewards = Vec::new();
+        let mut lengths = Vec::new();
         for (index, ep) in episodes.enumerate() {
             if ep.observations.len() != ep.len()
                 || ep.actions.len() != ep.len()
@@ -246,6 +288,8 @@ impl Reinforce {
             }
             obs.extend(ep.observations.iter().flatten().copied());
             returns.extend(reward_to_go(&ep.rewards, self.config.gamma as f32));
+            rewards.extend_from_slice(&ep.rewards);
+            lengths.push(ep.len());
         }
         let steps = returns.len() as i64;
         if steps == 0 {
@@ -259,6 +303,8 @@ impl Reinforce {
             },
             returns: Tensor::from_slice(&returns),
             behaviour: Tensor::from_slice(&behaviour),
+            rewards,
+            lengths,
         })
     }
 
@@ -280,14 +326,34 @@ impl Reinforce {
                 .mean(Kind::Float)
                 .double_value(&[])
         });
-        let adv = match &self.critic {
-            None => normalized_advantages(&all.returns),
+        let (adv, value_targets) = match &self.critic {
+            None => (
+                normalized_advantages(&all.returns),
+                all.returns.shallow_clone(),
+            ),
             Some(critic) => {
                 let baseline = tch::no_grad(|| critic.scaled_value(&all.obs) * VALUE_SCALE);
-                normalized_advantages(&(&all.returns - baseline))
+                match self.config.gae_lambda {
+                    None => (
+                        normalized_advantages(&(&all.returns - &baseline)),
+                        all.returns.shallow_clone(),
+                    ),
+                    Some(lambda) => {
+                        let values = Vec::<f32>::try_from(&baseline).expect("a float tensor");
+                        let gae = gae_advantages(
+                            &all.rewards,
+                            &values,
+                            &all.lengths,
+                            self.config.gamma as f32,
+                            lambda as f32,
+                        );
+                        let gae = Tensor::from_slice(&gae);
+                        (normalized_advantages(&gae), gae + baseline)
+                    }
+                }
             }
         };
-        let (mut first_loss, mut max_weight, mut epochs) = (None, 1.0, 0);
+        let (mut first_loss, mut max_weight, mut epochs) = (None, f64::NEG_INFINITY, 0);
         let n = all.returns.size()[0];
         let minibatches = self.config.minibatches.min(n as usize) as i64;
         'epochs: for _ in 0..self.config.epochs {
@@ -300,9 +366,14 @@ impl Reinforce {
                     None => t.shallow_clone(),
                 };
                 let (obs, actions, returns) =
-                    (pick(&all.obs), pick(&all.actions), pick(&all.returns));
+                    (pick(&all.obs), pick(&all.actions), pick(&value_targets));
                 let (start, behaviour, adv) = (pick(&start), pick(&all.behaviour), pick(&adv));
-                let log_prob = self.actor.log_prob(&obs, &actions);
+                let (log_prob, entropy) = if self.entropy_coef > 0.0 {
+                    let (log_prob, entropy) = self.actor.log_prob_and_entropy(&obs, &actions);
+                    (log_prob, Some(entropy))
+                } else {
+                    (self.actor.log_prob(&obs, &actions), None)
+                };
                 if epochs > 0
                     && self
                         .config
@@ -311,26 +382,30 @@ impl Reinforce {
                 {
                     break 'epochs;
                 }
-                let weights = if self.config.importance_weights {
-                    (log_prob.detach() - &behaviour).exp()
+                let log_ratio = if self.config.importance_weights {
+                    &log_prob - &behaviour
                 } else {
-                    log_prob.ones_like()
+                    log_prob.zeros_like()
                 };
-                max_weight = weights.max().double_value(&[]);
-                let weights = match self.config.max_weight {
-                    Some(c) => weights.clamp_max(c),
-                    None => weights,
+                max_weight = max_weight.max(log_ratio.max().exp().double_value(&[]));
+                let policy_loss = match self.config.clip_ratio {
+                    Some(eps) => clipped_surrogate(&log_ratio, &adv, eps),
+                    None => {
+                        let weights = log_ratio.detach().exp();
+                        let weights = match self.config.max_weight {
+                            Some(c) => weights.clamp_max(c),
+                            None => weights,
+                        };
+                        -(weights * log_prob * &adv).mean(Kind::Float)
+                    }
                 };
-                let policy_loss = -(weights * log_prob * &adv).mean(Kind::Float);
                 let value = policy_loss.double_value(&[]);
                 if !value.is_finite() {
                     return Err(LearnError::NonFiniteLoss(value));
                 }
-                let policy_loss = if self.entropy_coef > 0.0 {
-                    let entropy = self.actor.entropy(&obs).mean(Kind::Float);
-                    policy_loss - entropy * self.entropy_coef
-                } else {
-                    policy_loss
+                let policy_loss = match entropy {
+                    Some(entropy) => policy_loss - entropy.mean(Kind::Float) * self.entropy_coef,
+                    None => policy_loss,
                 };
                 let loss = match &self.critic {
                     None => policy_loss,
@@ -376,7 +451,9 @@ mod tests {
     fn one_step() -> ReinforceConfig {
         ReinforceConfig {
             epochs: 1,
+            minibatches: 1,
             target_kl: None,
+            clip_ratio: None,
             baseline: Baseline::Mean,
             entropy_coef: 0.0,
             ..ReinforceConfig::default()
@@ -526,6 +603,69 @@ mod tests {
             (truncated.loss - 0.75 * plain.loss).abs() < 1e-5,
             "1.5 instead of 2: {truncated:?} vs {plain:?}"
         );
+    }
+
+    #[test]
+    fn gae_by_hand_and_lambda_one_is_the_reward_to_go_minus_v() {
+        // Two episodes, [1, 2] and [4], V = [0.5, 1, 2], γ 0.5, λ 0.5:
+        // δ = [1 + 0.5·1 − 0.5, 2 − 1] = [1, 1] → A = [1 + 0.25·1, 1] = [1.25, 1]; [4 − 2].
+        let (rewards, values, lengths) = ([1.0, 2.0, 4.0], [0.5, 1.0, 2.0], [2, 1]);
+        assert_eq!(
+            gae_advantages(&rewards, &values, &lengths, 0.5, 0.5),
+            vec![1.25, 1.0, 2.0]
+        );
+        // λ = 1: Σ γ^k r minus V(s_t), episode by episode.
+        let one = gae_advantages(&rewards, &values, &lengths, 0.5, 1.0);
+        let mut rtg = reward_to_go(&rewards[..2], 0.5);
+        rtg.extend(reward_to_go(&rewards[2..], 0.5));
+        for ((a, r), v) in one.iter().zip(&rtg).zip(values) {
+            assert!((a - (r - v)).abs() < 1e-6, "{one:?} vs {rtg:?}");
+        }
+    }
+
+    #[test]
+    fn the_clipped_surrogate_steps_as_the_weighted_loss_inside_the_clip() {
+        let kind = ActorKind::Categorical;
+        let base = Reinforce::new(kind, one_step(), 7);
+        let clipped = |eps| ReinforceConfig {
+            clip_ratio: Some(eps),
+            ..one_step()
+        };
+        let obs = Tensor::from_slice(&[0.1f32; 8]).view([1, 8]);
+        for shift in [1.0, 0.8] {
+            let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0, -2.0]), shift);
+            let stepped = |config| {
+                let mut l = copy_with(&base, config);
+                let stats = l.update(std::slice::from_ref(&ep)).unwrap();
+                (stats, l.actor.head(&obs))
+            };
+            let (weighted, by_weights) = stepped(one_step());
+            // Ratios 1 (on-policy) or 1.25, inside a clip of 1 ± 0.9: the gradient of
+            // −mean(r·adv) is the weighted loss's, so the step is the same; its value is
+            // −mean(r·adv) (the weighted loss's is −mean(w·log π·adv)).
+            let (wide, by_ratio) = stepped(clipped(0.9));
+            let moved = (&by_ratio - &by_weights).abs().max().double_value(&[]);
+            assert!(moved < 1e-6, "shift {shift}: {moved}");
+            assert!((wide.max_weight - 1.0 / shift as f64).abs() < 1e-4);
+            assert!((wide.kl - weighted.kl).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn the_clipped_surrogate_by_hand() {
+        // r = [1, 1.5, 0.5, 1.5], A = [1, 1, −1, −1], ε 0.2: min(r·A, clip(r)·A) =
+        // [1, 1.2, −0.8, −1.5]; only the first and last depend on r, with d/d log r = r·A.
+        let log_ratio = Tensor::from_slice(&[1.0f32, 1.5, 0.5, 1.5])
+            .log()
+            .set_requires_grad(true);
+        let adv = Tensor::from_slice(&[1.0f32, 1.0, -1.0, -1.0]);
+        let loss = clipped_surrogate(&log_ratio, &adv, 0.2);
+        assert!((loss.double_value(&[]) - 0.025).abs() < 1e-6);
+        loss.backward();
+        let grad: Vec<f32> = Vec::try_from(log_ratio.grad()).unwrap();
+        for (g, e) in grad.iter().zip([-0.25f32, 0.0, 0.0, 0.375]) {
+            assert!((g - e).abs() < 1e-6, "{grad:?}");
+        }
     }
 
     #[test]
