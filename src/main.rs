@@ -333,7 +333,8 @@ struct TrainArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().gamma,
           value_parser = float(&GAMMA), help = GAMMA.to_string())]
     gamma: f64,
-    /// Gradient steps per batch (off-policy reuse of the batch; 1: the tutorial's one step).
+    /// Passes over the batch, each in --minibatches gradient steps (off-policy reuse of the
+    /// batch; 1 with --minibatches 1: the tutorial's one step).
     #[arg(long, default_value_t = ReinforceConfig::default().epochs, value_parser = count::<usize>())]
     epochs: usize,
     /// Gradient steps per epoch: the batch, shuffled, in this many minibatches (1: the whole

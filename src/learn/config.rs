@@ -84,7 +84,7 @@ pub struct ReinforceConfig {
     /// Weigh actions an older policy took by π_θ / π_b (off when false: the plain loss).
     #[serde(default = "before_options::importance_weights")]
     pub importance_weights: bool,
-    /// Gradient steps per batch.
+    /// Passes over the batch (and the reused ones), each in `minibatches` gradient steps.
     #[serde(default = "before_options::one")]
     pub epochs: usize,
     /// Each epoch's gradient steps: the samples, shuffled, split into this many minibatches
