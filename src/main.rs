@@ -346,7 +346,8 @@ struct TrainArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().reuse_batches,
           value_parser = count::<usize>())]
     reuse_batches: usize,
-    /// Truncate each importance weight at this value, >= 1 (none: no truncation).
+    /// Truncate each importance weight at this value, >= 1, with --clip-ratio none (none: no
+    /// truncation).
     #[arg(long, value_parser = limit(&MAX_WEIGHT),
           default_value_t = Limit(ReinforceConfig::default().max_weight))]
     max_weight: Limit,

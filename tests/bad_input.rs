@@ -115,6 +115,7 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --clip-ratio 0",
         "learn --clip-ratio 1.5",
         "learn --gae-lambda 2",
+        "learn --max-weight 2",
         "learn --baseline critic",
         "sim --command-timeout 0",
         "bench topics --steps 0",

@@ -11,6 +11,8 @@ pub enum ConfigError {
     Option(#[from] OutOfRange),
     #[error("{0} must be at least 1")]
     Zero(&'static str),
+    #[error("max_weight truncates the weighted loss, which clip_ratio replaces; set clip_ratio to none to truncate")]
+    MaxWeightWithClip,
 }
 
 pub const LEARNING_RATE: FloatSpec = FloatSpec {
@@ -28,7 +30,7 @@ pub const GAMMA: FloatSpec = FloatSpec {
 /// At least 1: an on-policy action's weight is 1 and must stay so.
 pub const MAX_WEIGHT: FloatSpec = FloatSpec {
     name: "max_weight",
-    description: "Truncate each importance weight at this value (default: no truncation)",
+    description: "Truncate each importance weight at this value, with the weighted loss (clip_ratio none; default: no truncation)",
     default: f64::INFINITY,
     range: Range::AtLeast(1.0),
 };
@@ -232,6 +234,9 @@ impl ReinforceConfig {
         }
         if let Some(eps) = self.clip_ratio {
             CLIP_RATIO.check(eps)?;
+            if self.max_weight.is_some() {
+                return Err(ConfigError::MaxWeightWithClip);
+            }
         }
         if let Some(lambda) = self.gae_lambda {
             GAE_LAMBDA.check(lambda)?;
@@ -351,6 +356,11 @@ mod tests {
             },
             ReinforceConfig {
                 gae_lambda: Some(1.5),
+                ..Default::default()
+            },
+            // Truncation of a loss the clip replaces would be silently ignored.
+            ReinforceConfig {
+                max_weight: Some(2.0),
                 ..Default::default()
             },
         ];

@@ -382,10 +382,12 @@ impl Reinforce {
                 {
                     break 'epochs;
                 }
+                // Without the weights the ratio is π_θ over itself held: 1, with log π's
+                // gradient, so the clip never binds and the step is the plain loss's.
                 let log_ratio = if self.config.importance_weights {
                     &log_prob - &behaviour
                 } else {
-                    log_prob.zeros_like()
+                    &log_prob - log_prob.detach()
                 };
                 max_weight = max_weight.max(log_ratio.max().exp().double_value(&[]));
                 let policy_loss = match self.config.clip_ratio {
@@ -649,6 +651,34 @@ mod tests {
             assert!((wide.max_weight - 1.0 / shift as f64).abs() < 1e-4);
             assert!((wide.kl - weighted.kl).abs() < 1e-9);
         }
+    }
+
+    /// `--importance-weights false` under the default clip held the ratio at a constant 1:
+    /// no policy gradient at all.
+    #[test]
+    fn regression_without_importance_weights_the_clip_steps_as_the_plain_loss() {
+        let kind = ActorKind::Categorical;
+        let base = Reinforce::new(kind, one_step(), 7);
+        // An older policy acted (weights 2): without the weights that must not matter.
+        let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0, -2.0]), 0.5);
+        let obs = Tensor::from_slice(&[0.1f32; 8]).view([1, 8]);
+        let stepped = |clip_ratio| {
+            let mut l = copy_with(
+                &base,
+                ReinforceConfig {
+                    importance_weights: false,
+                    clip_ratio,
+                    ..one_step()
+                },
+            );
+            let stats = l.update(std::slice::from_ref(&ep)).unwrap();
+            (stats, l.actor.head(&obs))
+        };
+        let ((plain, by_plain), (clipped, by_clip)) = (stepped(None), stepped(Some(0.2)));
+        assert!(clipped.kl > 0.0, "{clipped:?}");
+        let moved = (&by_clip - &by_plain).abs().max().double_value(&[]);
+        assert!(moved < 1e-6, "{moved}");
+        assert_eq!((plain.max_weight, clipped.max_weight), (1.0, 1.0));
     }
 
     #[test]
