@@ -116,6 +116,7 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --clip-ratio 1.5",
         "learn --gae-lambda 2",
         "learn --max-weight 2",
+        "learn --baseline mean --gae-lambda 0.95",
         "learn --baseline critic",
         "sim --command-timeout 0",
         "bench topics --steps 0",

@@ -13,6 +13,8 @@ pub enum ConfigError {
     Zero(&'static str),
     #[error("max_weight truncates the weighted loss, which clip_ratio replaces; set clip_ratio to none to truncate")]
     MaxWeightWithClip,
+    #[error("gae_lambda estimates advantages against the learned value; it needs baseline value")]
+    GaeWithoutValue,
 }
 
 pub const LEARNING_RATE: FloatSpec = FloatSpec {
@@ -240,6 +242,9 @@ impl ReinforceConfig {
         }
         if let Some(lambda) = self.gae_lambda {
             GAE_LAMBDA.check(lambda)?;
+            if self.baseline != Baseline::Value {
+                return Err(ConfigError::GaeWithoutValue);
+            }
         }
         ENTROPY_COEF.check(self.entropy_coef)?;
         ENTROPY_UNTIL.check(self.entropy_until)?;
@@ -356,6 +361,12 @@ mod tests {
             },
             ReinforceConfig {
                 gae_lambda: Some(1.5),
+                ..Default::default()
+            },
+            // GAE needs V(s); with the mean baseline it would be silently ignored.
+            ReinforceConfig {
+                gae_lambda: Some(0.95),
+                baseline: Baseline::Mean,
                 ..Default::default()
             },
             // Truncation of a loss the clip replaces would be silently ignored.
