@@ -1,15 +1,29 @@
 # Sourced by the scripts that run Gymnasium's own Box2D LunarLander-v3 (bench-gym.sh,
-# record-gymnasium.sh). `gymnasium_venv ROOT` creates, once, a throwaway venv with PyPI's
-# gymnasium==1.4.0, box2d==2.3.10 and pygame (for the import) in ROOT/.build, and prints its
-# path. Not the project's venv: neither the tests nor the nodes need Box2D.
-gymnasium_venv() {
-    local venv="$1/.build/venv-gymnasium-box2d"
+# bench-sim.sh, compare-gymnasium.sh, record-gymnasium.sh). Throwaway venvs in ROOT/.build,
+# made once; not the project's venv: neither the tests nor the nodes need Box2D or envpool.
+
+# `throwaway_venv ROOT NAME PACKAGE...`: the venv ROOT/.build/NAME with PACKAGE... from
+# PyPI; prints its path.
+throwaway_venv() {
+    local venv="$1/.build/$2"
+    shift 2
     if [ ! -e "$venv/.ready" ]; then
-        echo "installing gymnasium==1.4.0 and box2d==2.3.10 into $venv" >&2
+        echo "installing $* into $venv" >&2
         rm -rf "$venv"
         python3 -m venv "$venv"
-        "$venv/bin/pip" install --quiet gymnasium==1.4.0 box2d==2.3.10 pygame >&2
+        "$venv/bin/pip" install --quiet "$@" >&2
         touch "$venv/.ready"
     fi
     echo "$venv"
+}
+
+# PyPI's gymnasium==1.4.0, box2d==2.3.10 and pygame (for the import).
+gymnasium_venv() {
+    throwaway_venv "$1" venv-gymnasium-box2d gymnasium==1.4.0 box2d==2.3.10 pygame
+}
+
+# PyPI's envpool (its C++ LunarLander-v3, for speed comparisons only; ~1 GB with the
+# assets it pulls in).
+envpool_venv() {
+    throwaway_venv "$1" venv-envpool envpool
 }

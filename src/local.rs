@@ -52,9 +52,17 @@ fn step_all(
     sample: bool,
 ) -> Result<Vec<Finished>, SimError> {
     let obs: Vec<[f32; 8]> = live.iter().map(|&i| envs[i].observation()).collect();
+    let decisions = act(actor, &obs, sample);
+    let mut actions = live.iter().zip(&decisions).peekable();
+    // `live` is in index order: each env meets its action, if it has one.
+    let stepping = envs.iter_mut().enumerate().filter_map(|(i, env)| {
+        let (_, d) = actions.next_if(|(&j, _)| j == i)?;
+        Some((env, action(d.action)))
+    });
+    let steps = LunarLander::step_many(stepping);
     let mut done = Vec::new();
-    for ((&i, o), decision) in live.iter().zip(&obs).zip(act(actor, &obs, sample)) {
-        let step = envs[i].step(action(decision.action))?;
+    for (((&i, o), decision), step) in live.iter().zip(&obs).zip(decisions).zip(steps) {
+        let step = step?;
         building[i].act(*o, decision);
         building[i].reward(step.reward);
         if envs[i].is_done() {

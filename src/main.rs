@@ -815,6 +815,32 @@ fn bench_sim(steps: u64) -> Result<()> {
         };
         figures.insert(key, rate.round().into());
     }
+    // The sim node's default batch: its landers stepped together.
+    let landers = 16;
+    let mut envs = (0..landers)
+        .map(|i| LunarLander::new(LanderConfig::default(), i))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut rng = NumpyRng::from_seed(12345);
+    let (mut episodes, start) = (0u64, Instant::now());
+    for _ in 0..steps / landers {
+        for env in envs.iter_mut().filter(|e| e.is_done()) {
+            env.reset(None);
+            episodes += 1;
+        }
+        let actions: Vec<Action> = (0..landers)
+            .map(|_| Action::Discrete(rng.integers(0, 4)))
+            .collect();
+        for step in LunarLander::step_many(envs.iter_mut().zip(actions)) {
+            step?;
+        }
+    }
+    let rate = (steps / landers * landers) as f64 / start.elapsed().as_secs_f64();
+    out!(
+        "profile {:<8} {:>10.0} steps/s ({landers} landers stepped together, {episodes} episodes, resets included)",
+        PhysicsProfile::Box2d.name(),
+        rate
+    );
+    figures.insert("steps_per_s_batch".to_string(), rate.round().into());
     out!("{}", serde_json::Value::Object(figures));
     Ok(())
 }

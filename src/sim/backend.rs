@@ -140,8 +140,8 @@ fn ground(terrain: &Terrain) -> Vec<GroundEdge> {
 
 /// Gymnasium's loads handed to Box2D as it takes them (each value rounded to float32 on the
 /// way in): forces and torque accumulate on the lander, impulses change its velocity at
-/// once; then one `b2World::Step`. Returns whether the positions converged.
-fn step_box2d(world: &mut World, loads: &Loads) -> bool {
+/// once; then the start of one `b2World::Step`.
+fn begin_box2d(world: &mut World, loads: &Loads) {
     let lander = &mut world.island.bodies[0];
     for f in &loads.forces {
         lander.force += f.as_vec2();
@@ -150,7 +150,7 @@ fn step_box2d(world: &mut World, loads: &Loads) -> bool {
     for (point, impulse) in &loads.impulses {
         lander.apply_linear_impulse(impulse.as_vec2(), point.as_vec2());
     }
-    world.step(Vec2::new(0.0, loads.gravity as f32), (1.0 / FPS) as f32)
+    world.begin_step(Vec2::new(0.0, loads.gravity as f32), (1.0 / FPS) as f32);
 }
 
 fn wrap_angle(a: f64) -> f64 {
@@ -169,7 +169,9 @@ impl Backend {
             fixtures.clone(),
             ground(terrain),
         );
-        step_box2d(&mut world, loads);
+        begin_box2d(&mut world, loads);
+        world.solve_velocity();
+        world.finish_step();
         Backend::Box2d {
             after_reset: world.island.bodies,
             world,
@@ -198,9 +200,25 @@ impl Backend {
         }
     }
 
-    /// One agent step (`done` agent steps came before it); `angle` is the lander's unwrapped
-    /// angle, brought up to date.
-    pub fn step(
+    /// The start of an agent step: Box2D's up to its velocity iterations, rapier's nothing
+    /// (it steps whole in [`Backend::finish_step`]).
+    pub fn begin_step(&mut self, loads: &Loads) {
+        if let Backend::Box2d { world, .. } = self {
+            begin_box2d(world, loads);
+        }
+    }
+
+    /// The Box2D world of a begun step, whose velocity iterations come next.
+    pub fn box2d_world(&mut self) -> Option<&mut World> {
+        match self {
+            Backend::Box2d { world, .. } => Some(world),
+            Backend::Rapier(_) => None,
+        }
+    }
+
+    /// The rest of the agent step begun with `loads` (`done` agent steps came before it);
+    /// `angle` is the lander's unwrapped angle, brought up to date.
+    pub fn finish_step(
         &mut self,
         loads: &Loads,
         angle: &mut f64,
@@ -210,7 +228,7 @@ impl Backend {
     ) -> Settling {
         match self {
             Backend::Box2d { world, after_reset } => {
-                let position_solved = step_box2d(world, loads);
+                let position_solved = world.finish_step();
                 *angle = world.island.bodies[0].a as f64;
                 let settling = Settling {
                     below_sleep_tolerance: world.island.below_sleep_tolerance(),

@@ -3,7 +3,8 @@ use serde::{Deserialize, Serialize};
 
 use super::action::{Action, ActionSpace, Thrust};
 use super::backend::Backend;
-use super::box2d::STEPS_TO_SLEEP;
+use super::box2d::world::World;
+use super::box2d::{lanes, STEPS_TO_SLEEP};
 use super::config::LanderConfig;
 use super::engines::{self, Attitude, Loads};
 use super::physics::LanderKinematics;
@@ -285,6 +286,40 @@ impl LunarLander {
 
     /// Gymnasium's `step(action)`. A bad action is refused before anything changes.
     pub fn step(&mut self, action: Action) -> Result<Step, SimError> {
+        let begun = self.begin_step(action)?;
+        if let Some(world) = self.backend.box2d_world() {
+            world.solve_velocity();
+        }
+        Ok(self.finish_step(begun))
+    }
+
+    /// `step` for many landers at once, each one's result the same as its own `step`'s:
+    /// their Box2D velocity iterations, most of a step's time, run side by side
+    /// ([`super::box2d::lanes`]).
+    pub fn step_many<'a>(
+        steps: impl IntoIterator<Item = (&'a mut LunarLander, Action)>,
+    ) -> Vec<Result<Step, SimError>> {
+        let mut begun: Vec<_> = steps
+            .into_iter()
+            .map(|(env, action)| {
+                let begun = env.begin_step(action);
+                (env, begun)
+            })
+            .collect();
+        let mut worlds: Vec<&mut World> = begun
+            .iter_mut()
+            .filter(|(_, b)| b.is_ok())
+            .filter_map(|(env, _)| env.backend.box2d_world())
+            .collect();
+        lanes::solve_velocity(&mut worlds);
+        begun
+            .into_iter()
+            .map(|(env, begun)| begun.map(|b| env.finish_step(b)))
+            .collect()
+    }
+
+    /// A step up to its physics' velocity iterations.
+    fn begin_step(&mut self, action: Action) -> Result<BegunStep, SimError> {
         if self.done {
             return Err(SimError::EpisodeOver);
         }
@@ -296,7 +331,14 @@ impl LunarLander {
             angle: self.angle,
         };
         let loads = engines::loads(&thrust, &attitude, dispersion, wind, self.config.gravity);
-        let settling = self.backend.step(
+        self.backend.begin_step(&loads);
+        Ok(BegunStep { thrust, loads })
+    }
+
+    /// The rest of a begun step: the physics after its velocity iterations, the reward,
+    /// the outcome.
+    fn finish_step(&mut self, BegunStep { thrust, loads }: BegunStep) -> Step {
+        let settling = self.backend.finish_step(
             &loads,
             &mut self.angle,
             self.steps,
@@ -335,15 +377,21 @@ impl LunarLander {
         }
         self.done = terminated || truncated;
         self.observation = state.map(|x| x as f32);
-        Ok(Step {
+        Step {
             observation: self.observation,
             reward,
             terminated,
             truncated,
             outcome,
             thrust,
-        })
+        }
     }
+}
+
+/// What a begun step's end needs.
+struct BegunStep {
+    thrust: Thrust,
+    loads: Loads,
 }
 
 fn shaping(s: &[f64; 8]) -> f64 {
@@ -356,6 +404,7 @@ fn shaping(s: &[f64; 8]) -> f64 {
 
 #[cfg(test)]
 mod tests {
+    use super::super::config::PhysicsProfile;
     use super::super::heuristic::heuristic;
     use super::*;
 
@@ -403,6 +452,72 @@ mod tests {
         assert_eq!(env.steps(), 0);
         assert_eq!(env.observation(), before);
         assert!(env.step(Action::Discrete(0)).is_ok());
+    }
+
+    /// `step_many` must be each lander's own `step` to the bit: its velocity iterations run
+    /// in SIMD lanes. Three batches of lanes (8, 8, 5), the heuristic (landings: contacts,
+    /// sleep) and fixed action sequences (crashes), both action spaces, wind, a rapier
+    /// lander and a bad action among them.
+    #[test]
+    fn stepping_many_together_is_stepping_each_alone() {
+        let configs = |i: u64| LanderConfig {
+            continuous: i % 3 == 1,
+            enable_wind: i % 5 == 2,
+            profile: if i == 20 {
+                PhysicsProfile::Rapier
+            } else {
+                PhysicsProfile::Box2d
+            },
+            ..Default::default()
+        };
+        let make = || -> Vec<LunarLander> {
+            (0..21)
+                .map(|i| LunarLander::new(configs(i), 100 + i).unwrap())
+                .collect()
+        };
+        let (mut alone, mut together) = (make(), make());
+        let action = |i: usize, env: &LunarLander, round: usize| {
+            if i == 4 && round == 7 {
+                return Action::Discrete(9);
+            }
+            let continuous = env.config.continuous;
+            if i.is_multiple_of(2) {
+                return heuristic(&env.observation(), continuous);
+            }
+            let k = (round * 7 + i * 3) % 11;
+            if continuous {
+                Action::Continuous([k as f64 / 5.0 - 1.0, 1.0 - k as f64 / 6.0])
+            } else {
+                Action::Discrete(k as i64 % 4)
+            }
+        };
+        let mut landed = 0;
+        for round in 0..1500 {
+            let actions: Vec<Action> = alone
+                .iter()
+                .enumerate()
+                .map(|(i, env)| action(i, env, round))
+                .collect();
+            let one_by_one: Vec<_> = alone
+                .iter_mut()
+                .zip(&actions)
+                .map(|(env, &a)| env.step(a))
+                .collect();
+            let batched = LunarLander::step_many(together.iter_mut().zip(actions.iter().copied()));
+            assert_eq!(
+                format!("{one_by_one:?}"),
+                format!("{batched:?}"),
+                "round {round}"
+            );
+            for (a, b) in alone.iter_mut().zip(&mut together) {
+                if a.is_done() {
+                    landed += a.asleep as u32;
+                    a.reset(None);
+                    b.reset(None);
+                }
+            }
+        }
+        assert!(landed > 20, "{landed} landings");
     }
 
     #[test]

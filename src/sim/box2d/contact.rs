@@ -215,6 +215,11 @@ impl ContactSolver {
         }
     }
 
+    /// No touching contact: the velocity iterations are the joints' alone.
+    pub fn is_empty(&self) -> bool {
+        self.constraints.is_empty()
+    }
+
     /// `StoreImpulses`: what the next step warm-starts from.
     pub fn store_impulses(&self, contacts: &mut [Contact]) {
         for (c, contact) in self.constraints.iter().zip(contacts) {

@@ -12,6 +12,8 @@
 //! at ±0.296 rad/s instead of ±0.3 in the first agent step) and rapier's exact multibody
 //! motor would differ.
 
+use std::ops::{Add, Mul, Sub};
+
 use glam::Vec2;
 
 use super::collide::{MassData, Transform};
@@ -117,7 +119,7 @@ impl RevoluteJoint {
 }
 
 #[derive(Clone, Copy, PartialEq)]
-enum LimitState {
+pub(super) enum LimitState {
     Inactive,
     AtLower,
     AtUpper,
@@ -125,18 +127,19 @@ enum LimitState {
 }
 
 /// Per-joint solver data (b2RevoluteJoint's members set in InitVelocityConstraints).
-struct JointSolver {
-    joint: RevoluteJoint,
-    r_a: Vec2,
-    r_b: Vec2,
-    mass: EffectiveMass,
-    motor_mass: f32,
-    impulse: [f32; 3],
-    motor_impulse: f32,
-    limit_state: LimitState,
+pub(super) struct JointSolver {
+    pub(super) joint: RevoluteJoint,
+    pub(super) r_a: Vec2,
+    pub(super) r_b: Vec2,
+    pub(super) mass: EffectiveMass,
+    pub(super) motor_mass: f32,
+    pub(super) impulse: [f32; 3],
+    pub(super) motor_impulse: f32,
+    pub(super) limit_state: LimitState,
 }
 
-fn cross3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+/// `b2Cross` of 3-vectors, in f32 or in SIMD lanes ([`super::lanes`]).
+pub(super) fn cross3<T: Copy + Mul<Output = T> + Sub<Output = T>>(a: [T; 3], b: [T; 3]) -> [T; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -144,7 +147,8 @@ fn cross3(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     ]
 }
 
-fn dot3(a: [f32; 3], b: [f32; 3]) -> f32 {
+/// `b2Dot` of 3-vectors, in f32 or in SIMD lanes.
+pub(super) fn dot3<T: Copy + Mul<Output = T> + Add<Output = T>>(a: [T; 3], b: [T; 3]) -> T {
     a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
@@ -160,11 +164,11 @@ fn inverse_or_zero(det: f32) -> f32 {
 /// `b2Mat33::Solve33` and `Solve22` of the joint's effective mass, with what depends on the
 /// matrix alone computed once a step rather than in each of the 180 iterations (the same
 /// operations, so the same results).
-struct EffectiveMass {
-    k: [[f32; 3]; 3],
-    ey_cross_ez: [f32; 3],
-    inv_det33: f32,
-    inv_det22: f32,
+pub(super) struct EffectiveMass {
+    pub(super) k: [[f32; 3]; 3],
+    pub(super) ey_cross_ez: [f32; 3],
+    pub(super) inv_det33: f32,
+    pub(super) inv_det22: f32,
 }
 
 impl EffectiveMass {
@@ -387,7 +391,7 @@ impl JointSolver {
 /// The lander and its legs as one Box2D island: bodies `[lander, legs[0], legs[1]]`.
 pub struct Island {
     pub bodies: [BodyState; 3],
-    solvers: Vec<JointSolver>,
+    pub(super) solvers: Vec<JointSolver>,
     /// Box2D's dtRatio is 0 in a new world's first step: nothing to warm-start from.
     stepped: bool,
 }
@@ -410,29 +414,52 @@ impl Island {
         }
     }
 
-    /// `b2Island::Solve` with Gymnasium's iteration counts and the touching `contacts` in
-    /// island order (their impulses are kept for the next step). Returns whether the
-    /// position iterations converged, which Box2D requires before an island may sleep.
-    pub fn step(&mut self, gravity: Vec2, dt: f32, contacts: &mut [Contact]) -> bool {
+    /// The start of `b2Island::Solve`: the forces integrated, the joints and the touching
+    /// `contacts` (in island order) set up and warm-started. The velocity iterations come
+    /// next ([`Island::solve_velocity`], or many islands at once in [`super::lanes`]), then
+    /// [`Island::finish`].
+    pub fn begin(&mut self, gravity: Vec2, dt: f32, contacts: &[Contact]) -> ContactSolver {
         let bodies = &mut self.bodies;
         for b in bodies.iter_mut() {
             b.v += dt * (gravity + b.inv_mass * b.force);
             b.w += dt * b.inv_i * b.torque;
             (b.force, b.torque) = (Vec2::ZERO, 0.0);
         }
-        let mut contact_solver = ContactSolver::new(contacts, bodies, self.stepped);
+        let contact_solver = ContactSolver::new(contacts, bodies, self.stepped);
         for s in &mut self.solvers {
             let [lander, rest @ ..] = bodies;
             s.prepare(lander, &mut rest[s.joint.leg - 1], self.stepped);
         }
         self.stepped = true;
+        contact_solver
+    }
+
+    /// Gymnasium's velocity iterations: the joints, then the contacts, each time.
+    pub fn solve_velocity(
+        &mut self,
+        contact_solver: &mut ContactSolver,
+        contacts: &[Contact],
+        dt: f32,
+    ) {
         for _ in 0..VELOCITY_ITERATIONS {
             for s in &mut self.solvers {
-                let [lander, rest @ ..] = bodies;
+                let [lander, rest @ ..] = &mut self.bodies;
                 s.solve_velocity(lander, &mut rest[s.joint.leg - 1], dt);
             }
-            contact_solver.solve_velocity(contacts, bodies);
+            contact_solver.solve_velocity(contacts, &mut self.bodies);
         }
+    }
+
+    /// The end of `b2Island::Solve`: the contacts' impulses kept for the next step, the
+    /// positions integrated and corrected. Returns whether the position iterations
+    /// converged, which Box2D requires before an island may sleep.
+    pub fn finish(
+        &mut self,
+        dt: f32,
+        contact_solver: &ContactSolver,
+        contacts: &mut [Contact],
+    ) -> bool {
+        let bodies = &mut self.bodies;
         contact_solver.store_impulses(contacts);
         for b in bodies.iter_mut() {
             b.integrate(dt);

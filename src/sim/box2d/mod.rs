@@ -8,6 +8,7 @@
 pub mod collide;
 pub mod contact;
 pub mod island;
+pub mod lanes;
 pub mod toi;
 pub mod world;
 

@@ -65,6 +65,19 @@ pub struct World {
     created: u64,
     leg_contact: [bool; 2],
     body_contact: bool,
+    /// A step between [`World::begin_step`] and [`World::finish_step`].
+    pending: Option<PendingStep>,
+}
+
+/// What a begun step's velocity iterations and its end need.
+struct PendingStep {
+    dt: f32,
+    /// The touching pairs, in island order: `contacts[k]` is `pairs[order[k]]`.
+    order: Vec<usize>,
+    contacts: Vec<Contact>,
+    solver: ContactSolver,
+    /// The bodies at the start of the step, where their sweeps begin.
+    start: [BodyState; 3],
 }
 
 /// Island order of the bodies: the seed is the body created last (`legs[1]`), then the
@@ -99,6 +112,7 @@ impl World {
             created: 0,
             leg_contact: [false; 2],
             body_contact: false,
+            pending: None,
         };
         world.find_new_contacts();
         world
@@ -106,7 +120,15 @@ impl World {
 
     /// One `b2World::Step` with the forces applied to the bodies since the last; returns
     /// whether the island's positions converged.
+    #[cfg(test)]
     pub fn step(&mut self, gravity: Vec2, dt: f32) -> bool {
+        self.begin_step(gravity, dt);
+        self.solve_velocity();
+        self.finish_step()
+    }
+
+    /// A step up to its velocity iterations: the contacts updated and the island set up.
+    pub fn begin_step(&mut self, gravity: Vec2, dt: f32) {
         self.collide();
         let mut order: Vec<usize> = (0..self.pairs.len())
             .filter(|&i| self.pairs[i].touching)
@@ -115,9 +137,42 @@ impl World {
             let p = &self.pairs[i];
             (ISLAND_RANK[p.body], std::cmp::Reverse(p.created))
         });
-        let mut contacts: Vec<Contact> = order.iter().map(|&i| self.contact(i)).collect();
+        let contacts: Vec<Contact> = order.iter().map(|&i| self.contact(i)).collect();
         let start = self.island.bodies;
-        let solved = self.island.step(gravity, dt, &mut contacts);
+        let solver = self.island.begin(gravity, dt, &contacts);
+        self.pending = Some(PendingStep {
+            dt,
+            order,
+            contacts,
+            solver,
+            start,
+        });
+    }
+
+    /// The begun step's velocity iterations, this island alone.
+    pub fn solve_velocity(&mut self) {
+        let p = self.pending.as_mut().expect("a step begun");
+        self.island.solve_velocity(&mut p.solver, &p.contacts, p.dt);
+    }
+
+    /// What the velocity iterations of the begun step work on: the island, its contacts
+    /// and their solver, and the step's length.
+    pub fn velocity_parts(&mut self) -> (&mut Island, &mut ContactSolver, &[Contact], f32) {
+        let p = self.pending.as_mut().expect("a step begun");
+        (&mut self.island, &mut p.solver, &p.contacts, p.dt)
+    }
+
+    /// The rest of the begun step, after its velocity iterations; returns whether the
+    /// island's positions converged.
+    pub fn finish_step(&mut self) -> bool {
+        let PendingStep {
+            dt,
+            order,
+            mut contacts,
+            solver,
+            start,
+        } = self.pending.take().expect("a step begun");
+        let solved = self.island.finish(dt, &solver, &mut contacts);
         for (&i, c) in order.iter().zip(&contacts) {
             self.pairs[i].manifold = c.manifold;
         }
