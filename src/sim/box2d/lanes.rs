@@ -18,8 +18,9 @@ use super::VELOCITY_ITERATIONS;
 const LANES: usize = 8;
 type F = f32x8;
 
-/// Solves the velocity iterations of every world's begun step (in [`World::begin_step`]
-/// and [`World::finish_step`]), `LANES` worlds at a time.
+/// Solves the velocity iterations of every world's begun step (between
+/// [`World::begin_step`] and [`World::finish_step`]), `LANES` worlds at a time; a world
+/// left alone in its chunk is solved in scalar.
 pub fn solve_velocity(worlds: &mut [&mut World]) {
     for chunk in worlds.chunks_mut(LANES) {
         let mut parts: Vec<_> = chunk.iter_mut().map(|w| w.velocity_parts()).collect();
@@ -43,7 +44,7 @@ pub fn solve_velocity(worlds: &mut [&mut World]) {
 
 type Parts<'a> = (&'a mut Island, &'a mut ContactSolver, &'a [Contact], f32);
 
-/// One value per lane; lanes past the last world repeat the first world's, and are dropped.
+/// One value per lane; lanes past the last world repeat its values, and are dropped.
 fn lanes(parts: &[Parts], value: impl Fn(&Island) -> f32) -> F {
     F::new(std::array::from_fn(|l| {
         value(parts[l.min(parts.len() - 1)].0)
