@@ -786,39 +786,15 @@ fn fidelity_table(episodes: u64, profile: PhysicsProfile, per_episode: bool) -> 
     Ok(())
 }
 
-fn bench_sim(steps: u64) -> Result<()> {
-    let mut figures = serde_json::Map::new();
-    for &profile in PhysicsProfile::ALL {
-        let config = LanderConfig {
-            profile,
-            ..Default::default()
-        };
-        let mut env = LunarLander::new(config, 0)?;
-        let mut rng = NumpyRng::from_seed(12345);
-        let (mut episodes, start) = (0u64, Instant::now());
-        for _ in 0..steps {
-            if env.is_done() {
-                env.reset(None);
-                episodes += 1;
-            }
-            env.step(Action::Discrete(rng.integers(0, 4)))?;
-        }
-        let rate = steps as f64 / start.elapsed().as_secs_f64();
-        out!(
-            "profile {:<8} {:>10.0} steps/s ({steps} steps, {episodes} episodes, resets included)",
-            profile.name(),
-            rate
-        );
-        let key = match profile {
-            PhysicsProfile::Box2d => "steps_per_s".to_string(),
-            other => format!("steps_per_s_{}", other.name()),
-        };
-        figures.insert(key, rate.round().into());
-    }
-    // The sim node's default batch: its landers stepped together.
-    let landers = 16;
+/// Steps/s and episodes of `landers` landers of `profile` stepped together for about `steps`
+/// steps (one lander: its own `step`), uniform random actions, auto reset.
+fn random_rollout(profile: PhysicsProfile, landers: u64, steps: u64) -> Result<(f64, u64)> {
+    let config = LanderConfig {
+        profile,
+        ..Default::default()
+    };
     let mut envs = (0..landers)
-        .map(|i| LunarLander::new(LanderConfig::default(), i))
+        .map(|i| LunarLander::new(config, i))
         .collect::<Result<Vec<_>, _>>()?;
     let mut rng = NumpyRng::from_seed(12345);
     let (mut episodes, start) = (0u64, Instant::now());
@@ -835,6 +811,27 @@ fn bench_sim(steps: u64) -> Result<()> {
         }
     }
     let rate = (steps / landers * landers) as f64 / start.elapsed().as_secs_f64();
+    Ok((rate, episodes))
+}
+
+fn bench_sim(steps: u64) -> Result<()> {
+    let mut figures = serde_json::Map::new();
+    for &profile in PhysicsProfile::ALL {
+        let (rate, episodes) = random_rollout(profile, 1, steps)?;
+        out!(
+            "profile {:<8} {:>10.0} steps/s ({steps} steps, {episodes} episodes, resets included)",
+            profile.name(),
+            rate
+        );
+        let key = match profile {
+            PhysicsProfile::Box2d => "steps_per_s".to_string(),
+            other => format!("steps_per_s_{}", other.name()),
+        };
+        figures.insert(key, rate.round().into());
+    }
+    // The sim node's default batch: its landers stepped together.
+    let landers = 16;
+    let (rate, episodes) = random_rollout(PhysicsProfile::Box2d, landers, steps)?;
     out!(
         "profile {:<8} {:>10.0} steps/s ({landers} landers stepped together, {episodes} episodes, resets included)",
         PhysicsProfile::Box2d.name(),
