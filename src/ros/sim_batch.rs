@@ -4,12 +4,15 @@
 //! (`lander_msgs/LanderStates`), so that a learner driving all N landers exchanges two
 //! messages per round instead of 2N.
 //!
-//! Each element of a command message goes to its lander's node task, which applies it
-//! exactly as a command on its own thrust topic (same checks, same counters) and replies
-//! with the states it led to; once every element is answered, the states go out as one
-//! message. States a lander publishes on its own (a reset, a lock-step resend, a real-time
-//! tick) go out as they come, several at once when they queue up.
-use std::cell::Cell;
+//! The endpoint applies the elements of a command message for landers in lock-step itself,
+//! exactly as a command on each lander's own thrust topic (same checks, same counters), and
+//! steps those landers together ([`SimSession::command_lock_step_many`]): their states go
+//! out as one message at once, and each lander's task is told what its command did (it
+//! logs refusals and publishes on its own topics). Elements for a lander in real-time mode
+//! go to its task, which answers with what it held; the message goes out once every one of
+//! them is answered. States a lander publishes on its own (a reset, a lock-step resend, a
+//! real-time tick) go out as they come, several at once when they queue up.
+use std::cell::{Cell, RefCell, RefMut};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -22,13 +25,41 @@ use super::msgs::{LanderState, LanderStates, ThrustCommand, ThrustCommands};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
 use super::sim_node::{self, SimNodeError, SimNodeOptions};
+use super::sim_session::{Mode, Rejection, SimSession};
+
+/// What a lander's task and the batch endpoint share: the endpoint steps the lander
+/// itself while it is in lock-step.
+pub struct SharedLander {
+    pub session: RefCell<SimSession>,
+    /// The lander's `mode` parameter, kept current by its task.
+    pub mode: Cell<Mode>,
+}
+
+impl SharedLander {
+    pub fn new(options: &SimNodeOptions) -> Result<Rc<Self>, SimNodeError> {
+        options.validate()?;
+        Ok(Rc::new(SharedLander {
+            session: RefCell::new(SimSession::new(options.lander, options.seed)?),
+            mode: Cell::new(options.mode),
+        }))
+    }
+}
 
 /// A batched command's element, on its way to its lander's task.
-pub struct BatchCommand {
-    pub command: ThrustCommand,
-    pub publisher: [u8; 16],
-    /// The command message it came in; the reply carries it back.
-    pub round: u64,
+pub enum BatchElement {
+    /// For the task to apply (its lander is in real-time mode): it answers with a
+    /// [`Reply`] for `round`, the command message it came in.
+    Apply {
+        command: ThrustCommand,
+        publisher: [u8; 16],
+        round: u64,
+    },
+    /// Applied in lock-step by the endpoint, which has sent the states: what it did.
+    Applied {
+        command: ThrustCommand,
+        publisher: [u8; 16],
+        verdict: Result<Vec<LanderState>, Rejection>,
+    },
 }
 
 /// What a lander's task hands the batch endpoint: states it published, in answer to an
@@ -41,7 +72,8 @@ pub struct Reply {
 
 /// One lander's end of the batch endpoint.
 pub struct BatchLink {
-    pub commands: UnboundedReceiver<BatchCommand>,
+    pub shared: Rc<SharedLander>,
+    pub elements: UnboundedReceiver<BatchElement>,
     pub outlet: BatchOutlet,
 }
 
@@ -65,24 +97,33 @@ impl BatchOutlet {
     }
 }
 
+/// The endpoint's end of one lander.
+struct LanderEnd {
+    shared: Rc<SharedLander>,
+    elements: UnboundedSender<BatchElement>,
+}
+
 /// The batch endpoint's side of the links.
 pub struct BatchHub {
-    landers: Vec<UnboundedSender<BatchCommand>>,
+    landers: Vec<LanderEnd>,
     replies: UnboundedReceiver<Reply>,
     rejected: Rc<Cell<u64>>,
     last_used: Rc<Cell<Option<Instant>>>,
 }
 
-/// The hub and one link per lander, `0..landers`.
-pub fn links(landers: usize) -> (BatchHub, Vec<BatchLink>) {
+/// The hub and one link per lander: lander i is batch index i.
+pub fn links(landers: Vec<Rc<SharedLander>>) -> (BatchHub, Vec<BatchLink>) {
     let (reply_tx, replies) = unbounded_channel();
     let rejected = Rc::new(Cell::new(0));
     let last_used = Rc::new(Cell::new(None));
-    let (senders, links) = (0..landers)
-        .map(|i| {
-            let (tx, commands) = unbounded_channel();
+    let (ends, links) = landers
+        .into_iter()
+        .enumerate()
+        .map(|(i, shared)| {
+            let (tx, elements) = unbounded_channel();
             let link = BatchLink {
-                commands,
+                shared: shared.clone(),
+                elements,
                 outlet: BatchOutlet {
                     index: i as u32,
                     replies: reply_tx.clone(),
@@ -90,11 +131,17 @@ pub fn links(landers: usize) -> (BatchHub, Vec<BatchLink>) {
                     last_used: last_used.clone(),
                 },
             };
-            (tx, link)
+            (
+                LanderEnd {
+                    shared,
+                    elements: tx,
+                },
+                link,
+            )
         })
         .unzip();
     let hub = BatchHub {
-        landers: senders,
+        landers: ends,
         replies,
         rejected,
         last_used,
@@ -107,24 +154,74 @@ pub fn links(landers: usize) -> (BatchHub, Vec<BatchLink>) {
 const REPLY_PATIENCE: Duration = Duration::from_secs(1);
 
 impl BatchHub {
-    /// Sends each element of `msg` to its lander; the elements sent.
-    fn dispatch(&mut self, msg: ThrustCommands, publisher: [u8; 16], round: u64) -> usize {
+    /// Applies the elements of `msg` for landers in lock-step, each lander's in the
+    /// order they come (a lander named twice steps twice), into `out`, and sends the
+    /// others to their landers' tasks: how many of those there are, to be answered.
+    fn command(
+        &mut self,
+        msg: ThrustCommands,
+        publisher: [u8; 16],
+        round: u64,
+        out: &mut LanderStates,
+    ) -> usize {
         let paired = msg.landers.len().min(msg.commands.len());
         let mut refused = (msg.landers.len().max(msg.commands.len()) - paired) as u64;
         let mut sent = 0;
+        // Lock-step elements in waves, each lander at most once in a wave.
+        let mut waves: Vec<Vec<(usize, ThrustCommand)>> = Vec::new();
         for (&lander, command) in msg.landers.iter().zip(msg.commands) {
-            let delivered = self.landers.get(lander as usize).is_some_and(|tx| {
-                tx.send(BatchCommand {
+            let index = lander as usize;
+            let Some(end) = self.landers.get(index).filter(|e| !e.elements.is_closed()) else {
+                refused += 1;
+                continue;
+            };
+            if end.shared.mode.get() == Mode::LockStep {
+                match waves
+                    .iter_mut()
+                    .find(|w| w.iter().all(|(l, _)| *l != index))
+                {
+                    Some(wave) => wave.push((index, command)),
+                    None => waves.push(vec![(index, command)]),
+                }
+            } else if end
+                .elements
+                .send(BatchElement::Apply {
                     command,
                     publisher,
                     round,
                 })
                 .is_ok()
-            });
-            if delivered {
+            {
                 sent += 1;
             } else {
                 refused += 1;
+            }
+        }
+        for wave in waves {
+            let mut sessions: Vec<RefMut<SimSession>> = wave
+                .iter()
+                .map(|(l, _)| self.landers[*l].shared.session.borrow_mut())
+                .collect();
+            let verdicts = SimSession::command_lock_step_many(
+                sessions
+                    .iter_mut()
+                    .map(|s| &mut **s)
+                    .zip(wave.iter().map(|(_, c)| c)),
+            );
+            drop(sessions);
+            for ((lander, command), verdict) in wave.into_iter().zip(verdicts) {
+                if let Ok(states) = &verdict {
+                    for state in states {
+                        out.landers.push(lander as u32);
+                        out.states.push(state.clone());
+                    }
+                }
+                // A task that ended has nothing left to tell.
+                let _ = self.landers[lander].elements.send(BatchElement::Applied {
+                    command,
+                    publisher,
+                    verdict,
+                });
             }
         }
         self.rejected.set(self.rejected.get() + refused);
@@ -194,7 +291,7 @@ impl BatchHub {
                     round += 1;
                     self.last_used.set(Some(Instant::now()));
                     let mut pending =
-                        self.dispatch(msg, info.publisher_gid().to_bytes16(), round);
+                        self.command(msg, info.publisher_gid().to_bytes16(), round, &mut out);
                     while pending > 0 {
                         let reply =
                             match tokio::time::timeout(REPLY_PATIENCE, self.replies.recv()).await {
@@ -239,7 +336,11 @@ pub async fn run_process(
     local
         .run_until(async {
             let mut nodes = tokio::task::JoinSet::new();
-            let (hub, links) = links(options.len());
+            let shared = options
+                .iter()
+                .map(SharedLander::new)
+                .collect::<Result<Vec<_>, _>>()?;
+            let (hub, links) = links(shared);
             for (o, link) in options.into_iter().zip(links) {
                 nodes.spawn_local(sim_node::run_linked(
                     context.clone(),
@@ -292,31 +393,91 @@ mod tests {
         }
     }
 
+    fn landers(n: usize) -> (BatchHub, Vec<BatchLink>) {
+        let shared = (0..n)
+            .map(|_| SharedLander::new(&SimNodeOptions::default()).unwrap())
+            .collect();
+        links(shared)
+    }
+
+    fn applied(link: &mut BatchLink) -> Vec<(u32, Result<usize, Rejection>)> {
+        std::iter::from_fn(|| link.elements.try_recv().ok())
+            .map(|e| match e {
+                BatchElement::Applied {
+                    command, verdict, ..
+                } => (command.step, verdict.map(|states| states.len())),
+                BatchElement::Apply { .. } => panic!("a lock-step element sent to apply"),
+            })
+            .collect()
+    }
+
     #[test]
-    fn elements_go_to_their_landers_and_unmatched_ones_are_counted() {
-        let (mut hub, mut links) = links(3);
+    fn lock_step_elements_are_applied_in_order_and_unmatched_ones_are_counted() {
+        let (mut hub, mut links) = landers(3);
         let msg = ThrustCommands {
-            // 7 names no lander; the fourth lander index has no command beside it.
-            landers: vec![2, 7, 0, 1],
-            commands: vec![command(5), command(6), command(7)],
+            // 7 names no lander; lander 2 is named twice, its second command answering
+            // the state its first leads to; the last index has no command beside it.
+            landers: vec![2, 7, 0, 2, 0, 1],
+            commands: vec![command(0), command(0), command(0), command(1), command(5)],
         };
-        assert_eq!(hub.dispatch(msg, [0; 16], 9), 2);
+        let mut out = LanderStates::default();
+        assert_eq!(
+            hub.command(msg, [0; 16], 9, &mut out),
+            0,
+            "nothing to await"
+        );
         assert_eq!(links[0].outlet.rejected.get(), 2);
-        let to_2 = links[2].commands.try_recv().unwrap();
-        assert_eq!((to_2.command.step, to_2.round), (5, 9));
-        assert_eq!(links[0].commands.try_recv().unwrap().command.step, 7);
-        assert!(links[1].commands.try_recv().is_err());
+        let answered: Vec<_> = out
+            .landers
+            .iter()
+            .zip(&out.states)
+            .map(|(l, s)| (*l, s.step))
+            .collect();
+        assert_eq!(answered, vec![(2, 1), (0, 1), (2, 2)]);
+        assert_eq!(applied(&mut links[2]), vec![(0, Ok(1)), (1, Ok(1))]);
+        assert_eq!(
+            applied(&mut links[0]),
+            vec![(0, Ok(1)), (5, Err(Rejection::Future))]
+        );
+        assert!(applied(&mut links[1]).is_empty());
+        let steps: Vec<_> = links
+            .iter()
+            .map(|l| l.shared.session.borrow().current().step)
+            .collect();
+        assert_eq!(steps, vec![1, 0, 2]);
+    }
+
+    #[test]
+    fn elements_for_a_lander_in_real_time_go_to_its_task() {
+        let (mut hub, mut links) = landers(2);
+        links[1].shared.mode.set(Mode::RealTime);
+        let msg = ThrustCommands {
+            landers: vec![1, 0],
+            commands: vec![command(0), command(0)],
+        };
+        let mut out = LanderStates::default();
+        assert_eq!(hub.command(msg, [0; 16], 4, &mut out), 1);
+        assert_eq!(out.landers, vec![0]);
+        match links[1].elements.try_recv() {
+            Ok(BatchElement::Apply { command, round, .. }) => {
+                assert_eq!((command.step, round), (0, 4))
+            }
+            _ => panic!("not sent to apply"),
+        }
+        assert_eq!(links[1].shared.session.borrow().current().step, 0);
     }
 
     #[test]
     fn a_lander_whose_task_ended_is_refused_not_awaited() {
-        let (mut hub, mut links) = links(2);
+        let (mut hub, mut links) = landers(2);
         drop(links.remove(1));
         let msg = ThrustCommands {
             landers: vec![0, 1],
             commands: vec![command(0), command(0)],
         };
-        assert_eq!(hub.dispatch(msg, [0; 16], 1), 1);
+        let mut out = LanderStates::default();
+        assert_eq!(hub.command(msg, [0; 16], 1, &mut out), 0);
+        assert_eq!(out.landers, vec![0]);
         assert_eq!(links[0].outlet.rejected.get(), 1);
     }
 }

@@ -24,8 +24,9 @@ use super::msgs::{
 use super::parameters::{self, ParamKind, ParamSpec, ParameterServices};
 use super::qos::{clock_qos, default_qos, lock_step_qos};
 use super::setup::{endpoint, name, new_node, SetupError};
-use super::sim_batch::{BatchLink, BatchOutlet, Reply};
+use super::sim_batch::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
 use super::sim_session::{Mode, Rejection, SimSession};
+
 use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
 use crate::spec::{names, Choice, FloatSpec, OutOfRange, Range};
@@ -279,23 +280,32 @@ struct Outputs {
     batch: Option<BatchOutlet>,
 }
 
+/// How states reach the batch endpoint.
+#[derive(Clone, Copy)]
+enum Via {
+    /// Published on the lander's own account (a reset, a resend, a tick).
+    Own,
+    /// In answer to an element of the endpoint's command message `round`.
+    Batch(u64),
+    /// The endpoint applied the command and sent the states itself.
+    Answered,
+}
+
 impl Outputs {
     /// Publishes `states` (the last is the session's current one) and, when their period
     /// has passed and someone subscribes to them, the markers of the current scene: in
     /// lock-step at 10k steps a second the markers stay at `markers_hz`, one array of the
-    /// newest scene, and nothing while no one watches. Through the batch endpoint too, as
-    /// the answer to its command message `round` (None: on the lander's own); while the
-    /// batch is in use, on the state topic only while someone reads it.
-    fn publish(
-        &self,
-        node: &Node,
-        states: &[LanderState],
-        session: &SimSession,
-        round: Option<u64>,
-    ) {
+    /// newest scene, and nothing while no one watches. Through the batch endpoint too
+    /// (`via`); while the batch is in use, on the state topic only while someone reads it.
+    fn publish(&self, node: &Node, states: &[LanderState], session: &SimSession, via: Via) {
         let own_topic = match &self.batch {
             Some(link) => {
-                if round.is_some() || !states.is_empty() {
+                let round = match via {
+                    Via::Own => (!states.is_empty()).then_some(None),
+                    Via::Batch(round) => Some(Some(round)),
+                    Via::Answered => None,
+                };
+                if let Some(round) = round {
                     let _ = link.replies.send(Reply {
                         lander: link.index,
                         round,
@@ -335,8 +345,8 @@ const READERS_CHECK: Duration = Duration::from_millis(100);
 
 /// The next element for this lander from the batch endpoint (never, without one).
 async fn next_element(
-    commands: &mut Option<tokio::sync::mpsc::UnboundedReceiver<super::sim_batch::BatchCommand>>,
-) -> Option<super::sim_batch::BatchCommand> {
+    commands: &mut Option<tokio::sync::mpsc::UnboundedReceiver<BatchElement>>,
+) -> Option<BatchElement> {
     match commands {
         Some(rx) => rx.recv().await,
         None => std::future::pending().await,
@@ -377,7 +387,11 @@ pub async fn run_linked(
     batch: Option<BatchLink>,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), SimNodeError> {
-    options.validate()?;
+    let (shared, mut batch_commands, batch) = match batch {
+        Some(link) => (link.shared, Some(link.elements), Some(link.outlet)),
+        None => (SharedLander::new(&options)?, None, None),
+    };
+    let session = &shared.session;
     let mut node = new_node(
         &context,
         &options.namespace,
@@ -426,10 +440,6 @@ pub async fn run_linked(
             })
         }
     };
-    let (mut batch_commands, batch) = match batch {
-        Some(link) => (Some(link.commands), Some(link.outlet)),
-        None => (None, None),
-    };
     let outputs = Outputs {
         state: endpoint(
             || format!("a writer of {}", options.state_topic),
@@ -461,13 +471,12 @@ pub async fn run_linked(
     )?;
     let parameters = ParameterServices::new(&mut node, &PARAMETERS)?;
 
-    let mut session = SimSession::new(options.lander, options.seed)?;
-    let mut mode: Mode = choice(&node, "mode");
+    shared.mode.set(choice(&node, "mode"));
     rosout!(
         node,
         LogLevel::Info,
         "sim node up: {} mode, {}, domain {}",
-        mode.name(),
+        shared.mode.get().name(),
         if options.lander.continuous {
             "continuous"
         } else {
@@ -475,12 +484,15 @@ pub async fn run_linked(
         },
         context.domain_id()
     );
-    outputs.publish(
-        &node,
-        std::slice::from_ref(session.current()),
-        &session,
-        None,
-    );
+    {
+        let session = session.borrow();
+        outputs.publish(
+            &node,
+            std::slice::from_ref(session.current()),
+            &session,
+            Via::Own,
+        );
+    }
 
     let mut command_stream = Box::pin(commands.async_stream());
     let mut housekeeping = tokio::time::interval(Duration::from_millis(10));
@@ -491,33 +503,36 @@ pub async fn run_linked(
         .max(1.0) as u64;
     let mut last_progress = Instant::now();
     let mut last_status = Instant::now();
-    session.require_owner((!options.any_commander).then_some(timeout_steps));
+    session
+        .borrow_mut()
+        .require_owner((!options.any_commander).then_some(timeout_steps));
     let mut rejected_log: [RateLimited; 6] = std::array::from_fn(|_| RateLimited::new());
     let mut last_readers_check = Instant::now();
     tokio::pin!(shutdown);
 
-    // A command from the thrust topic or the batch endpoint (`round`: its message there).
-    macro_rules! apply {
-        ($cmd:expr, $publisher:expr, $round:expr) => {{
-            let (cmd, publisher, round): (ThrustCommand, [u8; 16], Option<u64>) =
-                ($cmd, $publisher, $round);
+    // What follows a command, from the thrust topic or the batch endpoint: its states
+    // published (`via`), a refusal logged.
+    macro_rules! answered {
+        ($cmd:expr, $publisher:expr, $verdict:expr, $via:expr) => {{
+            let (cmd, publisher, verdict, via): (
+                ThrustCommand,
+                [u8; 16],
+                Result<Vec<LanderState>, Rejection>,
+                Via,
+            ) = ($cmd, $publisher, $verdict, $via);
+            let mut session = session.borrow_mut();
             if session.note_publisher(publisher) {
                 rosout!(node, LogLevel::Warn,
                     "{} publishers now command this lander on {}: their commands interleave",
-                    session.status(mode).command_publishers, options.command_topic);
+                    session.status(shared.mode.get()).command_publishers, options.command_topic);
             }
-            let verdict = match mode {
-                Mode::LockStep => session.command_lock_step(&cmd).map(|states| {
-                    outputs.publish(&node, &states, &session, round);
-                    last_progress = Instant::now();
-                }),
-                Mode::RealTime => session.command_real_time(&cmd, publisher).map(|()| {
-                    outputs.publish(&node, &[], &session, round);
-                }),
-            };
+            // The batch endpoint waits for an answer to every element it sent.
+            let states = verdict.as_deref().unwrap_or_default();
+            outputs.publish(&node, states, &session, via);
+            if !states.is_empty() {
+                last_progress = Instant::now();
+            }
             if let Err(r) = verdict {
-                // The batch endpoint waits for an answer to every element.
-                outputs.publish(&node, &[], &session, round);
                 let slot = match r {
                     Rejection::Stale => 0,
                     Rejection::Future => 1,
@@ -534,6 +549,20 @@ pub async fn run_linked(
             }
         }};
     }
+    // A command to apply, from the thrust topic or the batch endpoint.
+    macro_rules! apply {
+        ($cmd:expr, $publisher:expr, $via:expr) => {{
+            let (cmd, publisher): (ThrustCommand, [u8; 16]) = ($cmd, $publisher);
+            let verdict = match shared.mode.get() {
+                Mode::LockStep => session.borrow_mut().command_lock_step(&cmd),
+                Mode::RealTime => session
+                    .borrow_mut()
+                    .command_real_time(&cmd, publisher)
+                    .map(|()| Vec::new()),
+            };
+            answered!(cmd, publisher, verdict, $via);
+        }};
+    }
 
     loop {
         tokio::select! {
@@ -543,26 +572,33 @@ pub async fn run_linked(
                 let (cmd, info) = match received {
                     Ok(m) => m,
                     Err(e) => {
-                        session.note_malformed();
+                        session.borrow_mut().note_malformed();
                         if let Some(n) = rejected_log[4].check() {
                             rosout!(node, LogLevel::Warn, "undecodable command ({n} more not logged): {e:?}");
                         }
                         continue;
                     }
                 };
-                apply!(cmd, info.publisher_gid().to_bytes16(), None);
+                apply!(cmd, info.publisher_gid().to_bytes16(), Via::Own);
             }
-            Some(element) = next_element(&mut batch_commands) => {
-                apply!(element.command, element.publisher, Some(element.round));
-            }
-            _ = real_time.tick(), if mode == Mode::RealTime => {
+            Some(element) = next_element(&mut batch_commands) => match element {
+                BatchElement::Apply { command, publisher, round } => {
+                    apply!(command, publisher, Via::Batch(round));
+                }
+                BatchElement::Applied { command, publisher, verdict } => {
+                    answered!(command, publisher, verdict, Via::Answered);
+                }
+            },
+            _ = real_time.tick(), if shared.mode.get() == Mode::RealTime => {
+                let session = &mut *session.borrow_mut();
                 let states = session.tick_real_time(timeout_steps);
-                outputs.publish(&node, &states, &session, None);
+                outputs.publish(&node, &states, session, Via::Own);
             }
             _ = housekeeping.tick() => {
+                let session = &mut *session.borrow_mut();
                 let set = parameters.serve(&node);
                 if !set.is_empty() {
-                    mode = choice(&node, "mode");
+                    shared.mode.set(choice(&node, "mode"));
                     if let Err(e) = session.set_next_config(lander_config(&node)) {
                         // The validator keeps each parameter in range: not expected.
                         rosout!(node, LogLevel::Error, "parameters not applied: {e}");
@@ -575,16 +611,16 @@ pub async fn run_linked(
                 }
                 while let Ok(Some((id, req))) = reset.receive_request() {
                     let state = session.reset(req.use_seed.then_some(req.seed)).clone();
-                    outputs.publish(&node, std::slice::from_ref(&state), &session, None);
+                    outputs.publish(&node, std::slice::from_ref(&state), session, Via::Own);
                     let _ = reset.send_response(id, ResetResponse { state });
                     last_progress = Instant::now();
                 }
-                if mode == Mode::LockStep && last_progress.elapsed() >= options.resend_after {
-                    outputs.publish(&node, std::slice::from_ref(session.current()), &session, None);
+                if shared.mode.get() == Mode::LockStep && last_progress.elapsed() >= options.resend_after {
+                    outputs.publish(&node, std::slice::from_ref(session.current()), session, Via::Own);
                     last_progress = Instant::now();
                 }
                 if last_status.elapsed() >= Duration::from_millis(500) {
-                    let mut st = session.status(mode);
+                    let mut st = session.status(shared.mode.get());
                     if let Some(b) = &outputs.batch {
                         st.rejected_batch_element = b.rejected.get();
                     }

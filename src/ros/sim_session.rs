@@ -73,6 +73,14 @@ pub struct Counters {
     pub not_owner: u64,
 }
 
+/// A lock-step command checked against the current state.
+enum LockStepCheck {
+    /// Answered without a step: refused, or a resent command's answer again.
+    Answered(Result<Vec<LanderState>, Rejection>),
+    /// It answers the current state: step with this action.
+    Step(Action),
+}
+
 pub struct SimSession {
     env: LunarLander,
     /// Options for the next episode (the node's parameters may change them).
@@ -218,7 +226,13 @@ impl SimSession {
     /// Steps with `action`; returns the states to publish (the new one, and after an
     /// episode's last state the next episode's first).
     fn advance(&mut self, action: Action) -> Result<Vec<LanderState>, SimError> {
-        let step = self.env.step(action)?;
+        let step = self.env.step(action);
+        self.advanced(step)
+    }
+
+    /// What [`Self::advance`] does once the env has stepped.
+    fn advanced(&mut self, step: Result<Step, SimError>) -> Result<Vec<LanderState>, SimError> {
+        let step = step?;
         self.steps_total += 1;
         self.current = self.state_msg(Some(&step));
         let mut out = vec![self.current.clone()];
@@ -233,24 +247,77 @@ impl SimSession {
         &mut self,
         cmd: &ThrustCommand,
     ) -> Result<Vec<LanderState>, Rejection> {
+        match self.check_lock_step(cmd) {
+            LockStepCheck::Answered(verdict) => verdict,
+            LockStepCheck::Step(action) => {
+                let step = self.env.step(action);
+                self.lock_step_stepped(cmd, step)
+            }
+        }
+    }
+
+    /// Lock-step for many sessions at once, each command applied as
+    /// [`Self::command_lock_step`] applies it, and the landers that step stepped together
+    /// ([`LunarLander::step_many`]): the verdicts, in order.
+    pub fn command_lock_step_many<'a>(
+        commands: impl IntoIterator<Item = (&'a mut SimSession, &'a ThrustCommand)>,
+    ) -> Vec<Result<Vec<LanderState>, Rejection>> {
+        let mut checked: Vec<_> = commands
+            .into_iter()
+            .map(|(session, cmd)| {
+                let check = session.check_lock_step(cmd);
+                (session, cmd, check)
+            })
+            .collect();
+        let mut steps = LunarLander::step_many(checked.iter_mut().filter_map(
+            |(session, _, check)| match check {
+                LockStepCheck::Step(action) => Some((&mut session.env, *action)),
+                LockStepCheck::Answered(_) => None,
+            },
+        ))
+        .into_iter();
+        checked
+            .into_iter()
+            .map(|(session, cmd, check)| match check {
+                LockStepCheck::Answered(verdict) => verdict,
+                LockStepCheck::Step(_) => {
+                    let step = steps.next().expect("one step per stepping command");
+                    session.lock_step_stepped(cmd, step)
+                }
+            })
+            .collect()
+    }
+
+    /// Whether `cmd` answers the current state (then the action to step with), or its
+    /// verdict without a step.
+    fn check_lock_step(&mut self, cmd: &ThrustCommand) -> LockStepCheck {
         if let Some((key, states)) = &self.last_answer {
             if *key == (cmd.episode, cmd.step) {
                 // Still stale, but resent because its answer was lost: answer it again.
                 self.counters.stale += 1;
                 self.counters.repeated += 1;
-                return Ok(states.clone());
+                return LockStepCheck::Answered(Ok(states.clone()));
             }
         }
-        if cmd.episode != self.current.episode {
-            return self.reject(Rejection::OtherEpisode);
-        }
-        if cmd.step < self.current.step {
-            return self.reject(Rejection::Stale);
-        }
-        if cmd.step > self.current.step {
-            return self.reject(Rejection::Future);
-        }
-        match self.advance(self.action(cmd)) {
+        let refused = if cmd.episode != self.current.episode {
+            Rejection::OtherEpisode
+        } else if cmd.step < self.current.step {
+            Rejection::Stale
+        } else if cmd.step > self.current.step {
+            Rejection::Future
+        } else {
+            return LockStepCheck::Step(self.action(cmd));
+        };
+        LockStepCheck::Answered(self.reject(refused))
+    }
+
+    /// The verdict on `cmd` once the env stepped for it.
+    fn lock_step_stepped(
+        &mut self,
+        cmd: &ThrustCommand,
+        step: Result<Step, SimError>,
+    ) -> Result<Vec<LanderState>, Rejection> {
+        match self.advanced(step) {
             Ok(states) => {
                 self.counters.applied += 1;
                 self.last_answer = Some(((cmd.episode, cmd.step), states.clone()));
@@ -371,6 +438,69 @@ mod tests {
                 c.invalid_action
             ),
             (2, 1, 2, 1, 1, 1)
+        );
+    }
+
+    /// The commands a round of [`many_sessions_commanded_together_are_each_commanded_alone`]
+    /// sends: mostly answers, and now and then a refused or resent one.
+    fn round_commands(
+        sessions: &[SimSession],
+        previous: &[ThrustCommand],
+        round: u32,
+    ) -> Vec<ThrustCommand> {
+        sessions
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                let mut cmd = answer(s.current(), ((round as usize * 7 + i * 3) % 4) as i32);
+                cmd.throttle = [
+                    ((round % 5) as f32 - 2.0) / 2.0,
+                    ((i % 3) as f32 - 1.0) / 2.0,
+                ];
+                match (round + i as u32) % 17 {
+                    3 if round > 0 => return previous[i].clone(),
+                    5 => cmd.step += 2,
+                    7 => cmd.episode += 1,
+                    11 => cmd.action = 9,
+                    13 if cmd.step > 0 => cmd.step -= 1,
+                    _ => {}
+                }
+                cmd
+            })
+            .collect()
+    }
+
+    #[test]
+    fn many_sessions_commanded_together_are_each_commanded_alone() {
+        let config = |i: usize| LanderConfig {
+            continuous: i % 4 == 3,
+            ..LanderConfig::default()
+        };
+        let new = || -> Vec<SimSession> {
+            (0..10)
+                .map(|i| SimSession::new(config(i), i as u64).unwrap())
+                .collect()
+        };
+        let (mut together, mut alone) = (new(), new());
+        let mut previous = Vec::new();
+        for round in 0..400 {
+            let commands = round_commands(&together, &previous, round);
+            let verdicts = SimSession::command_lock_step_many(together.iter_mut().zip(&commands));
+            for ((s, cmd), verdict) in alone.iter_mut().zip(&commands).zip(verdicts) {
+                assert_eq!(verdict, s.command_lock_step(cmd), "round {round}, {cmd:?}");
+            }
+            previous = commands;
+        }
+        for (i, (t, a)) in together.iter().zip(&alone).enumerate() {
+            let c = t.counters();
+            assert_eq!(c, a.counters());
+            assert!(c.applied > 250 && c.repeated > 0 && c.stale > 0, "{c:?}");
+            assert!(c.future > 0 && c.other_episode > 0, "{c:?}");
+            assert_eq!(c.invalid_action > 0, !config(i).continuous, "{c:?}");
+        }
+        assert!(
+            together.iter().any(|s| s.current().episode > 1),
+            "an episode ended"
         );
     }
 
