@@ -10,11 +10,13 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let d = dir.display();
-    let learn = "\"$LANDER\" learn --landers 2 --steps-per-batch 1000 --quiet \
+    // Three landers and two validation episodes: the third flies training episodes on
+    // during each evaluation.
+    let learn = "\"$LANDER\" learn --landers 3 --steps-per-batch 1000 --quiet \
                  --epochs 2 --target-kl 0.5 --eval-every 2 --eval-episodes 2";
     let out = run_isolated(
         &format!(
-            "\"$LANDER\" sim --landers 2 & sim=$!\n\
+            "\"$LANDER\" sim --landers 3 & sim=$!\n\
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 {d}/echo.ready > {d}/stats.txt) & echo_pid=$!\n\
              for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
@@ -126,7 +128,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         "{stats:?}"
     );
     assert!(stats.iter().all(|s| s["landed_fraction"].is_f64()));
-    // `ros2 node list`: one learner node for both landers (it used to be one per lander,
+    // `ros2 node list`: one learner node for all the landers (it used to be one per lander,
     // plus one for the statistics).
     let learners: Vec<&str> = echoed["nodes"]
         .as_array()

@@ -29,7 +29,8 @@ pub trait Landers {
     /// One greedy episode from each of `seeds` (Gymnasium's `reset(seed)`), on as many
     /// landers at once as there are. Training episodes interrupted by it are not learnt
     /// from, and the training data goes on from random streams of its own (not the
-    /// validation seeds').
+    /// validation seeds'). Landers it does not need may go on flying training episodes
+    /// meanwhile; the next `fly` returns those first.
     async fn evaluate(
         &mut self,
         actor: &Actor,

@@ -175,6 +175,49 @@ impl Pilot for Policy<'_> {
     }
 }
 
+/// An evaluation's pilot: greedy on the landers flying validation episodes, sampling on
+/// the others (they go on training).
+struct Evaluating<'a> {
+    actor: &'a Actor,
+    /// By lander index.
+    validating: &'a [bool],
+}
+
+impl Pilot for Evaluating<'_> {
+    fn kind(&self) -> ActorKind {
+        self.actor.kind
+    }
+
+    async fn decide(
+        &mut self,
+        landers: &[usize],
+        states: &[&LanderState],
+    ) -> Result<Vec<Decision>, CollectError> {
+        let observations = |validating: bool| -> Vec<[f32; 8]> {
+            landers
+                .iter()
+                .zip(states)
+                .filter(|(&l, _)| self.validating[l] == validating)
+                .map(|(_, s)| s.observation())
+                .collect()
+        };
+        let (greedy, sampled) = (observations(true), observations(false));
+        let mut greedy = act(self.actor, &greedy, false).into_iter();
+        let mut sampled = act(self.actor, &sampled, true).into_iter();
+        Ok(landers
+            .iter()
+            .map(|&l| {
+                let next = if self.validating[l] {
+                    greedy.next()
+                } else {
+                    sampled.next()
+                };
+                next.expect("one decision per state")
+            })
+            .collect())
+    }
+}
+
 /// The command answering `state` with `action`.
 fn command(state: &LanderState, action: ActorAction) -> ThrustCommand {
     let (action, throttle) = match action {
@@ -270,10 +313,30 @@ struct BatchGroup {
 }
 
 /// Keeps an episode that ended on an active lander (which is then done, with `one_each`).
-fn take(done: Finished, active: &mut [bool], one_each: bool, finished: &mut Vec<Finished>) {
-    if active[done.lander] {
-        active[done.lander] = !one_each;
-        finished.push(done);
+/// Lander i reset with `seeds[i]`.
+fn seeded_resets(seeds: &[u64]) -> Vec<(usize, Option<u64>)> {
+    seeds.iter().map(|&s| Some(s)).enumerate().collect()
+}
+
+/// What [`Collector::run`] has a lander do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flying {
+    /// Nothing: its state waits.
+    No,
+    /// Episode after episode.
+    On,
+    /// One episode, then nothing.
+    Once,
+}
+
+fn take(done: Finished, flying: &mut [Flying], finished: &mut Vec<Finished>) {
+    match flying[done.lander] {
+        Flying::No => {}
+        Flying::On => finished.push(done),
+        Flying::Once => {
+            flying[done.lander] = Flying::No;
+            finished.push(done);
+        }
     }
 }
 
@@ -293,6 +356,9 @@ pub struct Collector {
     outbox: Vec<(usize, ThrustCommand)>,
     /// The next of [`FRESH_SEEDS`].
     fresh_seed: u64,
+    /// Training episodes the landers an evaluation did not need finished meanwhile: the
+    /// next [`Landers::fly`] returns them first.
+    carried: Vec<Finished>,
     node: Node,
     /// Warnings are printed above it (hidden: printed plainly).
     progress: ProgressBar,
@@ -357,6 +423,7 @@ impl Collector {
             batches,
             outbox: Vec::new(),
             fresh_seed: FRESH_SEEDS,
+            carried: Vec::new(),
             node,
             progress: ProgressBar::hidden(),
             silent_since: None,
@@ -379,8 +446,7 @@ impl Collector {
         &mut self,
         k: usize,
         msg: LanderStates,
-        active: &mut [bool],
-        one_each: bool,
+        flying: &mut [Flying],
         finished: &mut Vec<Finished>,
     ) {
         let (first, len) = (self.batches[k].first, self.batches[k].len);
@@ -389,7 +455,7 @@ impl Collector {
             if local < len {
                 let i = first + local;
                 if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
-                    take(done, active, one_each, finished);
+                    take(done, flying, finished);
                 }
             }
         }
@@ -427,11 +493,20 @@ impl Collector {
         self.progress = bar;
     }
 
-    /// Starts lander `index` over with a reset call (`seed` as Gymnasium's `reset(seed)`).
-    pub async fn reset(&mut self, index: usize, seed: Option<u64>) -> Result<(), CollectError> {
-        let slot = &mut self.slots[index];
-        let first = slot.client.reset(seed).await?;
-        slot.stream.restart_with(first);
+    /// Starts each `(index, seed)` lander over with a reset call (`seed` as Gymnasium's
+    /// `reset(seed)`), the calls in flight at once (a sim answers its reset services every
+    /// 10 ms: one after another, ten resets took ~40 ms).
+    pub async fn reset_many(
+        &mut self,
+        resets: &[(usize, Option<u64>)],
+    ) -> Result<(), CollectError> {
+        let calls = resets
+            .iter()
+            .map(|&(i, seed)| self.slots[i].client.reset(seed));
+        let firsts = futures::future::try_join_all(calls).await?;
+        for (&(i, _), first) in resets.iter().zip(firsts) {
+            self.slots[i].stream.restart_with(first);
+        }
         Ok(())
     }
 
@@ -444,13 +519,14 @@ impl Collector {
     ) -> Result<Vec<Finished>, CollectError> {
         let mut done = Vec::with_capacity(seeds.len());
         for chunk in seeds.chunks(self.slots.len()) {
-            let mut active = vec![false; self.slots.len()];
-            for (i, &seed) in chunk.iter().enumerate() {
-                self.reset(i, Some(seed)).await?;
-                active[i] = true;
-            }
+            let mut flying = vec![Flying::No; self.slots.len()];
+            self.reset_many(&seeded_resets(chunk)).await?;
+            flying[..chunk.len()].fill(Flying::Once);
             let mut all_done = |f: &[Finished]| f.len() >= chunk.len();
-            done.extend(self.run(pilot, &mut active, true, &mut all_done).await?);
+            done.extend(
+                self.run(pilot, &mut flying, &mut all_done, Vec::new())
+                    .await?,
+            );
         }
         Ok(done)
     }
@@ -470,18 +546,17 @@ impl Collector {
         }
     }
 
-    /// Flies the landers marked in `active` until `enough` says the finished episodes
-    /// suffice; one forward pass answers every active lander with a state waiting. With
-    /// `one_each`, a lander is done (unmarked) once it finished an episode. An episode that
-    /// ends on an unmarked lander (its last answer was already on its way) is not returned.
+    /// Flies the landers as `flying` says until `enough` says the finished episodes
+    /// (after those `finished` already holds) suffice; one call of the pilot answers every
+    /// flying lander with a state waiting. An episode that ends on a lander no longer
+    /// flying (its last answer was already on its way) is not returned.
     pub async fn run(
         &mut self,
         pilot: &mut impl Pilot,
-        active: &mut [bool],
-        one_each: bool,
+        flying: &mut [Flying],
         enough: &mut dyn FnMut(&[Finished]) -> bool,
+        mut finished: Vec<Finished>,
     ) -> Result<Vec<Finished>, CollectError> {
-        let mut finished = Vec::new();
         while !enough(&finished) {
             self.flush();
             // Everything already delivered, without waiting.
@@ -489,17 +564,17 @@ impl Collector {
                 slot.check_action_space(pilot.kind())?;
                 while let Some(state) = slot.client.try_next_state()? {
                     if let Some(done) = slot.receive(state, i, &mut self.outbox) {
-                        take(done, active, one_each, &mut finished);
+                        take(done, flying, &mut finished);
                     }
                 }
             }
             for k in 0..self.batches.len() {
                 while let Some(msg) = self.batches[k].client.try_next() {
-                    self.deliver(k, msg, active, one_each, &mut finished);
+                    self.deliver(k, msg, flying, &mut finished);
                 }
             }
             let waiting: Vec<usize> = (0..self.slots.len())
-                .filter(|&i| active[i] && self.slots[i].stream.waiting().is_some())
+                .filter(|&i| flying[i] != Flying::No && self.slots[i].stream.waiting().is_some())
                 .collect();
             if waiting.is_empty() {
                 self.flush();
@@ -540,11 +615,11 @@ impl Collector {
                 match next {
                     Received::One(Ok(state), i) => {
                         if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
-                            take(done, active, one_each, &mut finished);
+                            take(done, flying, &mut finished);
                         }
                     }
                     Received::Batch(Ok(msg), k) => {
-                        self.deliver(k, msg, active, one_each, &mut finished);
+                        self.deliver(k, msg, flying, &mut finished);
                     }
                     Received::One(Err(e), _) | Received::Batch(Err(e), _) => return Err(e.into()),
                 }
@@ -574,26 +649,46 @@ impl Landers for Collector {
         sample: bool,
         enough: &mut dyn FnMut(&[Finished]) -> bool,
     ) -> Result<Vec<Finished>, CollectError> {
-        let mut all = vec![true; self.slots.len()];
-        self.run(&mut Policy { actor, sample }, &mut all, false, enough)
+        let mut all = vec![Flying::On; self.slots.len()];
+        let carried = std::mem::take(&mut self.carried);
+        self.run(&mut Policy { actor, sample }, &mut all, enough, carried)
             .await
     }
 
+    /// The validation episodes fly greedy on the first landers; the others go on flying
+    /// training episodes meanwhile (sampled), kept for the next [`Landers::fly`].
     async fn evaluate(
         &mut self,
         actor: &Actor,
         seeds: &[u64],
     ) -> Result<Vec<Finished>, CollectError> {
-        let greedy = &mut Policy {
-            actor,
-            sample: false,
-        };
-        let done = self.seeded(greedy, seeds).await?;
-        // Their streams now continue the validation seeds': start them over elsewhere.
-        for i in 0..seeds.len().min(self.slots.len()) {
-            self.reset(i, Some(self.fresh_seed)).await?;
-            self.fresh_seed += 1;
+        let n = self.slots.len();
+        let mut done = Vec::with_capacity(seeds.len());
+        for chunk in seeds.chunks(n) {
+            let mut flying = vec![Flying::On; n];
+            self.reset_many(&seeded_resets(chunk)).await?;
+            flying[..chunk.len()].fill(Flying::Once);
+            let validating: Vec<bool> = flying.iter().map(|f| *f == Flying::Once).collect();
+            let mut pilot = Evaluating {
+                actor,
+                validating: &validating,
+            };
+            let mut all_validated =
+                |f: &[Finished]| f.iter().filter(|e| validating[e.lander]).count() >= chunk.len();
+            let flown = self
+                .run(&mut pilot, &mut flying, &mut all_validated, Vec::new())
+                .await?;
+            let (validated, training): (Vec<_>, Vec<_>) =
+                flown.into_iter().partition(|f| validating[f.lander]);
+            done.extend(validated);
+            self.carried.extend(training);
         }
+        // Their streams now continue the validation seeds': start them over elsewhere.
+        let fresh: Vec<u64> = (0..seeds.len().min(n) as u64)
+            .map(|k| self.fresh_seed + k)
+            .collect();
+        self.fresh_seed += fresh.len() as u64;
+        self.reset_many(&seeded_resets(&fresh)).await?;
         Ok(done)
     }
 
@@ -605,6 +700,48 @@ impl Landers for Collector {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_evaluation_flies_its_validation_landers_greedy_and_the_others_sampled() {
+        tch::manual_seed(0);
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        let actor = Actor::new(&(vs.root() / "actor"), ActorKind::Categorical);
+        let states: Vec<LanderState> = (0..4)
+            .map(|i| LanderState {
+                x: i as f32 * 0.3 - 0.5,
+                vy: -(i as f32) * 0.4,
+                ..Default::default()
+            })
+            .collect();
+        let refs: Vec<&LanderState> = states.iter().collect();
+        // Lander indices of the four states; landers 0 and 5 fly validation episodes.
+        let landers = [5, 1, 0, 3];
+        let validating = [true, false, false, false, false, true];
+        let mut pilot = Evaluating {
+            actor: &actor,
+            validating: &validating,
+        };
+        let mut sampled_differ = [false; 4];
+        for _ in 0..50 {
+            let decisions = futures::executor::block_on(pilot.decide(&landers, &refs)).unwrap();
+            assert_eq!(decisions.len(), 4);
+            for (k, decision) in decisions.iter().enumerate() {
+                let greedy = act(&actor, &[states[k].observation()], false)[0];
+                if validating[landers[k]] {
+                    // A forward pass of two states need not sum as one of one does.
+                    assert_eq!(decision.action, greedy.action, "state {k}");
+                    assert!((decision.log_prob - greedy.log_prob).abs() < 1e-5);
+                } else {
+                    sampled_differ[k] |= decision.action != greedy.action;
+                }
+            }
+        }
+        assert_eq!(
+            sampled_differ,
+            [false, true, false, true],
+            "only the others sample"
+        );
+    }
 
     #[test]
     fn a_rounds_commands_split_into_pipeline_groups_by_lander_index() {

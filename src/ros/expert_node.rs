@@ -8,7 +8,7 @@
 use ros2_client::{Context, ServiceMapping};
 
 use super::client::ClientError;
-use super::collector::{CollectError, Collector, Fleet, Interface, Pilot};
+use super::collector::{CollectError, Collector, Fleet, Flying, Interface, Pilot};
 use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
@@ -181,7 +181,7 @@ pub async fn run(
         };
         // The outcomes, not the episodes: a demonstrator may fly for hours.
         let mut flown = EvalTally::default();
-        let mut active = vec![true; o.fleet.len()];
+        let mut flying = vec![Flying::On; o.fleet.len()];
         let enough = |flown: &EvalTally| o.episodes.is_some_and(|n| flown.episodes() as u64 >= n);
         while !enough(&flown) {
             let done = match o.seed {
@@ -197,9 +197,12 @@ pub async fn run(
                 None => {
                     let want = o.episodes.map_or(1, |n| n as usize - flown.episodes());
                     collector
-                        .run(pilot, &mut active, false, &mut |f: &[Finished]| {
-                            f.len() >= want
-                        })
+                        .run(
+                            pilot,
+                            &mut flying,
+                            &mut |f: &[Finished]| f.len() >= want,
+                            Vec::new(),
+                        )
                         .await?
                 }
             };

@@ -13,7 +13,7 @@ use tch::{Device, Kind, Tensor};
 
 use super::bag::{read_all, BagError, BagType, BagWriter};
 use super::client::LanderTopics;
-use super::collector::{CollectError, Collector, Fleet, Interface, Pilot};
+use super::collector::{CollectError, Collector, Fleet, Flying, Interface, Pilot};
 use super::msgs::{
     label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
 };
@@ -415,12 +415,17 @@ pub async fn dagger(
             let bar = log.bar();
             let base = aggregate.len();
             if need > 0 {
-                let mut active = vec![true; o.fleet.len()];
+                let mut flying = vec![Flying::On; o.fleet.len()];
                 collector
-                    .run(&mut mixed, &mut active, false, &mut |_| {
-                        bar.set_position((base + labelled.get()) as u64);
-                        labelled.get() >= need
-                    })
+                    .run(
+                        &mut mixed,
+                        &mut flying,
+                        &mut |_| {
+                            bar.set_position((base + labelled.get()) as u64);
+                            labelled.get() >= need
+                        },
+                        Vec::new(),
+                    )
                     .await?;
             }
             if let Some(e) = mixed.bag_error.take() {
