@@ -531,6 +531,55 @@ impl Collector {
         Ok(done)
     }
 
+    /// [`Landers::evaluate`] with the landers it does not use waiting, not training
+    /// (DAgger labels every state it flies).
+    pub async fn evaluate_alone(
+        &mut self,
+        actor: &Actor,
+        seeds: &[u64],
+    ) -> Result<Vec<Finished>, CollectError> {
+        self.evaluation(actor, seeds, Flying::No).await
+    }
+
+    /// The validation episodes of `seeds`, greedy on the first landers, the others doing
+    /// `others` meanwhile (their training episodes are kept for the next
+    /// [`Landers::fly`]); then the validation landers start over from fresh seeds.
+    async fn evaluation(
+        &mut self,
+        actor: &Actor,
+        seeds: &[u64],
+        others: Flying,
+    ) -> Result<Vec<Finished>, CollectError> {
+        let n = self.slots.len();
+        let mut done = Vec::with_capacity(seeds.len());
+        for chunk in seeds.chunks(n) {
+            let mut flying = vec![others; n];
+            self.reset_many(&seeded_resets(chunk)).await?;
+            flying[..chunk.len()].fill(Flying::Once);
+            let validating: Vec<bool> = flying.iter().map(|f| *f == Flying::Once).collect();
+            let mut pilot = Evaluating {
+                actor,
+                validating: &validating,
+            };
+            let mut all_validated =
+                |f: &[Finished]| f.iter().filter(|e| validating[e.lander]).count() >= chunk.len();
+            let flown = self
+                .run(&mut pilot, &mut flying, &mut all_validated, Vec::new())
+                .await?;
+            let (validated, training): (Vec<_>, Vec<_>) =
+                flown.into_iter().partition(|f| validating[f.lander]);
+            done.extend(validated);
+            self.carried.extend(training);
+        }
+        // Their streams now continue the validation seeds': start them over elsewhere.
+        let fresh: Vec<u64> = (0..seeds.len().min(n) as u64)
+            .map(|k| self.fresh_seed + k)
+            .collect();
+        self.fresh_seed += fresh.len() as u64;
+        self.reset_many(&seeded_resets(&fresh)).await?;
+        Ok(done)
+    }
+
     /// Reports, once per silence, that no lander has sent a state for [`SILENCE`].
     fn note_silence(&mut self) {
         if self.silent_since.is_none() {
@@ -662,34 +711,7 @@ impl Landers for Collector {
         actor: &Actor,
         seeds: &[u64],
     ) -> Result<Vec<Finished>, CollectError> {
-        let n = self.slots.len();
-        let mut done = Vec::with_capacity(seeds.len());
-        for chunk in seeds.chunks(n) {
-            let mut flying = vec![Flying::On; n];
-            self.reset_many(&seeded_resets(chunk)).await?;
-            flying[..chunk.len()].fill(Flying::Once);
-            let validating: Vec<bool> = flying.iter().map(|f| *f == Flying::Once).collect();
-            let mut pilot = Evaluating {
-                actor,
-                validating: &validating,
-            };
-            let mut all_validated =
-                |f: &[Finished]| f.iter().filter(|e| validating[e.lander]).count() >= chunk.len();
-            let flown = self
-                .run(&mut pilot, &mut flying, &mut all_validated, Vec::new())
-                .await?;
-            let (validated, training): (Vec<_>, Vec<_>) =
-                flown.into_iter().partition(|f| validating[f.lander]);
-            done.extend(validated);
-            self.carried.extend(training);
-        }
-        // Their streams now continue the validation seeds': start them over elsewhere.
-        let fresh: Vec<u64> = (0..seeds.len().min(n) as u64)
-            .map(|k| self.fresh_seed + k)
-            .collect();
-        self.fresh_seed += fresh.len() as u64;
-        self.reset_many(&seeded_resets(&fresh)).await?;
-        Ok(done)
+        self.evaluation(actor, seeds, Flying::On).await
     }
 
     fn dropped(&self) -> u64 {

@@ -30,7 +30,6 @@ use crate::learn::reinforce::Reinforce;
 use crate::learn::report::EvalReport;
 use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
-use crate::learn::trainer::Landers;
 use crate::spec::OutOfRange;
 
 #[derive(Debug, thiserror::Error)]
@@ -440,7 +439,9 @@ pub async fn dagger(
             let eval = if o.eval_seeds.is_empty() {
                 None
             } else {
-                let done = collector.evaluate(&learner.actor, &o.eval_seeds).await?;
+                let done = collector
+                    .evaluate_alone(&learner.actor, &o.eval_seeds)
+                    .await?;
                 Some(EvalReport::from_episodes(&done))
             };
             let saved = checkpoint::with_suffix(&o.policy, &aggregate.len().to_string());
