@@ -23,6 +23,10 @@ pub struct Decision {
 
 /// One forward pass for a batch of observations: sampled or greedy actions.
 pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<Decision> {
+    // An evaluation's pilot often has no state of one kind in a round: no forward pass.
+    if observations.is_empty() {
+        return Vec::new();
+    }
     let n = observations.len() as i64;
     let obs = Tensor::from_slice(observations.concat().as_slice()).view([n, OBS_DIM]);
     let (out, log_probs) = if sample {
@@ -128,5 +132,16 @@ mod tests {
         assert_eq!(ep.actions, Actions::Discrete(vec![2, 0]));
         assert_eq!(ep.log_probs, vec![-1.0, -0.5]);
         assert_eq!(ep.observations[1], [1.0; 8]);
+    }
+
+    #[test]
+    fn no_observations_get_no_decisions_in_either_mode() {
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
+            let actor = Actor::new(&(vs.root() / format!("{kind:?}")), kind);
+            assert!(act(&actor, &[], true).is_empty());
+            assert!(act(&actor, &[], false).is_empty());
+            assert_eq!(act(&actor, &[[0.0; 8]; 3], true).len(), 3);
+        }
     }
 }
