@@ -171,6 +171,8 @@ pub struct BenchOptions {
     pub landers: usize,
     pub total_steps: u64,
     pub checkpoint_every: u64,
+    /// `RunOptions::overlap`.
+    pub overlap: bool,
     pub eval: EvalSchedule,
     pub serve: Serve,
     /// Seeds the served policy is reported on (greedy and sampled).
@@ -284,7 +286,7 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
     let kind = ActorKind::for_continuous(o.lander.continuous);
-    let mut learner = Reinforce::new(kind, o.reinforce.clone(), seed);
+    let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();
     // As `lander sim --landers N`: the landers' own seeds are 0..N whatever the learner's.
     let mut landers = LocalLanders::new(o.lander, o.landers, 0)?;
@@ -299,7 +301,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         .map_err(BenchError::Runtime)?;
     let start = Instant::now();
     let result = runtime.block_on(trainer::train(
-        &mut learner,
+        learner,
         &mut progress,
         &mut landers,
         &mut log,
@@ -308,6 +310,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
             seed,
             policy: policy.clone(),
             checkpoint_every: o.checkpoint_every,
+            overlap: o.overlap,
             eval: o.eval.clone(),
             best: None,
         },
@@ -315,7 +318,8 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
     ))?;
     let train_wall_s = start.elapsed().as_secs_f64();
     log.run.finish();
-    let served = result.served(o.serve, learner, &policy, &log.run)?;
+    let best_validation = result.best.clone();
+    let served = result.served(o.serve, &policy, &log.run)?;
     let report = |sample| -> Result<EvalReport, SimError> {
         let done = landers.seeded(&served.actor, &o.report_seeds, sample)?;
         Ok(EvalReport::from_episodes(&done))
@@ -335,7 +339,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         mean_return,
         batch_landed_at_end: around(b, o.total_steps, |x| x.2),
         train_wall_s,
-        best_validation: result.best,
+        best_validation,
         greedy: report(false)?,
         sampled: report(true)?,
     })

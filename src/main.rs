@@ -7,8 +7,8 @@ use clap::builder::{PossibleValuesParser, RangedU64ValueParser, TypedValueParser
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use lander::learn::config::{
-    Baseline, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL, GAE_LAMBDA,
-    GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
+    Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
+    GAE_LAMBDA, GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
 };
 use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
@@ -363,6 +363,13 @@ struct TrainArgs {
     #[arg(long, value_parser = limit(&CLIP_RATIO),
           default_value_t = Limit(ReinforceConfig::default().clip_ratio))]
     clip_ratio: Limit,
+    /// The policy the clip keeps each step near: update-start (the policy the update
+    /// started from, each sample weighted by its probability over the acting policy's: the
+    /// decoupled objective) or acting (the policy that took the action, PPO as first
+    /// written).
+    #[arg(long, value_parser = choice::<ClipAround>(),
+          default_value = ReinforceConfig::default().clip_around.flag_name())]
+    clip_around: ClipAround,
     /// Generalised advantage estimation's λ, in [0, 1], with --baseline value (none: the
     /// reward-to-go minus V).
     #[arg(long, value_parser = limit(&GAE_LAMBDA),
@@ -389,6 +396,12 @@ struct TrainArgs {
     /// Write a checkpoint every this many updates (and at the end).
     #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
     checkpoint_every: u64,
+    /// Fly the next batch while each update runs on a thread of its own, so the landers
+    /// never wait for an update: each batch but the first then comes from the policy one
+    /// update old, and the importance weights (with the clip) correct for it. false: the
+    /// landers wait, and every batch is flown by the policy it updates.
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = true)]
+    overlap_updates: bool,
     /// Intra-op threads of libtorch (1 avoids libgomp's spin-waiting).
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(i32).range(1..))]
     torch_threads: i32,
@@ -417,6 +430,7 @@ impl TrainArgs {
             }),
             entropy_until: self.entropy_until,
             clip_ratio: self.clip_ratio.0,
+            clip_around: self.clip_around,
             gae_lambda: self.gae_lambda.0,
         }
     }
@@ -914,6 +928,7 @@ fn learn(a: LearnArgs) -> Result<()> {
         resume: a.resume,
         init_from: a.init_from,
         checkpoint_every: t.checkpoint_every,
+        overlap: t.overlap_updates,
         eval: t.eval(),
         csv: Some(a.csv),
         stats_topic: a.stats_topic,
@@ -1364,6 +1379,7 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
         landers: a.landers,
         total_steps: t.total_steps,
         checkpoint_every: t.checkpoint_every,
+        overlap: t.overlap_updates,
         eval: t.eval(),
         serve: a.serve,
         report_seeds: (a.report_seed..a.report_seed + a.report_episodes).collect(),
@@ -1424,6 +1440,8 @@ mod tests {
             "none",
             "--gae-lambda",
             "0.95",
+            "--clip-around",
+            "acting",
         ])
         .command
         else {
@@ -1432,5 +1450,6 @@ mod tests {
         let c = a.train.reinforce();
         assert_eq!((c.target_kl, c.max_weight), (Some(0.02), Some(2.0)));
         assert_eq!((c.clip_ratio, c.gae_lambda), (None, Some(0.95)));
+        assert_eq!(c.clip_around, ClipAround::Acting);
     }
 }

@@ -59,3 +59,51 @@ fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
     }
     assert!(summary["median_greedy_mean_return"].is_f64());
 }
+
+/// The update runs on a thread of its own while the landers fly the next batch (the
+/// default): its minibatches are shuffled by a generator of its own, because sharing
+/// libtorch's with the landers' sampling made a run depend on the threads' timing.
+#[test]
+fn an_overlapped_run_in_process_is_the_same_run_every_time() {
+    let run = || {
+        let out = tempfile::tempdir().unwrap();
+        let run = Command::new(env!("CARGO_BIN_EXE_lander"))
+            .args([
+                "bench",
+                "learn",
+                "--quiet",
+                "--seeds",
+                "5",
+                "--landers",
+                "4",
+            ])
+            .args(["--total-steps", "4000", "--steps-per-batch", "500"])
+            .args(["--eval-every", "0", "--report-episodes", "2"])
+            .arg("--out")
+            .arg(out.path())
+            .output()
+            .unwrap();
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let csv = std::fs::read_to_string(out.path().join("5").join("progress.csv")).unwrap();
+        // Every column but the wall time.
+        let rows: Vec<Vec<String>> = csv
+            .lines()
+            .map(|l| {
+                l.split(',')
+                    .enumerate()
+                    .filter(|(i, _)| *i != 1)
+                    .map(|(_, v)| v.to_string())
+                    .collect()
+            })
+            .collect();
+        assert_eq!(rows[0][1], "mean_return", "{}", csv.lines().next().unwrap());
+        rows
+    };
+    let first = run();
+    assert!(first.len() >= 8, "{first:?}");
+    assert_eq!(first, run());
+}

@@ -115,9 +115,37 @@ pub struct ReinforceConfig {
     /// PPO's clip range ε (None: the importance-weighted loss).
     #[serde(default)]
     pub clip_ratio: Option<f64>,
+    /// The policy the clip keeps each gradient step near.
+    #[serde(default = "before_options::clip_around")]
+    pub clip_around: ClipAround,
     /// GAE's λ for the value baseline's advantages (None: reward-to-go minus V).
     #[serde(default)]
     pub gae_lambda: Option<f64>,
+}
+
+/// The policy whose probabilities PPO's clipped ratio is taken against.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ClipAround {
+    /// The policy the update started from, each sample weighted (outside the clip, no
+    /// gradient) by that policy's probability of its action over the acting policy's: the
+    /// decoupled objective of Hilton et al. (2021). Data an older policy acted keeps its
+    /// whole gradient in the first step.
+    UpdateStart,
+    /// The policy that took the action (PPO as first written). On data one update old, the
+    /// ratios start where the last update left them and many are past the clip already.
+    Acting,
+}
+
+impl Choice for ClipAround {
+    const ALL: &'static [Self] = &[ClipAround::UpdateStart, ClipAround::Acting];
+
+    fn name(self) -> &'static str {
+        match self {
+            ClipAround::UpdateStart => "update-start",
+            ClipAround::Acting => "acting",
+        }
+    }
 }
 
 /// What the advantage is measured against.
@@ -162,6 +190,10 @@ mod before_options {
     pub fn throughout() -> f64 {
         1.0
     }
+
+    pub fn clip_around() -> super::ClipAround {
+        super::ClipAround::Acting
+    }
 }
 
 impl Default for ReinforceConfig {
@@ -181,6 +213,7 @@ impl Default for ReinforceConfig {
             entropy_coef: ENTROPY_COEF.default,
             entropy_until: ENTROPY_UNTIL.default,
             clip_ratio: Some(0.2),
+            clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
         }
     }
@@ -328,6 +361,7 @@ mod tests {
         assert_eq!((c.epochs, c.reuse_batches), (1, 1));
         assert_eq!((c.max_weight, c.target_kl), (None, None));
         assert_eq!((c.clip_ratio, c.gae_lambda), (None, None));
+        assert_eq!(c.clip_around, ClipAround::Acting);
         assert_eq!(c.baseline, Baseline::Mean);
         assert_eq!((c.entropy_coef, c.entropy_until), (0.0, 1.0));
     }

@@ -124,20 +124,11 @@ impl Actor {
         }
     }
 
-    /// Samples one action per observation (no gradient): int64 [N] or float [N, 2], with
-    /// its log-probability [N].
-    pub fn sample(&self, obs: &Tensor) -> (Tensor, Tensor) {
-        tch::no_grad(|| {
-            let head = self.head(obs);
-            let actions = match &self.log_std {
-                None => head
-                    .softmax(-1, Kind::Float)
-                    .multinomial(1, true)
-                    .squeeze_dim(1),
-                Some(log_std) => &head + head.randn_like() * log_std.exp(),
-            };
-            let log_probs = self.log_prob_of(&head, &actions);
-            (actions, log_probs)
+    /// The Gaussian's log standard deviation per throttle (None: categorical).
+    pub fn log_std(&self) -> Option<[f32; 2]> {
+        self.log_std.as_ref().map(|t| {
+            let v = Vec::<f32>::try_from(t.detach()).expect("a float log-std");
+            [v[0], v[1]]
         })
     }
 
@@ -262,20 +253,5 @@ mod tests {
         let (a, lp) = g.greedy(&obs);
         assert!(a.allclose(&g.head(&obs), 0.0, 0.0, false));
         assert!(lp.allclose(&g.log_prob(&obs, &a), 1e-6, 1e-6, false));
-    }
-
-    #[test]
-    fn sampled_actions_come_with_their_log_probs() {
-        let vs = nn::VarStore::new(Device::Cpu);
-        let obs = Tensor::from_slice(&[0.3f32; 24]).view([3, 8]);
-        for (kind, shape) in [
-            (ActorKind::Categorical, vec![3]),
-            (ActorKind::Gaussian, vec![3, 2]),
-        ] {
-            let actor = Actor::new(&(vs.root() / format!("{kind:?}")), kind);
-            let (a, lp) = actor.sample(&obs);
-            assert_eq!(a.size(), shape);
-            assert!(lp.allclose(&actor.log_prob(&obs, &a), 1e-5, 1e-5, false));
-        }
     }
 }

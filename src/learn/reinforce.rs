@@ -19,12 +19,15 @@
 //! returns in the same steps, with generalised advantage estimates as an option.
 use std::collections::VecDeque;
 
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
 use serde::Serialize;
 use tch::nn;
 use tch::{Device, Kind, Tensor};
 
 use super::adam::Adam;
-use super::config::{Baseline, ConfigError, ReinforceConfig};
+use super::config::{Baseline, ClipAround, ConfigError, ReinforceConfig};
 use super::policy::{Actor, ActorKind, Critic, OBS_DIM, VALUE_SCALE};
 
 /// The actions of one episode, in the actor's terms.
@@ -82,13 +85,24 @@ pub fn reward_to_go(rewards: &[f32], gamma: f32) -> Vec<f32> {
     out
 }
 
-/// PPO's clipped surrogate loss, −mean(min(r·A, clip(r, 1 − ε, 1 + ε)·A)) with r the
-/// importance ratio: r carries the gradient (inside the clip the step is the weighted
-/// loss's), and a step gains nothing by moving r past 1 ± ε in the advantage's direction.
-pub fn clipped_surrogate(log_ratio: &Tensor, adv: &Tensor, eps: f64) -> Tensor {
+/// PPO's clipped surrogate loss, −mean(w · min(r·A, clip(r, 1 − ε, 1 + ε)·A)), with r the
+/// ratio of the policy to the one the clip is around and w (1 when None) the weights that
+/// take that policy's samples to it: r carries the gradient (inside the clip the step is
+/// the weighted loss's), and a step gains nothing by moving r past 1 ± ε in the
+/// advantage's direction.
+pub fn clipped_surrogate(
+    log_ratio: &Tensor,
+    weights: Option<&Tensor>,
+    adv: &Tensor,
+    eps: f64,
+) -> Tensor {
     let ratio = log_ratio.exp();
     let clipped = ratio.clamp(1.0 - eps, 1.0 + eps);
-    -(&ratio * adv).minimum(&(clipped * adv)).mean(Kind::Float)
+    let surrogate = (&ratio * adv).minimum(&(clipped * adv));
+    match weights {
+        Some(w) => -(w * surrogate).mean(Kind::Float),
+        None => -surrogate.mean(Kind::Float),
+    }
 }
 
 /// Generalised advantage estimates per episode (Schulman et al.): δ_t = r_t + γ V(s_{t+1}) −
@@ -154,6 +168,25 @@ pub struct Reinforce {
     history: VecDeque<Vec<Episode>>,
     /// The entropy bonus's weight in the next update (the config's, as scheduled).
     entropy_coef: f64,
+    /// Seeds the minibatches' shuffles (with the optimizer's step count, so a resumed run
+    /// shuffles as the run it continues).
+    seed: i64,
+}
+
+/// An actor with variables of its own, set equal to a learner's on request: the landers
+/// fly it while the learner's own actor is updated on another thread.
+pub struct ActorCopy {
+    vs: nn::VarStore,
+    pub actor: Actor,
+}
+
+impl ActorCopy {
+    /// Copies `learner`'s actor weights in.
+    pub fn sync(&mut self, learner: &Reinforce) {
+        self.vs
+            .copy(&learner.vs)
+            .expect("a learner's store holds its actor's variables under the same names");
+    }
 }
 
 /// A set of episodes as tensors.
@@ -216,7 +249,20 @@ impl Reinforce {
             config,
             optimizer,
             history: VecDeque::new(),
+            seed,
         }
+    }
+
+    /// A shuffle of `0..n` for the next update's minibatches. Drawn from a generator of its
+    /// own, not libtorch's: the update may run on its own thread while the landers sample
+    /// actions from libtorch's generator, and sharing it would make runs depend on timing.
+    fn shuffled(&self, n: i64) -> Tensor {
+        let mut key = [0; 32];
+        key[..8].copy_from_slice(&self.seed.to_le_bytes());
+        key[8..16].copy_from_slice(&self.optimizer.steps.to_le_bytes());
+        let mut order: Vec<i64> = (0..n).collect();
+        order.shuffle(&mut StdRng::from_seed(key));
+        Tensor::from_slice(&order)
     }
 
     /// Copies `other`'s actor weights into this learner's actor (a warm start: the critic
@@ -230,6 +276,15 @@ impl Reinforce {
                 .expect("the same actor kind has the same tensors");
             tch::no_grad(|| var.copy_(value));
         }
+    }
+
+    /// A copy of the actor, with variables of its own.
+    pub fn actor_copy(&self) -> ActorCopy {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let actor = Actor::new(&(vs.root() / "actor"), self.actor.kind);
+        let mut copy = ActorCopy { vs, actor };
+        copy.sync(self);
+        copy
     }
 
     pub fn set_learning_rate(&mut self, lr: f64) {
@@ -358,7 +413,7 @@ impl Reinforce {
         let minibatches = self.config.minibatches.min(n as usize) as i64;
         'epochs: for _ in 0..self.config.epochs {
             // One minibatch keeps the samples in order: the whole-batch step is unchanged.
-            let order = (minibatches > 1).then(|| Tensor::randperm(n, (Kind::Int64, Device::Cpu)));
+            let order = (minibatches > 1).then(|| self.shuffled(n));
             for m in 0..minibatches {
                 let (lo, hi) = (n * m / minibatches, n * (m + 1) / minibatches);
                 let pick = |t: &Tensor| match &order {
@@ -391,7 +446,14 @@ impl Reinforce {
                 };
                 max_weight = max_weight.max(log_ratio.max().exp().double_value(&[]));
                 let policy_loss = match self.config.clip_ratio {
-                    Some(eps) => clipped_surrogate(&log_ratio, &adv, eps),
+                    Some(eps) => match self.config.clip_around {
+                        // Without the weights every sample counts as the start's own.
+                        ClipAround::UpdateStart if self.config.importance_weights => {
+                            let weights = (&start - &behaviour).exp();
+                            clipped_surrogate(&(&log_prob - &start), Some(&weights), &adv, eps)
+                        }
+                        _ => clipped_surrogate(&log_ratio, None, &adv, eps),
+                    },
                     None => {
                         let weights = log_ratio.detach().exp();
                         let weights = match self.config.max_weight {
@@ -685,17 +747,69 @@ mod tests {
     fn the_clipped_surrogate_by_hand() {
         // r = [1, 1.5, 0.5, 1.5], A = [1, 1, −1, −1], ε 0.2: min(r·A, clip(r)·A) =
         // [1, 1.2, −0.8, −1.5]; only the first and last depend on r, with d/d log r = r·A.
-        let log_ratio = Tensor::from_slice(&[1.0f32, 1.5, 0.5, 1.5])
-            .log()
-            .set_requires_grad(true);
+        let log_ratio = || {
+            Tensor::from_slice(&[1.0f32, 1.5, 0.5, 1.5])
+                .log()
+                .set_requires_grad(true)
+        };
         let adv = Tensor::from_slice(&[1.0f32, 1.0, -1.0, -1.0]);
-        let loss = clipped_surrogate(&log_ratio, &adv, 0.2);
-        assert!((loss.double_value(&[]) - 0.025).abs() < 1e-6);
-        loss.backward();
-        let grad: Vec<f32> = Vec::try_from(log_ratio.grad()).unwrap();
-        for (g, e) in grad.iter().zip([-0.25f32, 0.0, 0.0, 0.375]) {
-            assert!((g - e).abs() < 1e-6, "{grad:?}");
+        let weights = Tensor::from_slice(&[2.0f32, 1.0, 1.0, 0.5]);
+        // Weighted: −mean([2, 1.2, −0.8, −0.75]) and the gradients scaled by w.
+        for (w, loss_by_hand, grad_by_hand) in [
+            (None, 0.025, [-0.25f32, 0.0, 0.0, 0.375]),
+            (Some(&weights), -0.4125, [-0.5, 0.0, 0.0, 0.1875]),
+        ] {
+            let log_ratio = log_ratio();
+            let loss = clipped_surrogate(&log_ratio, w, &adv, 0.2);
+            assert!((loss.double_value(&[]) - loss_by_hand).abs() < 1e-6);
+            loss.backward();
+            let grad: Vec<f32> = Vec::try_from(log_ratio.grad()).unwrap();
+            for (g, e) in grad.iter().zip(grad_by_hand) {
+                assert!((g - e).abs() < 1e-6, "{grad:?}");
+            }
         }
+    }
+
+    /// Overlapped updates learn from batches an update old: with the clip around the acting
+    /// policy, the ratios started where the last update had moved them, many past the clip,
+    /// and learning slowed (docs/benchmarks.md). Around the update's start, such a batch
+    /// steps as the weighted loss does; on-policy data steps the same either way.
+    #[test]
+    fn the_clip_around_the_update_start_keeps_an_older_batch_s_gradient() {
+        let kind = ActorKind::Categorical;
+        let base = Reinforce::new(kind, one_step(), 7);
+        let obs = Tensor::from_slice(&[0.1f32; 8]).view([1, 8]);
+        let clipped = |clip_around| ReinforceConfig {
+            clip_ratio: Some(0.2),
+            clip_around,
+            ..one_step()
+        };
+        let stepped = |config, shift| {
+            let ep = acted_by(&base, episode(kind, vec![1.0, 0.0, 3.0, -2.0]), shift);
+            let mut l = copy_with(&base, config);
+            l.update(std::slice::from_ref(&ep)).unwrap();
+            l.actor.head(&obs)
+        };
+        let apart = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]);
+        // On-policy: the same step.
+        let (start, acting) = (
+            stepped(clipped(ClipAround::UpdateStart), 1.0),
+            stepped(clipped(ClipAround::Acting), 1.0),
+        );
+        assert!(apart(&start, &acting) < 1e-6);
+        // Acted by a policy that gave each action half today's probability (w = 2, past
+        // the clip's 1.2): around the start the step is the weighted loss's.
+        let weighted = stepped(one_step(), 0.5);
+        let (start, acting) = (
+            stepped(clipped(ClipAround::UpdateStart), 0.5),
+            stepped(clipped(ClipAround::Acting), 0.5),
+        );
+        assert!(apart(&start, &weighted) < 1e-6);
+        assert!(
+            apart(&acting, &weighted) > 1e-4,
+            "{}",
+            apart(&acting, &weighted)
+        );
     }
 
     #[test]

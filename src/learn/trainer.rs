@@ -1,5 +1,7 @@
 //! A training run: collect → update → log → checkpoint, with a greedy evaluation on fixed
 //! validation seeds every few updates and the best greedy policy kept as its own checkpoint.
+//! By default each update runs on a thread of its own while the landers collect the next
+//! batch with the policy from before it (`RunOptions::overlap`).
 //! Where the episodes come from (landers over ROS topics, or in-process ones) and where the
 //! records go are the caller's: [`Landers`] and [`TrainingLog`].
 use std::path::{Path, PathBuf};
@@ -106,6 +108,10 @@ pub struct RunOptions {
     pub eval: EvalSchedule,
     /// The best evaluation of the run so far (a resumed run's, from its best checkpoint).
     pub best: Option<EvalReport>,
+    /// Fly the next batch while each update runs on a thread of its own, so that the
+    /// landers do not wait for it: every batch after the first is then flown by the policy
+    /// one update old, which the importance weights correct for.
+    pub overlap: bool,
 }
 
 /// Where the best greedy policy of a run at `policy` is kept: `NAME-best`.
@@ -124,8 +130,9 @@ pub enum TrainError<E: std::error::Error + 'static> {
 }
 
 /// How a run ended.
-#[derive(Clone, Debug, Default)]
 pub struct RunResult {
+    /// The learner as the run left it.
+    pub learner: Reinforce,
     /// The best greedy evaluation, saved at [`best_path`] (None when no evaluation ran).
     pub best: Option<EvalReport>,
     /// `stop` completed before `total_steps`: the last update's policy is checkpointed.
@@ -152,11 +159,10 @@ impl Choice for Serve {
 }
 
 impl RunResult {
-    /// The learner to serve: `latest` itself, or the best one loaded from beside `policy`.
+    /// The learner to serve: the latest one, or the best one loaded from beside `policy`.
     pub fn served(
-        &self,
+        self,
         serve: Serve,
-        latest: Reinforce,
         policy: &Path,
         log: &RunLog,
     ) -> Result<Reinforce, CheckpointError> {
@@ -171,15 +177,17 @@ impl RunResult {
                 ));
                 Ok(checkpoint::load(&path)?.0)
             }
-            _ => Ok(latest),
+            _ => Ok(self.learner),
         }
     }
 }
 
 /// Trains `learner` from `progress` to `o.total_steps` on `landers`, or until `stop`
 /// completes: then the batch in flight is abandoned and the last update's policy saved.
+/// With `o.overlap`, each update runs on its own thread while the landers fly the next
+/// batch with the policy from before it.
 pub async fn train<L: Landers>(
-    learner: &mut Reinforce,
+    mut learner: Reinforce,
     progress: &mut Progress,
     landers: &mut L,
     log: &mut impl TrainingLog,
@@ -190,55 +198,99 @@ pub async fn train<L: Landers>(
     let batch = learner.config.steps_per_batch;
     let mut best = o.best.clone();
     tokio::pin!(stop);
-    let stopped = |learner: &Reinforce, progress: &Progress, best| {
-        checkpoint::save(learner, o.seed, progress, &o.policy)?;
+    let stopped = |learner: Reinforce, progress: &Progress, best| {
+        checkpoint::save(&learner, o.seed, progress, &o.policy)?;
         Ok(RunResult {
+            learner,
             best,
             stopped: true,
         })
     };
+    let mut enough =
+        |done: &[Finished]| done.iter().map(|f| f.episode.len()).sum::<usize>() >= batch;
+    // What the landers fly while the learner's actor is updated.
+    let mut acting = o.overlap.then(|| learner.actor_copy());
+    // The next batch, flown during the last update.
+    let mut flown = None;
     while progress.env_steps < o.total_steps {
         let t = Instant::now();
-        let mut enough =
-            |done: &[Finished]| done.iter().map(|f| f.episode.len()).sum::<usize>() >= batch;
-        let flown = tokio::select! {
-            biased;
-            _ = &mut stop => None,
-            done = landers.fly(&learner.actor, true, &mut enough) => Some(done),
+        let done = match flown.take() {
+            Some(done) => done,
+            None => {
+                let actor = acting.as_ref().map_or(&learner.actor, |a| &a.actor);
+                let done = tokio::select! {
+                    biased;
+                    _ = &mut stop => None,
+                    done = landers.fly(actor, true, &mut enough) => Some(done),
+                };
+                let Some(done) = done else {
+                    return stopped(learner, progress, best);
+                };
+                done.map_err(TrainError::Landers)?
+            }
         };
-        let Some(done) = flown else {
-            return stopped(learner, progress, best);
-        };
-        let done = done.map_err(TrainError::Landers)?;
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
+        let steps: usize = episodes.iter().map(Episode::len).sum();
         learner.schedule(progress.env_steps, o.total_steps);
         let learning_rate = learner.learning_rate();
-        let update = learner.update(&episodes)?;
+        let another = progress.env_steps + (steps as u64) < o.total_steps;
+        let mut stopped_flying = false;
+        let update = match &mut acting {
+            Some(acting) if another => {
+                let in_flight = update_on_its_own_thread(learner, episodes);
+                let next = tokio::select! {
+                    biased;
+                    _ = &mut stop => None,
+                    done = landers.fly(&acting.actor, true, &mut enough) => Some(done),
+                };
+                let (updated, update) = finished(in_flight).await;
+                learner = updated;
+                acting.sync(&learner);
+                match next {
+                    None => stopped_flying = true,
+                    Some(next) => flown = Some(next.map_err(TrainError::Landers)?),
+                }
+                update?
+            }
+            _ => {
+                let update = learner.update(&episodes)?;
+                if let Some(acting) = &mut acting {
+                    acting.sync(&learner);
+                }
+                update
+            }
+        };
         progress.record(&update, start.elapsed().as_secs_f64());
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();
-        let eval = if o.eval.due(progress, progress.env_steps >= o.total_steps) {
+        // A stop during the flight or the evaluation still logs the update it saves.
+        let mut stopping = stopped_flying;
+        let eval = if !stopping && o.eval.due(progress, progress.env_steps >= o.total_steps) {
             let evaluated = tokio::select! {
                 biased;
                 _ = &mut stop => None,
                 done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
             };
-            let Some(done) = evaluated else {
-                return stopped(learner, progress, best);
-            };
-            let done = done.map_err(TrainError::Landers)?;
-            let report = EvalReport::from_episodes(&done);
-            if report.beats(best.as_ref()) {
-                checkpoint::save_with_eval(
-                    learner,
-                    o.seed,
-                    progress,
-                    Some(&report),
-                    &best_path(&o.policy),
-                )?;
-                best = Some(report.clone());
+            match evaluated {
+                None => {
+                    stopping = true;
+                    None
+                }
+                Some(done) => {
+                    let report = EvalReport::from_episodes(&done.map_err(TrainError::Landers)?);
+                    if report.beats(best.as_ref()) {
+                        checkpoint::save_with_eval(
+                            &learner,
+                            o.seed,
+                            progress,
+                            Some(&report),
+                            &best_path(&o.policy),
+                        )?;
+                        best = Some(report.clone());
+                    }
+                    Some(report)
+                }
             }
-            Some(report)
         } else {
             None
         };
@@ -255,15 +307,39 @@ pub async fn train<L: Landers>(
             },
             o.total_steps,
         );
+        if stopping {
+            return stopped(learner, progress, best);
+        }
         if progress.updates.is_multiple_of(o.checkpoint_every) {
-            checkpoint::save(learner, o.seed, progress, &o.policy)?;
+            checkpoint::save(&learner, o.seed, progress, &o.policy)?;
         }
     }
-    checkpoint::save(learner, o.seed, progress, &o.policy)?;
+    checkpoint::save(&learner, o.seed, progress, &o.policy)?;
     Ok(RunResult {
+        learner,
         best,
         stopped: false,
     })
+}
+
+type InFlight = tokio::task::JoinHandle<(Reinforce, Result<UpdateStats, LearnError>)>;
+
+fn update_on_its_own_thread(mut learner: Reinforce, episodes: Vec<Episode>) -> InFlight {
+    tokio::task::spawn_blocking(move || {
+        let update = learner.update(&episodes);
+        (learner, update)
+    })
+}
+
+/// The learner back from its thread, and what its update did.
+async fn finished(in_flight: InFlight) -> (Reinforce, Result<UpdateStats, LearnError>) {
+    match in_flight.await {
+        Ok(done) => done,
+        Err(e) => match e.try_into_panic() {
+            Ok(panic) => std::panic::resume_unwind(panic),
+            Err(e) => panic!("the update's thread was cancelled: {e}"),
+        },
+    }
 }
 
 #[cfg(test)]
@@ -278,6 +354,27 @@ mod tests {
     struct Scripted {
         eval_returns: Vec<f32>,
         evals: usize,
+        /// What the actor of each `fly` said for one observation: which policy flew.
+        flown_by: Vec<f64>,
+        /// Calls of `fly` so far, for a stop to watch.
+        flights: std::rc::Rc<std::cell::Cell<usize>>,
+    }
+
+    impl Scripted {
+        fn new(eval_returns: Vec<f32>) -> Self {
+            Scripted {
+                eval_returns,
+                evals: 0,
+                flown_by: Vec::new(),
+                flights: Default::default(),
+            }
+        }
+    }
+
+    fn fingerprint(actor: &Actor) -> f64 {
+        actor
+            .head(&tch::Tensor::from_slice(&[0.1f32; 8]).view([1, 8]))
+            .double_value(&[0, 0])
     }
 
     fn finished(reward: f32, ending: Ending) -> Finished {
@@ -302,10 +399,12 @@ mod tests {
 
         async fn fly(
             &mut self,
-            _: &Actor,
+            actor: &Actor,
             _: bool,
             enough: &mut dyn FnMut(&[Finished]) -> bool,
         ) -> Result<Vec<Finished>, Never> {
+            self.flown_by.push(fingerprint(actor));
+            self.flights.set(self.flights.get() + 1);
             let mut done = vec![];
             while !enough(&done) {
                 done.push(finished(-1.0, Ending::Crashed));
@@ -351,12 +450,9 @@ mod tests {
     #[test]
     fn the_best_greedy_evaluation_is_kept_as_its_own_checkpoint() {
         let dir = tempfile::tempdir().unwrap();
-        let mut learner = ten_step_learner();
-        let mut landers = Scripted {
-            // Evaluations after updates 1, 2 and 3 (the last): 10, 50, 30 per episode.
-            eval_returns: vec![10.0, 50.0, 30.0],
-            evals: 0,
-        };
+        let learner = ten_step_learner();
+        // Evaluations after updates 1, 2 and 3 (the last): 10, 50, 30 per episode.
+        let mut landers = Scripted::new(vec![10.0, 50.0, 30.0]);
         let mut log = Kept(vec![]);
         let o = RunOptions {
             total_steps: 30,
@@ -365,10 +461,11 @@ mod tests {
             checkpoint_every: 10,
             eval: EvalSchedule::new(1, 20_000, 2),
             best: None,
+            overlap: false,
         };
         let mut progress = Progress::default();
         let result = block_on(train(
-            &mut learner,
+            learner,
             &mut progress,
             &mut landers,
             &mut log,
@@ -396,54 +493,149 @@ mod tests {
     }
 
     /// SIGINT/SIGTERM (issue 13): the run ends at once, with the last update's policy saved.
+    /// An update running when the stop comes is let finish and saved.
     #[test]
     fn a_stop_ends_the_run_with_a_checkpoint_of_the_last_update() {
+        for (overlap, saved_updates) in [(false, 3), (true, 4)] {
+            let dir = tempfile::tempdir().unwrap();
+            let o = RunOptions {
+                total_steps: 1000,
+                seed: 1,
+                policy: dir.path().join("p"),
+                checkpoint_every: 100,
+                eval: EvalSchedule::off(),
+                best: None,
+                overlap,
+            };
+            let mut progress = Progress::default();
+            let updates = std::rc::Rc::new(std::cell::Cell::new(0));
+            let logged = updates.clone();
+            struct Counting(std::rc::Rc<std::cell::Cell<u64>>);
+            impl TrainingLog for Counting {
+                fn update(&mut self, record: &UpdateRecord, _: u64) {
+                    self.0.set(record.progress.updates);
+                }
+            }
+            let seen = updates.clone();
+            let stop = std::future::poll_fn(move |_| {
+                if seen.get() >= 3 {
+                    std::task::Poll::Ready(())
+                } else {
+                    std::task::Poll::Pending
+                }
+            });
+            let result = block_on(train(
+                ten_step_learner(),
+                &mut progress,
+                &mut Scripted::new(vec![]),
+                &mut Counting(updates),
+                &o,
+                stop,
+            ))
+            .unwrap();
+            assert!(result.stopped);
+            let (_, saved) = checkpoint::load(&o.policy).unwrap();
+            assert_eq!(
+                saved.progress.updates, saved_updates,
+                "overlap {overlap}: no checkpoint was due before the stop"
+            );
+            assert_eq!(saved.progress, progress);
+            assert_eq!(logged.get(), saved_updates, "every saved update is logged");
+        }
+    }
+
+    /// A stop that comes during an evaluation: the update before it is saved and logged
+    /// (it was saved but not logged, so the CSV lacked a row the checkpoint counted).
+    #[test]
+    fn regression_a_stop_during_an_evaluation_logs_the_update_it_saves() {
         let dir = tempfile::tempdir().unwrap();
-        let mut learner = ten_step_learner();
-        let mut landers = Scripted {
-            eval_returns: vec![],
-            evals: 0,
-        };
         let o = RunOptions {
             total_steps: 1000,
             seed: 1,
             policy: dir.path().join("p"),
             checkpoint_every: 100,
-            eval: EvalSchedule::off(),
+            eval: EvalSchedule::new(1, 20_000, 2),
             best: None,
+            overlap: false,
         };
-        let mut progress = Progress::default();
-        let updates = std::rc::Rc::new(std::cell::Cell::new(0));
-        struct Counting(std::rc::Rc<std::cell::Cell<u64>>);
-        impl TrainingLog for Counting {
-            fn update(&mut self, record: &UpdateRecord, _: u64) {
-                self.0.set(record.progress.updates);
-            }
-        }
-        let seen = updates.clone();
+        let mut landers = Scripted::new(vec![10.0; 10]);
+        let flights = landers.flights.clone();
+        // Ready once the second batch is flown: between its update and its evaluation.
         let stop = std::future::poll_fn(move |_| {
-            if seen.get() >= 3 {
+            if flights.get() >= 2 {
                 std::task::Poll::Ready(())
             } else {
                 std::task::Poll::Pending
             }
         });
+        let mut progress = Progress::default();
+        let mut log = Kept(vec![]);
         let result = block_on(train(
-            &mut learner,
+            ten_step_learner(),
             &mut progress,
             &mut landers,
-            &mut Counting(updates),
+            &mut log,
             &o,
             stop,
         ))
         .unwrap();
         assert!(result.stopped);
         let (_, saved) = checkpoint::load(&o.policy).unwrap();
+        assert_eq!(saved.progress.updates, 2);
+        assert_eq!(log.0.len(), 2);
+        assert!(log.0[1].eval.is_none(), "the evaluation was cut short");
+        assert_eq!(landers.evals, 1);
+    }
+
+    /// With overlap, the landers fly each batch but the first with the policy from before
+    /// the update that runs meanwhile; without, with the latest one. Either way the run
+    /// makes the same updates on the same number of steps.
+    #[test]
+    fn overlapped_updates_learn_from_batches_one_update_old() {
+        let mut flown_by = Vec::new();
+        // Copies of one set of weights: tests running in parallel share torch's seed.
+        let base = ten_step_learner();
+        for overlap in [false, true] {
+            let mut learner = ten_step_learner();
+            learner.vs.copy(&base.vs).unwrap();
+            let dir = tempfile::tempdir().unwrap();
+            let o = RunOptions {
+                total_steps: 40,
+                seed: 1,
+                policy: dir.path().join("p"),
+                checkpoint_every: 100,
+                eval: EvalSchedule::off(),
+                best: None,
+                overlap,
+            };
+            let mut progress = Progress::default();
+            let mut landers = Scripted::new(vec![]);
+            let mut log = Kept(vec![]);
+            let result = block_on(train(
+                learner,
+                &mut progress,
+                &mut landers,
+                &mut log,
+                &o,
+                std::future::pending(),
+            ))
+            .unwrap();
+            assert_eq!((progress.updates, progress.env_steps), (4, 40));
+            assert_eq!(log.0.len(), 4);
+            // The served learner is the one after the last update, not the acting copy.
+            let last = fingerprint(&result.learner.actor);
+            assert!(!landers.flown_by.contains(&last));
+            flown_by.push(landers.flown_by);
+        }
+        let (serial, overlapped) = (&flown_by[0], &flown_by[1]);
+        assert_eq!(serial.len(), 4);
+        assert!(serial.windows(2).all(|w| w[0] != w[1]), "{serial:?}");
+        // θ0, θ0 (during update 1), θ1 (during update 2), θ2 (during update 3); the last
+        // update has no batch after it. The first batch is the same in both modes, so θ1 is.
         assert_eq!(
-            saved.progress.updates, 3,
-            "no checkpoint was due before the stop"
+            overlapped,
+            &vec![serial[0], serial[0], serial[1], serial[2]]
         );
-        assert_eq!(saved.progress, progress);
     }
 
     #[test]

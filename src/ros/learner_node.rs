@@ -59,6 +59,8 @@ pub struct LearnOptions {
     /// Start from this checkpoint's actor (fresh critic and optimizer).
     pub init_from: Option<PathBuf>,
     pub checkpoint_every: u64,
+    /// `RunOptions::overlap`.
+    pub overlap: bool,
     pub eval: EvalSchedule,
     pub csv: Option<PathBuf>,
     pub stats_topic: String,
@@ -136,7 +138,7 @@ pub async fn learn(
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<Option<EvalReport>, LearnerError> {
     o.validate()?;
-    let (mut learner, mut progress, best) = start_or_resume(o)?;
+    let (learner, mut progress, best) = start_or_resume(o)?;
     let csv = o
         .csv
         .as_deref()
@@ -149,7 +151,7 @@ pub async fn learn(
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
     tokio::pin!(stop);
     let result = trainer::train(
-        &mut learner,
+        learner,
         &mut progress,
         &mut collector,
         &mut log,
@@ -158,6 +160,7 @@ pub async fn learn(
             seed: o.seed,
             policy: o.policy.clone(),
             checkpoint_every: o.checkpoint_every,
+            overlap: o.overlap,
             eval: o.eval.clone(),
             best,
         },
@@ -174,7 +177,7 @@ pub async fn learn(
         ));
         return Ok(None);
     }
-    let served = result.served(o.serve, learner, &o.policy, &log.run)?;
+    let served = result.served(o.serve, &o.policy, &log.run)?;
     let serving = serve(
         &mut collector,
         &served.actor,
@@ -271,6 +274,7 @@ mod tests {
             resume: false,
             init_from: None,
             checkpoint_every: 10,
+            overlap: true,
             eval: EvalSchedule::off(),
             csv: None,
             stats_topic: "/lander/learner/stats".into(),
