@@ -1,47 +1,55 @@
 //! `lander bench learn`: the training loop on in-process landers, end to end through the
 //! CLI (no DDS), with a greedy evaluation during training and the best policy served.
-use std::process::Command;
+use std::path::Path;
+use std::process::{Command, Output};
+
+/// `lander bench learn --quiet ARGS --out OUT`, which must succeed.
+fn bench_learn(args: &[&str], out: &Path) -> Output {
+    let run = Command::new(env!("CARGO_BIN_EXE_lander"))
+        .args(["bench", "learn", "--quiet"])
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&run.stdout),
+        String::from_utf8_lossy(&run.stderr)
+    );
+    run
+}
 
 #[test]
 fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
     let out = tempfile::tempdir().unwrap();
-    let run = Command::new(env!("CARGO_BIN_EXE_lander"))
-        .args([
-            "bench",
-            "learn",
-            "--quiet",
+    let run = bench_learn(
+        &[
             "--seeds",
             "3,4",
             "--landers",
             "2",
-        ])
-        .args(["--total-steps", "3000", "--steps-per-batch", "1000"])
-        .args([
+            "--total-steps",
+            "3000",
+            "--steps-per-batch",
+            "1000",
             "--baseline",
             "value",
             "--epochs",
             "2",
             "--target-kl",
             "0.05",
-        ])
-        .args([
             "--eval-every",
             "1",
             "--eval-episodes",
             "2",
             "--report-episodes",
             "3",
-        ])
-        .arg("--out")
-        .arg(out.path())
-        .output()
-        .unwrap();
-    let stdout = String::from_utf8_lossy(&run.stdout);
-    assert!(
-        run.status.success(),
-        "{stdout}\n{}",
-        String::from_utf8_lossy(&run.stderr)
+        ],
+        out.path(),
     );
+    let stdout = String::from_utf8_lossy(&run.stdout);
     let summary: serde_json::Value = serde_json::from_str(stdout.lines().last().unwrap()).unwrap();
     let runs = summary["runs"].as_array().unwrap();
     assert_eq!(runs.len(), 2);
@@ -67,26 +75,22 @@ fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
 fn an_overlapped_run_in_process_is_the_same_run_every_time() {
     let run = || {
         let out = tempfile::tempdir().unwrap();
-        let run = Command::new(env!("CARGO_BIN_EXE_lander"))
-            .args([
-                "bench",
-                "learn",
-                "--quiet",
+        bench_learn(
+            &[
                 "--seeds",
                 "5",
                 "--landers",
                 "4",
-            ])
-            .args(["--total-steps", "4000", "--steps-per-batch", "500"])
-            .args(["--eval-every", "0", "--report-episodes", "2"])
-            .arg("--out")
-            .arg(out.path())
-            .output()
-            .unwrap();
-        assert!(
-            run.status.success(),
-            "{}",
-            String::from_utf8_lossy(&run.stderr)
+                "--total-steps",
+                "4000",
+                "--steps-per-batch",
+                "500",
+                "--eval-every",
+                "0",
+                "--report-episodes",
+                "2",
+            ],
+            out.path(),
         );
         let csv = std::fs::read_to_string(out.path().join("5").join("progress.csv")).unwrap();
         // Every column but the wall time.

@@ -423,6 +423,19 @@ mod tests {
         }
     }
 
+    /// A run of `total_steps` from seed 1, its checkpoints in `dir`.
+    fn options(dir: &Path, total_steps: u64, eval: EvalSchedule, overlap: bool) -> RunOptions {
+        RunOptions {
+            total_steps,
+            seed: 1,
+            policy: dir.join("p"),
+            checkpoint_every: 100,
+            eval,
+            best: None,
+            overlap,
+        }
+    }
+
     /// A learner that updates after every ten-step episode.
     fn ten_step_learner() -> Reinforce {
         let config = ReinforceConfig {
@@ -455,13 +468,8 @@ mod tests {
         let mut landers = Scripted::new(vec![10.0, 50.0, 30.0]);
         let mut log = Kept(vec![]);
         let o = RunOptions {
-            total_steps: 30,
-            seed: 1,
-            policy: dir.path().join("p"),
             checkpoint_every: 10,
-            eval: EvalSchedule::new(1, 20_000, 2),
-            best: None,
-            overlap: false,
+            ..options(dir.path(), 30, EvalSchedule::new(1, 20_000, 2), false)
         };
         let mut progress = Progress::default();
         let result = block_on(train(
@@ -498,15 +506,7 @@ mod tests {
     fn a_stop_ends_the_run_with_a_checkpoint_of_the_last_update() {
         for (overlap, saved_updates) in [(false, 3), (true, 4)] {
             let dir = tempfile::tempdir().unwrap();
-            let o = RunOptions {
-                total_steps: 1000,
-                seed: 1,
-                policy: dir.path().join("p"),
-                checkpoint_every: 100,
-                eval: EvalSchedule::off(),
-                best: None,
-                overlap,
-            };
+            let o = options(dir.path(), 1000, EvalSchedule::off(), overlap);
             let mut progress = Progress::default();
             let updates = std::rc::Rc::new(std::cell::Cell::new(0));
             let logged = updates.clone();
@@ -549,15 +549,7 @@ mod tests {
     #[test]
     fn regression_a_stop_during_an_evaluation_logs_the_update_it_saves() {
         let dir = tempfile::tempdir().unwrap();
-        let o = RunOptions {
-            total_steps: 1000,
-            seed: 1,
-            policy: dir.path().join("p"),
-            checkpoint_every: 100,
-            eval: EvalSchedule::new(1, 20_000, 2),
-            best: None,
-            overlap: false,
-        };
+        let o = options(dir.path(), 1000, EvalSchedule::new(1, 20_000, 2), false);
         let mut landers = Scripted::new(vec![10.0; 10]);
         let flights = landers.flights.clone();
         // Ready once the second batch is flown: between its update and its evaluation.
@@ -599,15 +591,7 @@ mod tests {
             let mut learner = ten_step_learner();
             learner.vs.copy(&base.vs).unwrap();
             let dir = tempfile::tempdir().unwrap();
-            let o = RunOptions {
-                total_steps: 40,
-                seed: 1,
-                policy: dir.path().join("p"),
-                checkpoint_every: 100,
-                eval: EvalSchedule::off(),
-                best: None,
-                overlap,
-            };
+            let o = options(dir.path(), 40, EvalSchedule::off(), overlap);
             let mut progress = Progress::default();
             let mut landers = Scripted::new(vec![]);
             let mut log = Kept(vec![]);
