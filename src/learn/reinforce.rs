@@ -12,7 +12,9 @@
 //! `epochs` passes over the batch and the `reuse_batches − 1` batches before it, each pass
 //! in `minibatches` gradient steps, each sample weighted by its w. Its caution, that the
 //! weights grow as the policy moves away from the data, is met by PPO's clipped surrogate
-//! (`clip_ratio`: a step gains nothing by moving w past 1 ± ε), or by truncating w at
+//! (`clip_ratio`: a step gains nothing by moving the ratio past 1 ± ε; by default the ratio
+//! to the policy the update started from, each sample weighted from the acting policy to
+//! it, `clip_around`), or by truncating w at
 //! `max_weight`, and optionally by stopping the epochs once the mean KL divergence from the
 //! policy the update started from passes `target_kl`. The baseline b is the batch's mean
 //! return (the tutorial's) or a learned state value V(s) (`Baseline::Value`), fitted to the
