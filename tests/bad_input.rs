@@ -118,6 +118,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --max-weight 2",
         "learn --baseline mean --gae-lambda 0.95",
         "learn --baseline critic",
+        "learn --clip-around sideways",
+        "learn --overlap-updates maybe",
         "sim --command-timeout 0",
         "bench topics --steps 0",
         "bench topics --landers 0",
