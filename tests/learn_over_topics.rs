@@ -10,10 +10,10 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let d = dir.display();
-    // Three landers and two validation episodes: the third flies training episodes on
-    // during each evaluation.
+    // Three landers and five validation episodes: the first two landers whose episodes
+    // end take the last two seeds, and each goes back to training once no seed is left.
     let learn = "\"$LANDER\" learn --landers 3 --steps-per-batch 1000 --quiet \
-                 --epochs 2 --target-kl 0.5 --eval-every 2 --eval-episodes 2";
+                 --epochs 2 --target-kl 0.5 --eval-every 2 --eval-episodes 5";
     let out = run_isolated(
         &format!(
             "\"$LANDER\" sim --landers 3 & sim=$!\n\
@@ -22,6 +22,8 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
              timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
              cp {d}/p.safetensors {d}/first.safetensors\n\
+             cp {d}/p-best.safetensors {d}/first-best.safetensors\n\
+             timeout 120 \"$LANDER\" eval --policy {d}/first-best --landers 3 --episodes 5 --seed 20000 > {d}/best.txt\n\
              timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
@@ -73,7 +75,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let best_eval = best
         .eval
         .expect("the best checkpoint records its evaluation");
-    assert_eq!(best_eval.episodes, 2);
+    assert_eq!(best_eval.episodes, 5);
     let evaluated: Vec<f64> = rows.iter().filter_map(|r| r[eval]).collect();
     assert!(evaluated.contains(&best_eval.mean_return), "{evaluated:?}");
     assert!(evaluated.iter().all(|&m| m <= best_eval.mean_return));
@@ -81,6 +83,20 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .unwrap()
         .unwrap();
     assert!(first.progress.env_steps >= 3000);
+    // The evaluation flew each validation seed once, from its reset: `lander eval` of the
+    // best policy on the same seeds agrees (to float rounding: its batches of states differ).
+    let again = result_line(&read("best.txt"));
+    let during = checkpoint::sidecar_if_any(&dir.join("first-best"))
+        .unwrap()
+        .unwrap()
+        .eval
+        .unwrap();
+    let mean = again["mean_return"].as_f64().unwrap();
+    assert!(
+        (mean - during.mean_return).abs() <= 1e-3 * mean.abs().max(1.0),
+        "during training {during:?}, lander eval {again}"
+    );
+    assert_eq!(again["landed"].as_f64().unwrap(), during.landed);
 
     // Resumed: the same run goes on (steps and updates continue, the CSV is appended).
     let (_, resumed) = checkpoint::load(&dir.join("p.safetensors")).unwrap();
@@ -124,7 +140,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     assert!(
         stats
             .iter()
-            .any(|s| s["eval_episodes"] == 2 && s["eval_mean_return"].is_f64()),
+            .any(|s| s["eval_episodes"] == 5 && s["eval_mean_return"].is_f64()),
         "{stats:?}"
     );
     assert!(stats.iter().all(|s| s["landed_fraction"].is_f64()));

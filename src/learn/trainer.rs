@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use super::checkpoint::{self, CheckpointError, Progress};
+use super::checkpoint::{self, CheckpointError, Progress, Snapshot};
 use super::policy::Actor;
 use super::reinforce::{Episode, LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
@@ -185,7 +185,9 @@ impl RunResult {
 /// Trains `learner` from `progress` to `o.total_steps` on `landers`, or until `stop`
 /// completes: then the batch in flight is abandoned and the last update's policy saved.
 /// With `o.overlap`, each update runs on its own thread while the landers fly the next
-/// batch with the policy from before it.
+/// batch with the policy from before it, and an evaluation due after an update flies at
+/// the start of the next update's flight (the landers it does not need training), its
+/// update's record logged once it is done.
 pub async fn train<L: Landers>(
     mut learner: Reinforce,
     progress: &mut Progress,
@@ -212,6 +214,8 @@ pub async fn train<L: Landers>(
     let mut acting = o.overlap.then(|| learner.actor_copy());
     // The next batch, flown during the last update.
     let mut flown = None;
+    // The last update's evaluation, to fly during the next update.
+    let mut deferred: Option<Deferred> = None;
     while progress.env_steps < o.total_steps {
         let t = Instant::now();
         let done = match flown.take() {
@@ -224,6 +228,9 @@ pub async fn train<L: Landers>(
                     done = landers.fly(actor, true, &mut enough) => Some(done),
                 };
                 let Some(done) = done else {
+                    if let Some(d) = deferred.take() {
+                        d.settle(None, &mut best, o, log)?;
+                    }
                     return stopped(learner, progress, best);
                 };
                 done.map_err(TrainError::Landers)?
@@ -239,14 +246,32 @@ pub async fn train<L: Landers>(
         let update = match &mut acting {
             Some(acting) if another => {
                 let in_flight = update_on_its_own_thread(learner, episodes);
-                let next = tokio::select! {
-                    biased;
-                    _ = &mut stop => None,
-                    done = landers.fly(&acting.actor, true, &mut enough) => Some(done),
+                // The acting copy is still the policy the deferred evaluation is of.
+                let evaluated = match &deferred {
+                    Some(_) => tokio::select! {
+                        biased;
+                        _ = &mut stop => None,
+                        done = landers.evaluate(&acting.actor, &o.eval.seeds) => Some(done),
+                    },
+                    None => None,
+                };
+                let cut = deferred.is_some() && evaluated.is_none();
+                let next = if cut {
+                    None
+                } else {
+                    tokio::select! {
+                        biased;
+                        _ = &mut stop => None,
+                        done = landers.fly(&acting.actor, true, &mut enough) => Some(done),
+                    }
                 };
                 let (updated, update) = finished(in_flight).await;
                 learner = updated;
                 acting.sync(&learner);
+                if let Some(d) = deferred.take() {
+                    let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
+                    d.settle(evaluated, &mut best, o, log)?;
+                }
                 match next {
                     None => stopped_flying = true,
                     Some(next) => flown = Some(next.map_err(TrainError::Landers)?),
@@ -254,6 +279,20 @@ pub async fn train<L: Landers>(
                 update?
             }
             _ => {
+                if let Some(d) = deferred.take() {
+                    // The learner is still the policy it is of: no update overlaps this one.
+                    let evaluated = tokio::select! {
+                        biased;
+                        _ = &mut stop => None,
+                        done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
+                    };
+                    stopped_flying = evaluated.is_none();
+                    let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
+                    d.settle(evaluated, &mut best, o, log)?;
+                    if stopped_flying {
+                        return stopped(learner, progress, best);
+                    }
+                }
                 let update = learner.update(&episodes)?;
                 if let Some(acting) = &mut acting {
                     acting.sync(&learner);
@@ -263,54 +302,45 @@ pub async fn train<L: Landers>(
         };
         progress.record(&update, start.elapsed().as_secs_f64());
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();
+        let record = UpdateRecord {
+            progress: progress.clone(),
+            update,
+            landed,
+            learning_rate,
+            steps_per_s,
+            episodes_dropped: landers.dropped(),
+            eval: None,
+            best: best.clone(),
+        };
         // A stop during the flight or the evaluation still logs the update it saves.
         let mut stopping = stopped_flying;
-        let eval = if !stopping && o.eval.due(progress, progress.env_steps >= o.total_steps) {
-            let evaluated = tokio::select! {
-                biased;
-                _ = &mut stop => None,
-                done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
+        let last = progress.env_steps >= o.total_steps;
+        if !stopping && o.eval.due(progress, last) {
+            let due = Deferred {
+                record,
+                candidate: Snapshot::of(&learner, progress),
+                checkpoint: progress.updates.is_multiple_of(o.checkpoint_every),
             };
-            match evaluated {
-                None => {
-                    stopping = true;
-                    None
-                }
-                Some(done) => {
-                    let report = EvalReport::from_episodes(&done.map_err(TrainError::Landers)?);
-                    if report.beats(best.as_ref()) {
-                        checkpoint::save_with_eval(
-                            &learner,
-                            o.seed,
-                            progress,
-                            Some(&report),
-                            &best_path(&o.policy),
-                        )?;
-                        best = Some(report.clone());
-                    }
-                    Some(report)
-                }
+            if o.overlap && !last {
+                deferred = Some(due);
+            } else {
+                let evaluated = tokio::select! {
+                    biased;
+                    _ = &mut stop => None,
+                    done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
+                };
+                stopping = evaluated.is_none();
+                let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
+                due.settle(evaluated, &mut best, o, log)?;
             }
         } else {
-            None
-        };
-        log.update(
-            &UpdateRecord {
-                progress: progress.clone(),
-                update,
-                landed,
-                learning_rate,
-                steps_per_s,
-                episodes_dropped: landers.dropped(),
-                eval,
-                best: best.clone(),
-            },
-            o.total_steps,
-        );
+            log.update(&record, o.total_steps);
+        }
         if stopping {
             return stopped(learner, progress, best);
         }
-        if progress.updates.is_multiple_of(o.checkpoint_every) {
+        // A deferred update is checkpointed once logged: a saved update is a logged one.
+        if progress.updates.is_multiple_of(o.checkpoint_every) && deferred.is_none() {
             checkpoint::save(&learner, o.seed, progress, &o.policy)?;
         }
     }
@@ -320,6 +350,43 @@ pub async fn train<L: Landers>(
         best,
         stopped: false,
     })
+}
+
+/// An update whose greedy evaluation is still to fly: its record waits for the result,
+/// and its policy, copied, for the best checkpoint if it beats the best so far.
+struct Deferred {
+    record: UpdateRecord,
+    candidate: Snapshot,
+    /// A checkpoint of it is due (written after the record is logged).
+    checkpoint: bool,
+}
+
+impl Deferred {
+    /// Logs the record with the evaluation's episodes (None: cut short by a stop), saves
+    /// the candidate as the best if it is, then as the latest checkpoint if one is due.
+    fn settle(
+        mut self,
+        evaluated: Option<Vec<Finished>>,
+        best: &mut Option<EvalReport>,
+        o: &RunOptions,
+        log: &mut impl TrainingLog,
+    ) -> Result<(), CheckpointError> {
+        let report = evaluated.map(|done| EvalReport::from_episodes(&done));
+        if let Some(report) = &report {
+            if report.beats(best.as_ref()) {
+                self.candidate
+                    .save(o.seed, Some(report), &best_path(&o.policy))?;
+                *best = Some(report.clone());
+            }
+        }
+        self.record.eval = report;
+        self.record.best = best.clone();
+        log.update(&self.record, o.total_steps);
+        if self.checkpoint {
+            self.candidate.save(o.seed, None, &o.policy)?;
+        }
+        Ok(())
+    }
 }
 
 type InFlight = tokio::task::JoinHandle<(Reinforce, Result<UpdateStats, LearnError>)>;
@@ -356,6 +423,10 @@ mod tests {
         evals: usize,
         /// What the actor of each `fly` said for one observation: which policy flew.
         flown_by: Vec<f64>,
+        /// The same of each `evaluate`.
+        evaluated_by: Vec<f64>,
+        /// "fly" and "evaluate", in the order they were called.
+        calls: Vec<&'static str>,
         /// Calls of `fly` so far, for a stop to watch.
         flights: std::rc::Rc<std::cell::Cell<usize>>,
     }
@@ -366,6 +437,8 @@ mod tests {
                 eval_returns,
                 evals: 0,
                 flown_by: Vec::new(),
+                evaluated_by: Vec::new(),
+                calls: Vec::new(),
                 flights: Default::default(),
             }
         }
@@ -404,6 +477,7 @@ mod tests {
             enough: &mut dyn FnMut(&[Finished]) -> bool,
         ) -> Result<Vec<Finished>, Never> {
             self.flown_by.push(fingerprint(actor));
+            self.calls.push("fly");
             self.flights.set(self.flights.get() + 1);
             let mut done = vec![];
             while !enough(&done) {
@@ -412,7 +486,9 @@ mod tests {
             Ok(done)
         }
 
-        async fn evaluate(&mut self, _: &Actor, seeds: &[u64]) -> Result<Vec<Finished>, Never> {
+        async fn evaluate(&mut self, actor: &Actor, seeds: &[u64]) -> Result<Vec<Finished>, Never> {
+            self.evaluated_by.push(fingerprint(actor));
+            self.calls.push("evaluate");
             let r = self.eval_returns[self.evals] / 10.0 - 4.5;
             self.evals += 1;
             Ok(seeds.iter().map(|_| finished(r, Ending::Landed)).collect())
@@ -460,44 +536,65 @@ mod tests {
         }
     }
 
+    /// With overlap, each evaluation flies during the next update, and the best policy is
+    /// saved from a copy taken before that update changed the learner.
     #[test]
     fn the_best_greedy_evaluation_is_kept_as_its_own_checkpoint() {
-        let dir = tempfile::tempdir().unwrap();
-        let learner = ten_step_learner();
-        // Evaluations after updates 1, 2 and 3 (the last): 10, 50, 30 per episode.
-        let mut landers = Scripted::new(vec![10.0, 50.0, 30.0]);
-        let mut log = Kept(vec![]);
-        let o = RunOptions {
-            checkpoint_every: 10,
-            ..options(dir.path(), 30, EvalSchedule::new(1, 20_000, 2), false)
-        };
-        let mut progress = Progress::default();
-        let result = block_on(train(
-            learner,
-            &mut progress,
-            &mut landers,
-            &mut log,
-            &o,
-            std::future::pending(),
-        ))
-        .unwrap();
-        assert!(!result.stopped);
-        let means: Vec<f64> = log
-            .0
-            .iter()
-            .map(|r| r.eval.as_ref().unwrap().mean_return)
-            .collect();
-        assert_eq!(means, vec![10.0, 50.0, 30.0]);
-        assert_eq!(result.best.as_ref().unwrap().mean_return, 50.0);
-        assert_eq!(log.0[2].best.as_ref().unwrap().mean_return, 50.0);
-        let (_, best) = checkpoint::load(&best_path(&o.policy)).unwrap();
-        assert_eq!(best.progress.updates, 2, "saved after the second update");
-        assert_eq!(best.eval.unwrap().mean_return, 50.0);
-        let (_, latest) = checkpoint::load(&o.policy).unwrap();
-        assert_eq!(latest.progress.updates, 3);
-        assert!(latest.eval.is_none());
-        // Every batch crashed: the landed fraction says so beside the mean return.
-        assert!(log.0.iter().all(|r| r.landed == 0.0));
+        for overlap in [false, true] {
+            let dir = tempfile::tempdir().unwrap();
+            let learner = ten_step_learner();
+            // Evaluations after updates 1, 2, 3 and 4 (the last): 10, 50, 30, 20 per episode.
+            let mut landers = Scripted::new(vec![10.0, 50.0, 30.0, 20.0]);
+            let mut log = Kept(vec![]);
+            let o = RunOptions {
+                checkpoint_every: 10,
+                ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2), overlap)
+            };
+            let mut progress = Progress::default();
+            let result = block_on(train(
+                learner,
+                &mut progress,
+                &mut landers,
+                &mut log,
+                &o,
+                std::future::pending(),
+            ))
+            .unwrap();
+            assert!(!result.stopped);
+            let logged: Vec<(u64, f64)> = log
+                .0
+                .iter()
+                .map(|r| (r.progress.updates, r.eval.as_ref().unwrap().mean_return))
+                .collect();
+            assert_eq!(logged, vec![(1, 10.0), (2, 50.0), (3, 30.0), (4, 20.0)]);
+            assert_eq!(result.best.as_ref().unwrap().mean_return, 50.0);
+            assert_eq!(log.0[3].best.as_ref().unwrap().mean_return, 50.0);
+            let (best_learner, best) = checkpoint::load(&best_path(&o.policy)).unwrap();
+            assert_eq!(best.progress.updates, 2, "saved after the second update");
+            assert_eq!(best.eval.unwrap().mean_return, 50.0);
+            assert_eq!(
+                fingerprint(&best_learner.actor),
+                landers.evaluated_by[1],
+                "overlap {overlap}: the policy saved is the one evaluated"
+            );
+            let (_, latest) = checkpoint::load(&o.policy).unwrap();
+            assert_eq!(latest.progress.updates, 4);
+            assert!(latest.eval.is_none());
+            // Every batch crashed: the landed fraction says so beside the mean return.
+            assert!(log.0.iter().all(|r| r.landed == 0.0));
+            let calls = if overlap {
+                // Updates 2 and 3 run while the evaluation before them and the next batch
+                // fly; the last update runs on its own, after update 3's evaluation.
+                vec![
+                    "fly", "fly", "evaluate", "fly", "evaluate", "fly", "evaluate", "evaluate",
+                ]
+            } else {
+                vec![
+                    "fly", "evaluate", "fly", "evaluate", "fly", "evaluate", "fly", "evaluate",
+                ]
+            };
+            assert_eq!(landers.calls, calls, "overlap {overlap}");
+        }
     }
 
     /// SIGINT/SIGTERM (issue 13): the run ends at once, with the last update's policy saved.
@@ -545,38 +642,88 @@ mod tests {
     }
 
     /// A stop that comes during an evaluation: the update before it is saved and logged
-    /// (it was saved but not logged, so the CSV lacked a row the checkpoint counted).
+    /// (it was saved but not logged, so the CSV lacked a row the checkpoint counted). With
+    /// overlap the evaluation flies during the next update, which is saved and logged too.
     #[test]
     fn regression_a_stop_during_an_evaluation_logs_the_update_it_saves() {
-        let dir = tempfile::tempdir().unwrap();
-        let o = options(dir.path(), 1000, EvalSchedule::new(1, 20_000, 2), false);
-        let mut landers = Scripted::new(vec![10.0; 10]);
-        let flights = landers.flights.clone();
-        // Ready once the second batch is flown: between its update and its evaluation.
-        let stop = std::future::poll_fn(move |_| {
-            if flights.get() >= 2 {
-                std::task::Poll::Ready(())
-            } else {
-                std::task::Poll::Pending
+        for (overlap, saved_updates, evals) in [(false, 2, 1), (true, 2, 0)] {
+            let dir = tempfile::tempdir().unwrap();
+            let o = options(dir.path(), 1000, EvalSchedule::new(1, 20_000, 2), overlap);
+            let mut landers = Scripted::new(vec![10.0; 10]);
+            let flights = landers.flights.clone();
+            // Ready once the second batch is flown: without overlap between its update and
+            // its evaluation, with overlap before update 1's evaluation.
+            let stop = std::future::poll_fn(move |_| {
+                if flights.get() >= 2 {
+                    std::task::Poll::Ready(())
+                } else {
+                    std::task::Poll::Pending
+                }
+            });
+            let mut progress = Progress::default();
+            let mut log = Kept(vec![]);
+            let result = block_on(train(
+                ten_step_learner(),
+                &mut progress,
+                &mut landers,
+                &mut log,
+                &o,
+                stop,
+            ))
+            .unwrap();
+            assert!(result.stopped);
+            let (_, saved) = checkpoint::load(&o.policy).unwrap();
+            assert_eq!(saved.progress.updates, saved_updates, "overlap {overlap}");
+            let logged: Vec<u64> = log.0.iter().map(|r| r.progress.updates).collect();
+            assert_eq!(logged, vec![1, 2], "overlap {overlap}");
+            assert!(log.0[1].eval.is_none(), "the evaluation was cut short");
+            assert_eq!(landers.evals, evals, "overlap {overlap}");
+        }
+    }
+
+    /// A killed run resumes from its checkpoint and appends to its CSV: an update saved
+    /// before it is logged would be missing from the CSV for good. With overlap an
+    /// evaluated update is logged one update late, and so is its checkpoint written.
+    #[test]
+    fn a_checkpoint_is_never_ahead_of_the_log() {
+        struct Checking {
+            policy: PathBuf,
+            logged: Vec<u64>,
+        }
+        impl TrainingLog for Checking {
+            fn update(&mut self, record: &UpdateRecord, _: u64) {
+                let saved = checkpoint::sidecar_if_any(&self.policy)
+                    .unwrap()
+                    .map_or(0, |s| s.progress.updates);
+                assert!(
+                    saved < record.progress.updates,
+                    "update {saved} saved first"
+                );
+                self.logged.push(record.progress.updates);
             }
-        });
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let o = RunOptions {
+            checkpoint_every: 1,
+            ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2), true)
+        };
+        let mut log = Checking {
+            policy: o.policy.clone(),
+            logged: vec![],
+        };
         let mut progress = Progress::default();
-        let mut log = Kept(vec![]);
-        let result = block_on(train(
+        block_on(train(
             ten_step_learner(),
             &mut progress,
-            &mut landers,
+            &mut Scripted::new(vec![10.0; 4]),
             &mut log,
             &o,
-            stop,
+            std::future::pending(),
         ))
         .unwrap();
-        assert!(result.stopped);
-        let (_, saved) = checkpoint::load(&o.policy).unwrap();
-        assert_eq!(saved.progress.updates, 2);
-        assert_eq!(log.0.len(), 2);
-        assert!(log.0[1].eval.is_none(), "the evaluation was cut short");
-        assert_eq!(landers.evals, 1);
+        assert_eq!(log.logged, vec![1, 2, 3, 4]);
+        let (_, latest) = checkpoint::load(&o.policy).unwrap();
+        assert_eq!(latest.progress.updates, 4);
     }
 
     /// With overlap, the landers fly each batch but the first with the policy from before
