@@ -10,8 +10,8 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
     let d = dir.display();
-    // Three landers and five validation episodes: the first two landers whose episodes
-    // end take the last two seeds, and each goes back to training once no seed is left.
+    // Three landers and five validation episodes: an evaluation flies three seeds, then
+    // two while the third lander trains.
     let learn = "\"$LANDER\" learn --landers 3 --steps-per-batch 1000 --quiet \
                  --epochs 2 --target-kl 0.5 --eval-every 2 --eval-episodes 5";
     let out = run_isolated(

@@ -169,68 +169,28 @@ pub fn save_with_eval(
     eval: Option<&EvalReport>,
     path: &Path,
 ) -> Result<(), CheckpointError> {
-    Snapshot::of(learner, progress).save(seed, eval, path)
-}
-
-/// A learner's checkpoint taken in memory, to be saved later: the best candidate whose
-/// evaluation flies while the next update already changes the learner.
-pub struct Snapshot {
-    kind: ActorKind,
-    config: ReinforceConfig,
-    progress: Progress,
-    /// The networks' variables and Adam's moments, copied, by name.
-    named: Vec<(String, Tensor)>,
-}
-
-impl Snapshot {
-    pub fn of(learner: &Reinforce, progress: &Progress) -> Self {
-        let mut named: Vec<(String, Tensor)> = learner
-            .vs
-            .variables()
-            .into_iter()
-            .chain(learner.optimizer.moments())
-            .map(|(name, t)| (name, t.detach().copy()))
-            .collect();
-        named.sort_by(|a, b| a.0.cmp(&b.0));
-        Snapshot {
-            kind: learner.actor.kind,
-            config: learner.config.clone(),
-            progress: progress.clone(),
-            named,
-        }
-    }
-
-    /// Writes it as [`save_with_eval`] would have when it was taken.
-    pub fn save(
-        &self,
-        seed: i64,
-        eval: Option<&EvalReport>,
-        path: &Path,
-    ) -> Result<(), CheckpointError> {
-        let (tensors_path, sidecar_path) = paths(path);
-        let sidecar = Sidecar {
-            format: FORMAT.into(),
-            actor: self.kind,
-            obs_dim: OBS_DIM,
-            hidden: [HIDDEN, HIDDEN],
-            action_dim: self.kind.out_dim(),
-            seed,
-            config: self.config.clone(),
-            progress: self.progress.clone(),
-            eval: eval.cloned(),
-            tensors: self
-                .named
-                .iter()
-                .map(|(n, t)| (n.clone(), t.size()))
-                .collect(),
-        };
-        let text = serde_json::to_string(&sidecar).expect("sidecar serialises");
-        write_durably(&tensors_path, &encode(&self.named, &text))?;
-        // An older checkpoint's sidecar is stale now (and no longer read: the file's own wins).
-        match std::fs::remove_file(&sidecar_path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(&sidecar_path)(e)),
-            _ => Ok(()),
-        }
+    let (tensors_path, sidecar_path) = paths(path);
+    let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();
+    named.extend(learner.optimizer.moments());
+    named.sort_by(|a, b| a.0.cmp(&b.0));
+    let sidecar = Sidecar {
+        format: FORMAT.into(),
+        actor: learner.actor.kind,
+        obs_dim: OBS_DIM,
+        hidden: [HIDDEN, HIDDEN],
+        action_dim: learner.actor.kind.out_dim(),
+        seed,
+        config: learner.config.clone(),
+        progress: progress.clone(),
+        eval: eval.cloned(),
+        tensors: named.iter().map(|(n, t)| (n.clone(), t.size())).collect(),
+    };
+    let text = serde_json::to_string(&sidecar).expect("sidecar serialises");
+    write_durably(&tensors_path, &encode(&named, &text))?;
+    // An older checkpoint's sidecar is stale now (and no longer read: the file's own wins).
+    match std::fs::remove_file(&sidecar_path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(io(&sidecar_path)(e)),
+        _ => Ok(()),
     }
 }
 
@@ -370,16 +330,11 @@ mod tests {
 
     /// A learner after `updates` updates on a made-up episode, so its moments are not zero.
     fn trained(kind: ActorKind, updates: usize) -> Reinforce {
-        let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7);
-        update(&mut learner, updates);
-        learner
-    }
-
-    fn update(learner: &mut Reinforce, updates: usize) {
         use crate::learn::reinforce::{Actions, Episode};
+        let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7);
         let ep = Episode {
             observations: vec![[0.1; 8], [0.2; 8], [0.3; 8]],
-            actions: match learner.actor.kind {
+            actions: match kind {
                 ActorKind::Categorical => Actions::Discrete(vec![0, 2, 3]),
                 ActorKind::Gaussian => Actions::Continuous(vec![[0.5, -0.5]; 3]),
             },
@@ -389,30 +344,7 @@ mod tests {
         for _ in 0..updates {
             learner.update(std::slice::from_ref(&ep)).unwrap();
         }
-    }
-
-    /// The best candidate is saved after the next update has changed the learner in place.
-    #[test]
-    fn a_snapshot_saves_the_learner_as_it_was_when_taken() {
-        let tmp = tempfile::tempdir().unwrap();
-        let dir = tmp.path();
-        let mut learner = trained(ActorKind::Categorical, 2);
-        let progress = Progress {
-            updates: 2,
-            ..Default::default()
-        };
-        let eval = EvalReport {
-            mean_return: 12.5,
-            ..Default::default()
-        };
-        save_with_eval(&learner, 7, &progress, Some(&eval), &dir.join("then")).unwrap();
-        let snapshot = Snapshot::of(&learner, &progress);
-        update(&mut learner, 2);
-        snapshot.save(7, Some(&eval), &dir.join("later")).unwrap();
-        let read = |name: &str| std::fs::read(dir.join(format!("{name}.safetensors"))).unwrap();
-        assert_eq!(read("later"), read("then"), "the same file, byte for byte");
-        save(&learner, 7, &progress, &dir.join("now")).unwrap();
-        assert_ne!(read("now"), read("then"), "the learner did change");
+        learner
     }
 
     #[test]

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use super::checkpoint::{self, CheckpointError, Progress, Snapshot};
+use super::checkpoint::{self, CheckpointError, Progress};
 use super::policy::Actor;
 use super::reinforce::{Episode, LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
@@ -185,9 +185,7 @@ impl RunResult {
 /// Trains `learner` from `progress` to `o.total_steps` on `landers`, or until `stop`
 /// completes: then the batch in flight is abandoned and the last update's policy saved.
 /// With `o.overlap`, each update runs on its own thread while the landers fly the next
-/// batch with the policy from before it, and an evaluation due after an update flies at
-/// the start of the next update's flight (the landers it does not need training), its
-/// update's record logged once it is done.
+/// batch with the policy from before it.
 pub async fn train<L: Landers>(
     mut learner: Reinforce,
     progress: &mut Progress,
@@ -214,8 +212,6 @@ pub async fn train<L: Landers>(
     let mut acting = o.overlap.then(|| learner.actor_copy());
     // The next batch, flown during the last update.
     let mut flown = None;
-    // The last update's evaluation, to fly during the next update.
-    let mut deferred: Option<Deferred> = None;
     while progress.env_steps < o.total_steps {
         let t = Instant::now();
         let done = match flown.take() {
@@ -228,9 +224,6 @@ pub async fn train<L: Landers>(
                     done = landers.fly(actor, true, &mut enough) => Some(done),
                 };
                 let Some(done) = done else {
-                    if let Some(d) = deferred.take() {
-                        d.settle(None, &mut best, o, log)?;
-                    }
                     return stopped(learner, progress, best);
                 };
                 done.map_err(TrainError::Landers)?
@@ -246,32 +239,14 @@ pub async fn train<L: Landers>(
         let update = match &mut acting {
             Some(acting) if another => {
                 let in_flight = update_on_its_own_thread(learner, episodes);
-                // The acting copy is still the policy the deferred evaluation is of.
-                let evaluated = match &deferred {
-                    Some(_) => tokio::select! {
-                        biased;
-                        _ = &mut stop => None,
-                        done = landers.evaluate(&acting.actor, &o.eval.seeds) => Some(done),
-                    },
-                    None => None,
-                };
-                let cut = deferred.is_some() && evaluated.is_none();
-                let next = if cut {
-                    None
-                } else {
-                    tokio::select! {
-                        biased;
-                        _ = &mut stop => None,
-                        done = landers.fly(&acting.actor, true, &mut enough) => Some(done),
-                    }
+                let next = tokio::select! {
+                    biased;
+                    _ = &mut stop => None,
+                    done = landers.fly(&acting.actor, true, &mut enough) => Some(done),
                 };
                 let (updated, update) = finished(in_flight).await;
                 learner = updated;
                 acting.sync(&learner);
-                if let Some(d) = deferred.take() {
-                    let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
-                    d.settle(evaluated, &mut best, o, log)?;
-                }
                 match next {
                     None => stopped_flying = true,
                     Some(next) => flown = Some(next.map_err(TrainError::Landers)?),
@@ -279,20 +254,6 @@ pub async fn train<L: Landers>(
                 update?
             }
             _ => {
-                if let Some(d) = deferred.take() {
-                    // The learner is still the policy it is of: no update overlaps this one.
-                    let evaluated = tokio::select! {
-                        biased;
-                        _ = &mut stop => None,
-                        done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
-                    };
-                    stopped_flying = evaluated.is_none();
-                    let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
-                    d.settle(evaluated, &mut best, o, log)?;
-                    if stopped_flying {
-                        return stopped(learner, progress, best);
-                    }
-                }
                 let update = learner.update(&episodes)?;
                 if let Some(acting) = &mut acting {
                     acting.sync(&learner);
@@ -302,45 +263,54 @@ pub async fn train<L: Landers>(
         };
         progress.record(&update, start.elapsed().as_secs_f64());
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();
-        let record = UpdateRecord {
-            progress: progress.clone(),
-            update,
-            landed,
-            learning_rate,
-            steps_per_s,
-            episodes_dropped: landers.dropped(),
-            eval: None,
-            best: best.clone(),
-        };
         // A stop during the flight or the evaluation still logs the update it saves.
         let mut stopping = stopped_flying;
-        let last = progress.env_steps >= o.total_steps;
-        if !stopping && o.eval.due(progress, last) {
-            let due = Deferred {
-                record,
-                candidate: Snapshot::of(&learner, progress),
-                checkpoint: progress.updates.is_multiple_of(o.checkpoint_every),
+        let eval = if !stopping && o.eval.due(progress, progress.env_steps >= o.total_steps) {
+            let evaluated = tokio::select! {
+                biased;
+                _ = &mut stop => None,
+                done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
             };
-            if o.overlap && !last {
-                deferred = Some(due);
-            } else {
-                let evaluated = tokio::select! {
-                    biased;
-                    _ = &mut stop => None,
-                    done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
-                };
-                stopping = evaluated.is_none();
-                let evaluated = evaluated.transpose().map_err(TrainError::Landers)?;
-                due.settle(evaluated, &mut best, o, log)?;
+            match evaluated {
+                None => {
+                    stopping = true;
+                    None
+                }
+                Some(done) => {
+                    let report = EvalReport::from_episodes(&done.map_err(TrainError::Landers)?);
+                    if report.beats(best.as_ref()) {
+                        checkpoint::save_with_eval(
+                            &learner,
+                            o.seed,
+                            progress,
+                            Some(&report),
+                            &best_path(&o.policy),
+                        )?;
+                        best = Some(report.clone());
+                    }
+                    Some(report)
+                }
             }
         } else {
-            log.update(&record, o.total_steps);
-        }
+            None
+        };
+        log.update(
+            &UpdateRecord {
+                progress: progress.clone(),
+                update,
+                landed,
+                learning_rate,
+                steps_per_s,
+                episodes_dropped: landers.dropped(),
+                eval,
+                best: best.clone(),
+            },
+            o.total_steps,
+        );
         if stopping {
             return stopped(learner, progress, best);
         }
-        // A deferred update is checkpointed once logged: a saved update is a logged one.
-        if progress.updates.is_multiple_of(o.checkpoint_every) && deferred.is_none() {
+        if progress.updates.is_multiple_of(o.checkpoint_every) {
             checkpoint::save(&learner, o.seed, progress, &o.policy)?;
         }
     }
@@ -350,43 +320,6 @@ pub async fn train<L: Landers>(
         best,
         stopped: false,
     })
-}
-
-/// An update whose greedy evaluation is still to fly: its record waits for the result,
-/// and its policy, copied, for the best checkpoint if it beats the best so far.
-struct Deferred {
-    record: UpdateRecord,
-    candidate: Snapshot,
-    /// A checkpoint of it is due (written after the record is logged).
-    checkpoint: bool,
-}
-
-impl Deferred {
-    /// Logs the record with the evaluation's episodes (None: cut short by a stop), saves
-    /// the candidate as the best if it is, then as the latest checkpoint if one is due.
-    fn settle(
-        mut self,
-        evaluated: Option<Vec<Finished>>,
-        best: &mut Option<EvalReport>,
-        o: &RunOptions,
-        log: &mut impl TrainingLog,
-    ) -> Result<(), CheckpointError> {
-        let report = evaluated.map(|done| EvalReport::from_episodes(&done));
-        if let Some(report) = &report {
-            if report.beats(best.as_ref()) {
-                self.candidate
-                    .save(o.seed, Some(report), &best_path(&o.policy))?;
-                *best = Some(report.clone());
-            }
-        }
-        self.record.eval = report;
-        self.record.best = best.clone();
-        log.update(&self.record, o.total_steps);
-        if self.checkpoint {
-            self.candidate.save(o.seed, None, &o.policy)?;
-        }
-        Ok(())
-    }
 }
 
 type InFlight = tokio::task::JoinHandle<(Reinforce, Result<UpdateStats, LearnError>)>;
@@ -536,8 +469,7 @@ mod tests {
         }
     }
 
-    /// With overlap, each evaluation flies during the next update, and the best policy is
-    /// saved from a copy taken before that update changed the learner.
+    /// In both modes the best policy saved is the one evaluated.
     #[test]
     fn the_best_greedy_evaluation_is_kept_as_its_own_checkpoint() {
         for overlap in [false, true] {
@@ -583,8 +515,8 @@ mod tests {
             // Every batch crashed: the landed fraction says so beside the mean return.
             assert!(log.0.iter().all(|r| r.landed == 0.0));
             let calls = if overlap {
-                // Updates 2 and 3 run while the evaluation before them and the next batch
-                // fly; the last update runs on its own, after update 3's evaluation.
+                // Every update but the last runs while the next batch flies; each
+                // evaluation follows its update.
                 vec![
                     "fly", "fly", "evaluate", "fly", "evaluate", "fly", "evaluate", "evaluate",
                 ]
@@ -642,17 +574,17 @@ mod tests {
     }
 
     /// A stop that comes during an evaluation: the update before it is saved and logged
-    /// (it was saved but not logged, so the CSV lacked a row the checkpoint counted). With
-    /// overlap the evaluation flies during the next update, which is saved and logged too.
+    /// (it was saved but not logged, so the CSV lacked a row the checkpoint counted).
     #[test]
     fn regression_a_stop_during_an_evaluation_logs_the_update_it_saves() {
-        for (overlap, saved_updates, evals) in [(false, 2, 1), (true, 2, 0)] {
+        // Without overlap the stop comes between update 2 and its evaluation; with overlap
+        // the second batch flies during update 1, so it comes before update 1's evaluation.
+        for (overlap, logged, evals) in [(false, vec![1, 2], 1), (true, vec![1], 0)] {
             let dir = tempfile::tempdir().unwrap();
             let o = options(dir.path(), 1000, EvalSchedule::new(1, 20_000, 2), overlap);
             let mut landers = Scripted::new(vec![10.0; 10]);
             let flights = landers.flights.clone();
-            // Ready once the second batch is flown: without overlap between its update and
-            // its evaluation, with overlap before update 1's evaluation.
+            // Ready once the second batch is flown.
             let stop = std::future::poll_fn(move |_| {
                 if flights.get() >= 2 {
                     std::task::Poll::Ready(())
@@ -673,17 +605,17 @@ mod tests {
             .unwrap();
             assert!(result.stopped);
             let (_, saved) = checkpoint::load(&o.policy).unwrap();
-            assert_eq!(saved.progress.updates, saved_updates, "overlap {overlap}");
-            let logged: Vec<u64> = log.0.iter().map(|r| r.progress.updates).collect();
-            assert_eq!(logged, vec![1, 2], "overlap {overlap}");
-            assert!(log.0[1].eval.is_none(), "the evaluation was cut short");
+            let updates: Vec<u64> = log.0.iter().map(|r| r.progress.updates).collect();
+            assert_eq!(updates, logged, "overlap {overlap}");
+            assert_eq!(Some(&saved.progress.updates), logged.last());
+            let last = log.0.last().unwrap();
+            assert!(last.eval.is_none(), "the evaluation was cut short");
             assert_eq!(landers.evals, evals, "overlap {overlap}");
         }
     }
 
     /// A killed run resumes from its checkpoint and appends to its CSV: an update saved
-    /// before it is logged would be missing from the CSV for good. With overlap an
-    /// evaluated update is logged one update late, and so is its checkpoint written.
+    /// before it is logged would be missing from the CSV for good.
     #[test]
     fn a_checkpoint_is_never_ahead_of_the_log() {
         struct Checking {

@@ -494,8 +494,8 @@ impl Collector {
     }
 
     /// Starts each `(index, seed)` lander over with a reset call (`seed` as Gymnasium's
-    /// `reset(seed)`), the calls in flight at once (one after another, each would wait for
-    /// the round trip of the one before).
+    /// `reset(seed)`), the calls in flight at once (a sim answers its reset services every
+    /// 10 ms: one after another, ten resets took ~40 ms).
     pub async fn reset_many(
         &mut self,
         resets: &[(usize, Option<u64>)],
@@ -541,12 +541,9 @@ impl Collector {
         self.evaluation(actor, seeds, Flying::No).await
     }
 
-    /// The validation episodes of `seeds`, greedy, on up to as many landers at once as
-    /// there are: a lander whose validation episode ends takes the next seed left, and
-    /// then, with `others` [`Flying::On`], goes back to training from a fresh seed at
-    /// once (its episodes are kept for the next [`Landers::fly`], like those of the landers
-    /// the evaluation did not need); with [`Flying::No`] it waits, and the validation
-    /// landers start over from fresh seeds at the end.
+    /// The validation episodes of `seeds`, greedy on the first landers, the others doing
+    /// `others` meanwhile (their training episodes are kept for the next
+    /// [`Landers::fly`]); then the validation landers start over from fresh seeds.
     async fn evaluation(
         &mut self,
         actor: &Actor,
@@ -554,57 +551,33 @@ impl Collector {
         others: Flying,
     ) -> Result<Vec<Finished>, CollectError> {
         let n = self.slots.len();
-        let mut queue = seeds.iter().copied();
-        let mut validating = vec![false; n];
-        let first: Vec<u64> = queue.by_ref().take(n).collect();
-        validating[..first.len()].fill(true);
-        self.reset_many(&seeded_resets(&first)).await?;
-        let mut flying: Vec<Flying> = validating
-            .iter()
-            .map(|&v| if v { Flying::Once } else { others })
-            .collect();
         let mut done = Vec::with_capacity(seeds.len());
-        while done.len() < seeds.len() {
+        for chunk in seeds.chunks(n) {
+            let mut flying = vec![others; n];
+            self.reset_many(&seeded_resets(chunk)).await?;
+            flying[..chunk.len()].fill(Flying::Once);
+            let validating: Vec<bool> = flying.iter().map(|f| *f == Flying::Once).collect();
             let mut pilot = Evaluating {
                 actor,
                 validating: &validating,
             };
-            let mut one_validated = |f: &[Finished]| f.iter().any(|e| validating[e.lander]);
+            let mut all_validated =
+                |f: &[Finished]| f.iter().filter(|e| validating[e.lander]).count() >= chunk.len();
             let flown = self
-                .run(&mut pilot, &mut flying, &mut one_validated, Vec::new())
+                .run(&mut pilot, &mut flying, &mut all_validated, Vec::new())
                 .await?;
             let (validated, training): (Vec<_>, Vec<_>) =
                 flown.into_iter().partition(|f| validating[f.lander]);
-            self.carried.extend(training);
-            // The landers that just validated: the next seeds, then training or waiting.
-            let mut resets = Vec::new();
-            for lander in validated.iter().map(|f| f.lander) {
-                if let Some(seed) = queue.next() {
-                    resets.push((lander, Some(seed)));
-                    flying[lander] = Flying::Once;
-                } else if others == Flying::On {
-                    resets.push((lander, Some(self.next_fresh_seed())));
-                    validating[lander] = false;
-                    flying[lander] = Flying::On;
-                }
-            }
             done.extend(validated);
-            self.reset_many(&resets).await?;
+            self.carried.extend(training);
         }
-        if others == Flying::No {
-            // Their streams now continue the validation seeds': start them over elsewhere.
-            let fresh: Vec<(usize, Option<u64>)> = (0..seeds.len().min(n))
-                .map(|lander| (lander, Some(self.next_fresh_seed())))
-                .collect();
-            self.reset_many(&fresh).await?;
-        }
+        // Their streams now continue the validation seeds': start them over elsewhere.
+        let fresh: Vec<u64> = (0..seeds.len().min(n) as u64)
+            .map(|k| self.fresh_seed + k)
+            .collect();
+        self.fresh_seed += fresh.len() as u64;
+        self.reset_many(&seeded_resets(&fresh)).await?;
         Ok(done)
-    }
-
-    /// The next of [`FRESH_SEEDS`].
-    fn next_fresh_seed(&mut self) -> u64 {
-        self.fresh_seed += 1;
-        self.fresh_seed - 1
     }
 
     /// Reports, once per silence, that no lander has sent a state for [`SILENCE`].
@@ -731,9 +704,8 @@ impl Landers for Collector {
             .await
     }
 
-    /// The validation episodes fly greedy; the other landers go on flying training
-    /// episodes meanwhile (sampled), kept for the next [`Landers::fly`], and so does each
-    /// validation lander once the seeds are all taken and its episode has ended.
+    /// The validation episodes fly greedy on the first landers; the others go on flying
+    /// training episodes meanwhile (sampled), kept for the next [`Landers::fly`].
     async fn evaluate(
         &mut self,
         actor: &Actor,

@@ -495,9 +495,6 @@ pub async fn run_linked(
     }
 
     let mut command_stream = Box::pin(commands.async_stream());
-    // Answered as they arrive: polled on the 10 ms housekeeping tick, a reset waited 5 ms
-    // on average, which an evaluation paid per validation episode.
-    let mut reset_requests = reset.receive_request_stream();
     let mut housekeeping = tokio::time::interval(Duration::from_millis(10));
     let mut real_time = tokio::time::interval(Duration::from_secs_f64(1.0 / options.rate_hz));
     real_time.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -592,15 +589,6 @@ pub async fn run_linked(
                     answered!(command, publisher, verdict, Via::Answered);
                 }
             },
-            Some(request) = reset_requests.next() => {
-                // An undecodable request has no id to answer; the client asks again.
-                let Ok((id, req)) = request else { continue };
-                let session = &mut *session.borrow_mut();
-                let state = session.reset(req.use_seed.then_some(req.seed)).clone();
-                outputs.publish(&node, std::slice::from_ref(&state), session, Via::Own);
-                let _ = reset.send_response(id, ResetResponse { state });
-                last_progress = Instant::now();
-            }
             _ = real_time.tick(), if shared.mode.get() == Mode::RealTime => {
                 let session = &mut *session.borrow_mut();
                 let states = session.tick_real_time(timeout_steps);
@@ -620,6 +608,12 @@ pub async fn run_linked(
                             session.seed_next_reset(seed as u64);
                         }
                     }
+                }
+                while let Ok(Some((id, req))) = reset.receive_request() {
+                    let state = session.reset(req.use_seed.then_some(req.seed)).clone();
+                    outputs.publish(&node, std::slice::from_ref(&state), session, Via::Own);
+                    let _ = reset.send_response(id, ResetResponse { state });
+                    last_progress = Instant::now();
                 }
                 if shared.mode.get() == Mode::LockStep && last_progress.elapsed() >= options.resend_after {
                     outputs.publish(&node, std::slice::from_ref(session.current()), session, Via::Own);
