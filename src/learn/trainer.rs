@@ -461,6 +461,25 @@ mod tests {
             .block_on(f)
     }
 
+    /// A whole run, never stopped.
+    fn run_through(
+        learner: Reinforce,
+        progress: &mut Progress,
+        landers: &mut Scripted,
+        log: &mut impl TrainingLog,
+        o: &RunOptions,
+    ) -> RunResult {
+        block_on(train(
+            learner,
+            progress,
+            landers,
+            log,
+            o,
+            std::future::pending(),
+        ))
+        .unwrap()
+    }
+
     struct Kept(Vec<UpdateRecord>);
 
     impl TrainingLog for Kept {
@@ -483,15 +502,7 @@ mod tests {
                 ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2), overlap)
             };
             let mut progress = Progress::default();
-            let result = block_on(train(
-                learner,
-                &mut progress,
-                &mut landers,
-                &mut log,
-                &o,
-                std::future::pending(),
-            ))
-            .unwrap();
+            let result = run_through(learner, &mut progress, &mut landers, &mut log, &o);
             assert!(!result.stopped);
             let logged: Vec<(u64, f64)> = log
                 .0
@@ -644,15 +655,13 @@ mod tests {
             logged: vec![],
         };
         let mut progress = Progress::default();
-        block_on(train(
+        run_through(
             ten_step_learner(),
             &mut progress,
             &mut Scripted::new(vec![10.0; 4]),
             &mut log,
             &o,
-            std::future::pending(),
-        ))
-        .unwrap();
+        );
         assert_eq!(log.logged, vec![1, 2, 3, 4]);
         let (_, latest) = checkpoint::load(&o.policy).unwrap();
         assert_eq!(latest.progress.updates, 4);
@@ -674,15 +683,7 @@ mod tests {
             let mut progress = Progress::default();
             let mut landers = Scripted::new(vec![]);
             let mut log = Kept(vec![]);
-            let result = block_on(train(
-                learner,
-                &mut progress,
-                &mut landers,
-                &mut log,
-                &o,
-                std::future::pending(),
-            ))
-            .unwrap();
+            let result = run_through(learner, &mut progress, &mut landers, &mut log, &o);
             assert_eq!((progress.updates, progress.env_steps), (4, 40));
             assert_eq!(log.0.len(), 4);
             // The served learner is the one after the last update, not the acting copy.
