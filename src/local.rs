@@ -138,7 +138,16 @@ impl Landers for LocalLanders {
         Ok(finished)
     }
 
+    /// As over topics, the first landers (one per seed, at most all) abandon the training
+    /// episodes they were flying and start over; the others' go on afterwards. The
+    /// validation episodes fly on landers of their own. Abandoning matters: it drops the
+    /// episodes in flight, the long ones most often, and in-process runs that kept them
+    /// hovered to the end more often (docs/benchmarks.md).
     async fn evaluate(&mut self, actor: &Actor, seeds: &[u64]) -> Result<Vec<Finished>, SimError> {
+        for i in 0..seeds.len().min(self.envs.len()) {
+            self.building[i] = EpisodeBuilder::default();
+            self.envs[i].reset(None);
+        }
         self.seeded(actor, seeds, false)
     }
 
@@ -357,6 +366,27 @@ mod tests {
             .build()
             .unwrap()
             .block_on(f)
+    }
+
+    #[test]
+    fn an_evaluation_abandons_the_training_episodes_of_the_landers_it_uses() {
+        let learner = Reinforce::new(ActorKind::Categorical, ReinforceConfig::default(), 3);
+        let mut landers = LocalLanders::new(LanderConfig::default(), 3, 7).unwrap();
+        // Until the first episode ends: the other landers are mid-episode.
+        block_on(landers.fly(&learner.actor, true, &mut |f| !f.is_empty())).unwrap();
+        let before: Vec<usize> = landers.building.iter().map(|b| b.steps()).collect();
+        assert!(
+            before[0] + before[1] > 0 && before[2] > 0,
+            "pick another seed: {before:?}"
+        );
+        let done = block_on(landers.evaluate(&learner.actor, &[20_000, 20_001])).unwrap();
+        assert_eq!(done.len(), 2);
+        let after: Vec<usize> = landers.building.iter().map(|b| b.steps()).collect();
+        assert_eq!(
+            after,
+            vec![0, 0, before[2]],
+            "the third lander's episode goes on"
+        );
     }
 
     #[test]
