@@ -8,9 +8,14 @@
 #   eval      every BC and DAgger policy, greedy, on seeds 10000..10099 (`lander eval`);
 #   finetune  REINFORCE from the 20k-label DAgger policy (`lander learn --init-from`, 200k
 #             steps, no entropy bonus; by default --lr 0.001 --eval-every 5: a policy that
-#             already lands is fine-tuned gently), its served policy evaluated the same way.
+#             already lands is fine-tuned gently), its served policy evaluated the same way;
+#   wide      the expert, BC-20000, DAgger-20000 and the fine-tuned policy on WIDE_EPISODES
+#             seeds from 10000 (default 1000; 0 skips it), each episode in a CSV
+#             (`--episodes-csv`), compared seed by seed with the expert's: 100 seeds tell
+#             landing rates of 92% and 96% apart poorly, and the expert's own are not typical.
 # Prints a table and, last, one JSON line; the figure (greedy mean return against labels,
-# behaviour cloning, DAgger and the expert) goes to imitation.svg in the folder it names. Usage: launch_scripts/bench-imitation.sh
+# behaviour cloning, DAgger and the expert) goes to imitation.svg in the folder it names.
+# Usage: launch_scripts/bench-imitation.sh
 # [BUDGETS (default "1000 2000 5000 10000 20000 50000")] [FINETUNE LEARN FLAGS...]
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
@@ -19,6 +24,7 @@ budgets=${1:-"1000 2000 5000 10000 20000 50000"}
 shift $(( $# < 1 ? $# : 1 ))
 [ $# -gt 0 ] || set -- --lr 0.001 --eval-every 5
 landers=${LANDERS:-16}
+wide=${WIDE_EPISODES:-1000}
 bash launch_scripts/setup.sh >&2
 cargo build --release >&2
 # shellcheck source=launch_scripts/isolate.sh
@@ -26,7 +32,7 @@ source launch_scripts/isolate.sh
 out=$(mktemp -d)
 isolated bash -c '
     set -euo pipefail
-    lander=target/release/lander; out=$1; n=$2; budgets=$3; shift 3
+    lander=target/release/lander; out=$1; n=$2; budgets=$3; wide=$4; shift 4
     now() { date +%s%N; }
     phase() { echo $(( ($(now) - $2) / 1000000 )) > "$out/wall-$1"; }
     eval_greedy() { "$lander" eval --policy "$1" --landers "$n" --episodes 100 --seed 10000 | tail -n 1 > "$2"; }
@@ -81,13 +87,28 @@ isolated bash -c '
     served="$out/finetune-best"; [ -e "$served.safetensors" ] || served="$out/finetune"
     eval_greedy "$served" "$out/eval-finetune.json"
     phase finetune "$t"
-' bench "$out" "$landers" "$budgets" "$@"
+
+    [ "$wide" -gt 0 ] || exit 0
+    echo "the expert, BC-20000, DAgger-20000 and the fine-tuned policy on $wide seeds" >&2
+    t=$(now)
+    "$lander" expert --pilot --landers "$n" --seed 10000 --episodes "$wide" \
+        --episodes-csv "$out/episodes-expert.csv" > /dev/null
+    for p in bc-20000 dagger-20000; do
+        [ -e "$out/$p.safetensors" ] || continue
+        "$lander" eval --policy "$out/$p" --landers "$n" --episodes "$wide" --seed 10000 \
+            --episodes-csv "$out/episodes-$p.csv" > /dev/null
+    done
+    "$lander" eval --policy "$served" --landers "$n" --episodes "$wide" --seed 10000 \
+        --episodes-csv "$out/episodes-finetune.csv" > /dev/null
+    phase wide "$t"
+' bench "$out" "$landers" "$budgets" "$wide" "$@"
 python3 - "$out" $budgets <<'PY'
-import json, sys
+import csv, json, os, sys
 out, budgets = sys.argv[1], [int(b) for b in sys.argv[2:]]
 load = lambda name: json.load(open(f"{out}/{name}"))
 expert = load("expert.json")
-wall = {p: int(open(f"{out}/wall-{p}").read()) / 1000 for p in ("expert", "record", "bc", "dagger", "eval", "finetune")}
+phases = ("expert", "record", "bc", "dagger", "eval", "finetune", "wide")
+wall = {p: int(open(f"{out}/wall-{p}").read()) / 1000 for p in phases if os.path.exists(f"{out}/wall-{p}")}
 ev = lambda e: f"{e['mean_return']:7.1f} (std {e['std_return']:5.1f}), landed {100*e['landed']:3.0f}%"
 print(f"expert (heuristic) on 10000..10099: {ev(expert)}")
 print(f"{'labels':>7} | {'behaviour cloning':<34} | {'DAgger':<34}")
@@ -98,11 +119,34 @@ for b in budgets:
     print(f"{b:>7} | {ev(bc):<34} | {ev(dg):<34}")
 finetune = load("eval-finetune.json")
 print(f"REINFORCE from DAgger-20000, 200k steps: {ev(finetune)}")
+# Seed by seed on the wide set: a policy's landed share, and against the expert's episode of
+# the same seed, the expert's landings it lost and the expert's failures it landed.
+episodes = lambda name: {int(r["seed"]): r for r in csv.DictReader(open(f"{out}/episodes-{name}.csv"))}
+wide = {}
+if os.path.exists(f"{out}/episodes-expert.csv"):
+    ex = episodes("expert")
+    print(f"on seeds 10000..{10000 + len(ex) - 1}, against the expert's episode of each seed:")
+    for name in ("expert", "bc-20000", "dagger-20000", "finetune"):
+        if not os.path.exists(f"{out}/episodes-{name}.csv"):
+            continue
+        eps = episodes(name)
+        landed = lambda e, s: e[s]["ending"] == "landed"
+        w = {
+            "episodes": len(eps),
+            "mean_return": sum(float(e["return"]) for e in eps.values()) / len(eps),
+            "landed": sum(landed(eps, s) for s in eps) / len(eps),
+            "expert_landings_lost": sum(landed(ex, s) and not landed(eps, s) for s in eps),
+            "expert_failures_landed": sum(not landed(ex, s) and landed(eps, s) for s in eps),
+        }
+        wide[name] = w
+        print(f"  {name:>13}: mean return {w['mean_return']:6.1f}, landed {100*w['landed']:5.1f}%"
+              + ("" if name == "expert" else
+                 f", lost {w['expert_landings_lost']} of the expert's landings, landed"
+                 f" {w['expert_failures_landed']} of its failures"))
 print(f"(results in {out})")
 print("wall time: " + ", ".join(f"{p} {s:.1f} s" for p, s in wall.items()) + f"; total {sum(wall.values()):.1f} s")
 reach = [r["labels"] for r in rows
          if r["dagger"]["mean_return"] >= 0.95 * expert["mean_return"] and r["dagger"]["landed"] >= 0.95]
-import csv
 for name, key in (("behaviour cloning", "bc"), ("DAgger", "dagger")):
     with open(f"{out}/{name}.csv", "w", newline="") as f:
         w = csv.writer(f)
@@ -115,7 +159,7 @@ with open(f"{out}/expert.csv", "w", newline="") as f:
     for b in (budgets[0], budgets[-1]):
         w.writerow([b, expert["mean_return"]])
 print(json.dumps({
-    "expert": expert, "rows": rows, "finetune": finetune, "wall_s": wall,
+    "expert": expert, "rows": rows, "finetune": finetune, "wide": wide, "wall_s": wall,
     "total_wall_s": round(sum(wall.values()), 1),
     "dagger_labels_to_95pct_of_expert": min(reach) if reach else None,
     "finetune_beats_expert": finetune["mean_return"] >= expert["mean_return"],

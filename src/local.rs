@@ -91,7 +91,8 @@ impl LocalLanders {
         })
     }
 
-    /// One episode from each of `seeds`, on fresh landers, `landers` at a time.
+    /// One episode from each of `seeds`, in their order, on fresh landers, `landers` at a
+    /// time.
     pub fn seeded(
         &self,
         actor: &Actor,
@@ -105,13 +106,17 @@ impl LocalLanders {
                 .map(|&s| LunarLander::new(self.config, s))
                 .collect::<Result<_, _>>()?;
             let mut building = vec![EpisodeBuilder::default(); envs.len()];
+            let mut flown = Vec::with_capacity(chunk.len());
             loop {
                 let live: Vec<usize> = (0..envs.len()).filter(|&i| !envs[i].is_done()).collect();
                 if live.is_empty() {
                     break;
                 }
-                done.extend(step_all(&mut envs, &mut building, &live, actor, sample)?);
+                flown.extend(step_all(&mut envs, &mut building, &live, actor, sample)?);
             }
+            // Lander i flew chunk[i].
+            flown.sort_by_key(|f| f.lander);
+            done.extend(flown);
         }
         Ok(done)
     }

@@ -14,8 +14,8 @@ use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
 };
 use lander::learn::policy::ActorKind;
-use lander::learn::report::EvalReport;
-use lander::learn::run_log::Display;
+use lander::learn::report::{EpisodeRow, EvalReport};
+use lander::learn::run_log::{CsvLog, Display};
 use lander::learn::trainer::{EvalSchedule, Serve};
 use lander::plot;
 use lander::ros::collector::{Fleet, Interface};
@@ -152,6 +152,10 @@ enum Command {
         /// Sample from the policy instead of acting greedily.
         #[arg(long)]
         sample: bool,
+        /// Also write each episode (seed, return, length, ending) to this CSV, to hold
+        /// beside another simulator's episodes of the same seeds.
+        #[arg(long)]
+        episodes_csv: Option<PathBuf>,
         /// Episodes run on all these landers at once.
         #[command(flatten)]
         landers: LandersArgs,
@@ -491,6 +495,10 @@ struct CloneTrainArgs {
     #[arg(long, default_value_t = CLONE_LEARNING_RATE.default,
           value_parser = float(&CLONE_LEARNING_RATE), help = CLONE_LEARNING_RATE.to_string())]
     lr: f64,
+    /// linear: down to 5% of --lr at the last Adam step; constant: --lr throughout.
+    #[arg(long, value_parser = choice::<LrSchedule>(),
+          default_value = CloneConfig::default().lr_schedule.flag_name())]
+    lr_schedule: LrSchedule,
     #[arg(long, default_value_t = VALIDATION_FRACTION.default,
           value_parser = float(&VALIDATION_FRACTION), help = VALIDATION_FRACTION.to_string())]
     validation_fraction: f64,
@@ -508,6 +516,7 @@ impl CloneTrainArgs {
             epochs: self.epochs,
             minibatch: self.minibatch,
             learning_rate: self.lr,
+            lr_schedule: self.lr_schedule,
             validation_fraction: self.validation_fraction,
         }
     }
@@ -539,6 +548,10 @@ struct ExpertArgs {
     /// As a pilot, stop after this many episodes (default: until Ctrl-C).
     #[arg(long, value_parser = count::<u64>())]
     episodes: Option<u64>,
+    /// As a pilot with --seed, also write each episode (seed, return, length, ending) to
+    /// this CSV as it ends.
+    #[arg(long)]
+    episodes_csv: Option<PathBuf>,
 }
 
 #[derive(clap::Args, Clone, Debug)]
@@ -1067,13 +1080,19 @@ fn main() -> Result<()> {
             episodes,
             seed,
             sample,
+            episodes_csv,
             landers,
             link,
         } => {
             tch::set_num_threads(1);
             let (learner, _) = lander::learn::checkpoint::load(&policy)?;
+            // A path that cannot be written fails before any episode flies.
+            let mut rows = episodes_csv
+                .as_deref()
+                .map(|p| CsvLog::open(p, false))
+                .transpose()?;
             let (runtime, context) = ros_runtime()?;
-            let report = runtime.block_on(learner_node::eval(
+            let done = runtime.block_on(learner_node::eval(
                 &context,
                 &learner,
                 (
@@ -1085,6 +1104,12 @@ fn main() -> Result<()> {
                 seed,
                 sample,
             ))?;
+            if let Some(rows) = rows.as_mut() {
+                for (s, f) in (seed..).zip(&done) {
+                    rows.write(&EpisodeRow::new(s, f))?;
+                }
+            }
+            let report = EvalReport::from_episodes(&done);
             print_report(
                 if sample {
                     "sampled policy"
@@ -1246,6 +1271,7 @@ fn expert(a: ExpertArgs) -> Result<()> {
         label_service: a.label_service,
         seed: a.seed,
         episodes: a.episodes,
+        episodes_csv: a.episodes_csv,
     };
     let (runtime, context) = ros_runtime()?;
     let report = runtime.block_on(expert_node::run(&context, &options, stop_signal()))?;

@@ -124,6 +124,9 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "bench topics --steps 0",
         "bench topics --landers 0",
         "eval --episodes 0 --policy x",
+        "expert --episodes-csv e.csv",
+        "expert --pilot --episodes-csv e.csv",
+        "clone --demos d --policy p --lr-schedule sideways",
         "replay",
     ];
     let script: String = cases

@@ -34,6 +34,25 @@ fn our_messages(mcap: &std::path::Path) -> Vec<String> {
         .collect()
 }
 
+/// Return, length and ending of the discrete heuristic's episode from `seed`, in-process.
+fn heuristic_episode(seed: u64) -> (f64, u32, &'static str) {
+    use lander::sim::{heuristic::heuristic, LanderConfig, LunarLander, Outcome};
+    let mut env = LunarLander::new(LanderConfig::default(), seed).unwrap();
+    env.reset(Some(seed));
+    let (mut ret, mut outcome) = (0.0, None);
+    while !env.is_done() {
+        let step = env.step(heuristic(&env.observation(), false)).unwrap();
+        ret += step.reward;
+        outcome = step.outcome;
+    }
+    let ending = match outcome {
+        Some(Outcome::Landed) => "landed",
+        Some(Outcome::Crashed) => "crashed",
+        _ => "truncated",
+    };
+    (ret, env.steps(), ending)
+}
+
 #[test]
 fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it() {
     let tmp = tempfile::tempdir().unwrap();
@@ -50,7 +69,8 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              \"$LANDER\" record --landers 2 --out {d}/demos > {d}/record.txt 2> {d}/record.err & rec=$!\n\
              for _ in $(seq 600); do grep -q recording {d}/record.err 2>/dev/null && break; sleep 0.05; done\n\
-             timeout 120 \"$LANDER\" expert --pilot --landers 2 --seed 300 --episodes 4 > {d}/expert.txt\n\
+             timeout 120 \"$LANDER\" expert --pilot --landers 2 --seed 300 --episodes 4 \
+                 --episodes-csv {d}/expert.csv > {d}/expert.txt\n\
              \"$LANDER\" sim --namespace /other --no-markers & other=$!\n\
              trap 'kill $sim $other 2>/dev/null || true' EXIT\n\
              timeout 120 \"$LANDER\" learn --namespace /other --total-steps 1000 --steps-per-batch 500 --eval-every 0 \
@@ -74,6 +94,27 @@ fn the_expert_flies_record_writes_a_bag_rosbags_reads_and_clone_learns_from_it()
         "{}",
         read("expert.txt")
     );
+    // One row per episode, in seed order, each the episode the core's heuristic flies
+    // from that seed.
+    let rows: Vec<Vec<String>> = read("expert.csv")
+        .lines()
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(rows[0], ["seed", "return", "length", "ending"]);
+    assert_eq!(rows.len(), 5, "{rows:?}");
+    for (row, seed) in rows[1..].iter().zip(300u64..) {
+        let (ret, length, ending) = heuristic_episode(seed);
+        assert_eq!(row[0], seed.to_string());
+        let theirs: f64 = row[1].parse().unwrap();
+        assert!(
+            (theirs - ret).abs() < 1e-3,
+            "seed {seed}: {theirs} vs {ret}"
+        );
+        assert_eq!(
+            (row[2].as_str(), row[3].as_str()),
+            (length.to_string().as_str(), ending)
+        );
+    }
     // Ctrl-C closed the bag: complete, in place, nothing half-written beside it.
     assert!(
         read("record.txt").starts_with("recorded "),

@@ -23,7 +23,8 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
              cp {d}/p.safetensors {d}/first.safetensors\n\
              cp {d}/p-best.safetensors {d}/first-best.safetensors\n\
-             timeout 120 \"$LANDER\" eval --policy {d}/first-best --landers 3 --episodes 5 --seed 20000 > {d}/best.txt\n\
+             timeout 120 \"$LANDER\" eval --policy {d}/first-best --landers 3 --episodes 5 --seed 20000 \
+                 --episodes-csv {d}/best.csv > {d}/best.txt\n\
              timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
@@ -97,6 +98,27 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         "during training {during:?}, lander eval {again}"
     );
     assert_eq!(again["landed"].as_f64().unwrap(), during.landed);
+    // Episode by episode, in seed order, each the policy's episode of that seed in-process.
+    let (best, _) = checkpoint::load(&dir.join("first-best")).unwrap();
+    let core = lander::local::LocalLanders::new(Default::default(), 1, 0).unwrap();
+    let csv = read("best.csv");
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 5, "{csv}");
+    for (row, seed) in rows.iter().zip(20000u64..) {
+        let ours = &core.seeded(&best.actor, &[seed], false).unwrap()[0];
+        assert_eq!(row[0], seed.to_string(), "{csv}");
+        let theirs: f64 = row[1].parse().unwrap();
+        let r = ours.episode.total_reward();
+        assert!(
+            (theirs - r).abs() <= 1e-3 * r.abs().max(1.0),
+            "seed {seed}: {csv}"
+        );
+        assert_eq!(row[2], ours.episode.len().to_string(), "seed {seed}: {csv}");
+    }
 
     // Resumed: the same run goes on (steps and updates continue, the CSV is appended).
     let (_, resumed) = checkpoint::load(&dir.join("p.safetensors")).unwrap();

@@ -257,6 +257,19 @@ impl Choice for LrSchedule {
 /// The linear schedule's floor, as a fraction of the initial rate.
 const LINEAR_FLOOR: f64 = 0.05;
 
+impl LrSchedule {
+    /// The rate after `done` of `total` (steps, updates, ...) when the run starts at `lr`.
+    pub fn rate_at(self, lr: f64, done: u64, total: u64) -> f64 {
+        match self {
+            LrSchedule::Constant => lr,
+            LrSchedule::Linear => {
+                let left = 1.0 - done as f64 / total.max(1) as f64;
+                lr * left.max(LINEAR_FLOOR)
+            }
+        }
+    }
+}
+
 impl ReinforceConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         LEARNING_RATE.check(self.learning_rate)?;
@@ -296,13 +309,7 @@ impl ReinforceConfig {
 
     /// The learning rate for the update after `done` of `total` env steps.
     pub fn learning_rate_at(&self, done: u64, total: u64) -> f64 {
-        match self.lr_schedule {
-            LrSchedule::Constant => self.learning_rate,
-            LrSchedule::Linear => {
-                let left = 1.0 - done as f64 / total.max(1) as f64;
-                self.learning_rate * left.max(LINEAR_FLOOR)
-            }
-        }
+        self.lr_schedule.rate_at(self.learning_rate, done, total)
     }
 
     /// The entropy bonus's weight for the update after `done` of `total` env steps.

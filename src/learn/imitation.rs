@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use serde::Serialize;
 use tch::{Device, Kind, Tensor};
 
+use super::config::LrSchedule;
 use super::policy::{ActorKind, OBS_DIM};
 use super::reinforce::Reinforce;
 use crate::spec::{FloatSpec, OutOfRange, Range};
@@ -94,7 +95,7 @@ impl Demos {
 pub const CLONE_LEARNING_RATE: FloatSpec = FloatSpec {
     name: "lr",
     description: "Adam's learning rate for behaviour cloning",
-    default: 1e-3,
+    default: 1e-2,
     range: Range::Above(0.0),
 };
 pub const VALIDATION_FRACTION: FloatSpec = FloatSpec {
@@ -110,15 +111,18 @@ pub struct CloneConfig {
     pub epochs: usize,
     pub minibatch: usize,
     pub learning_rate: f64,
+    /// Over the run's Adam steps (linear: down to 5% of the rate at the last).
+    pub lr_schedule: LrSchedule,
     pub validation_fraction: f64,
 }
 
 impl Default for CloneConfig {
     fn default() -> Self {
         CloneConfig {
-            epochs: 30,
+            epochs: 100,
             minibatch: 256,
             learning_rate: CLONE_LEARNING_RATE.default,
+            lr_schedule: LrSchedule::Linear,
             validation_fraction: VALIDATION_FRACTION.default,
         }
     }
@@ -201,9 +205,11 @@ pub fn behaviour_cloning(
         obs.index_select(0, &val_idx),
         actions.index_select(0, &val_idx),
     );
-    learner.set_learning_rate(config.learning_rate);
     let train_n = n - held_out;
     let mb = config.minibatch as i64;
+    let steps_per_epoch = (train_n + mb - 1) / mb;
+    let total_steps = steps_per_epoch as u64 * config.epochs as u64;
+    let mut step = 0u64;
     let mut epochs = Vec::with_capacity(config.epochs);
     for epoch in 1..=config.epochs {
         let shuffled =
@@ -213,6 +219,12 @@ pub fn behaviour_cloning(
         while start < train_n {
             let len = mb.min(train_n - start);
             let idx = shuffled.narrow(0, start, len);
+            learner.set_learning_rate(config.lr_schedule.rate_at(
+                config.learning_rate,
+                step,
+                total_steps,
+            ));
+            step += 1;
             let loss = nll(
                 learner,
                 &obs.index_select(0, &idx),
@@ -388,6 +400,52 @@ mod tests {
             "{a:?}"
         );
         assert_eq!(last.validation_agreement, 1.0);
+    }
+
+    /// (state, action) pairs of Gymnasium's heuristic flying seeded episodes in-process.
+    fn heuristic_demos(pairs: usize) -> Demos {
+        use crate::sim::{heuristic::heuristic, Action, LanderConfig, LunarLander};
+        let mut demos = Demos::new(ActorKind::Categorical);
+        let mut env = LunarLander::new(LanderConfig::default(), 0).unwrap();
+        for seed in 0.. {
+            env.reset(Some(seed));
+            while !env.is_done() {
+                let obs = env.observation();
+                let action = heuristic(&obs, false);
+                let Action::Discrete(a) = action else {
+                    unreachable!("the discrete heuristic")
+                };
+                demos.push(
+                    obs,
+                    &Label {
+                        action: a,
+                        throttle: [0.0; 2],
+                    },
+                );
+                if demos.len() == pairs {
+                    return demos;
+                }
+                env.step(action).unwrap();
+            }
+        }
+        unreachable!("the seeds never run out")
+    }
+
+    #[test]
+    fn regression_the_default_cloning_fits_the_heuristic() {
+        // 30 epochs at a constant 0.001 agreed with the expert on 90% of held-out states at
+        // 20k pairs (85% here, against 96-97%) and cloned 1k-2k steps into policies that
+        // crashed nearly always.
+        let mut l = learner(ActorKind::Categorical);
+        let epochs = behaviour_cloning(
+            &mut l,
+            &heuristic_demos(5000),
+            &CloneConfig::default(),
+            &mut |_| {},
+        )
+        .unwrap();
+        let last = epochs.last().unwrap();
+        assert!(last.validation_agreement > 0.93, "{last:?}");
     }
 
     #[test]

@@ -24,6 +24,28 @@ pub struct Finished {
     pub lander: usize,
 }
 
+/// One episode of a seeded evaluation, a row of `--episodes-csv`: what to hold beside
+/// another simulator's episode of the same seed.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRow {
+    pub seed: u64,
+    #[serde(rename = "return")]
+    pub episode_return: f64,
+    pub length: usize,
+    pub ending: Ending,
+}
+
+impl EpisodeRow {
+    pub fn new(seed: u64, f: &Finished) -> Self {
+        EpisodeRow {
+            seed,
+            episode_return: f.episode.total_reward(),
+            length: f.episode.len(),
+            ending: f.ending,
+        }
+    }
+}
+
 /// Outcome counts of a set of episodes (greedy or sampled).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EvalReport {

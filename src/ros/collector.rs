@@ -510,7 +510,7 @@ impl Collector {
         Ok(())
     }
 
-    /// One episode from each of `seeds` (reset calls), greedy unless `sample`, on as many
+    /// One episode from each of `seeds` (reset calls), in the order of `seeds`, on as many
     /// landers at once as there are; what those landers were flying is abandoned.
     pub async fn seeded(
         &mut self,
@@ -523,10 +523,12 @@ impl Collector {
             self.reset_many(&seeded_resets(chunk)).await?;
             flying[..chunk.len()].fill(Flying::Once);
             let mut all_done = |f: &[Finished]| f.len() >= chunk.len();
-            done.extend(
-                self.run(pilot, &mut flying, &mut all_done, Vec::new())
-                    .await?,
-            );
+            let mut flown = self
+                .run(pilot, &mut flying, &mut all_done, Vec::new())
+                .await?;
+            // Lander i flew chunk[i].
+            flown.sort_by_key(|f| f.lander);
+            done.extend(flown);
         }
         Ok(done)
     }

@@ -5,6 +5,8 @@
 //!   "what would you do here" for a batch of observations keyed by (lander, episode, step),
 //!   in both action spaces at once;
 //! - pilot, with `--pilot`: it flies the landers, as a demonstrator with a joystick would.
+use std::path::PathBuf;
+
 use ros2_client::{Context, ServiceMapping};
 
 use super::client::ClientError;
@@ -13,8 +15,9 @@ use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use super::qos::{default_qos, lock_step_qos};
 use super::setup::{endpoint, name, SetupError};
 use crate::learn::policy::ActorKind;
-use crate::learn::report::{EvalReport, EvalTally, Finished};
+use crate::learn::report::{EpisodeRow, EvalReport, EvalTally, Finished};
 use crate::learn::rollout::{ActorAction, Decision};
+use crate::learn::run_log::{CsvLog, LogError};
 use crate::sim::action::Action;
 use crate::sim::heuristic::heuristic;
 
@@ -28,6 +31,8 @@ pub enum ExpertError {
     Client(#[from] ClientError),
     #[error("{0}")]
     Options(String),
+    #[error("cannot write the episodes CSV {0}")]
+    Log(#[from] LogError),
 }
 
 #[derive(Clone, Debug)]
@@ -44,6 +49,8 @@ pub struct ExpertOptions {
     pub seed: Option<u64>,
     /// As a pilot: stop after this many episodes (None: until stopped).
     pub episodes: Option<u64>,
+    /// As a pilot with a seed: each episode ends a row of this CSV.
+    pub episodes_csv: Option<PathBuf>,
 }
 
 /// The heuristic as a pilot: the action of the landers' action space.
@@ -133,6 +140,16 @@ pub async fn run(
             "landers and episodes must be at least 1".into(),
         ));
     }
+    if o.episodes_csv.is_some() && !(o.pilot && o.seed.is_some()) {
+        return Err(ExpertError::Options(
+            "--episodes-csv needs --pilot and --seed: a row names its episode's seed".into(),
+        ));
+    }
+    let mut rows = o
+        .episodes_csv
+        .as_deref()
+        .map(|p| CsvLog::open(p, false))
+        .transpose()?;
     let topics = if o.pilot {
         o.fleet.groups()
     } else {
@@ -192,7 +209,13 @@ pub async fn run(
                         .episodes
                         .map_or(o.fleet.len() as u64, |n| n - flown.episodes() as u64);
                     let seeds: Vec<u64> = (next..next + left.min(o.fleet.len() as u64)).collect();
-                    collector.seeded(pilot, &seeds).await?
+                    let done = collector.seeded(pilot, &seeds).await?;
+                    if let Some(rows) = rows.as_mut() {
+                        for (&s, f) in seeds.iter().zip(&done) {
+                            rows.write(&EpisodeRow::new(s, f))?;
+                        }
+                    }
+                    done
                 }
                 None => {
                     let want = o.episodes.map_or(1, |n| n as usize - flown.episodes());

@@ -233,7 +233,8 @@ pub async fn control(
 }
 
 /// `lander eval`: `episodes` seeded episodes (seed, seed+1, ...) through the sim nodes'
-/// reset services, greedy unless `sample`, on as many landers at once as `landers`.
+/// reset services, greedy unless `sample`, on as many landers at once as `landers`; the
+/// episodes in the order of their seeds.
 pub async fn eval(
     context: &Context,
     learner: &Reinforce,
@@ -241,7 +242,7 @@ pub async fn eval(
     episodes: u64,
     seed: u64,
     sample: bool,
-) -> Result<EvalReport, LearnerError> {
+) -> Result<Vec<Finished>, LearnerError> {
     if episodes == 0 || fleet.is_empty() {
         return Err(LearnerError::Options(
             "episodes and landers must be at least 1".into(),
@@ -253,8 +254,7 @@ pub async fn eval(
         actor: &learner.actor,
         sample,
     };
-    let done = collector.seeded(pilot, &seeds).await?;
-    Ok(EvalReport::from_episodes(&done))
+    Ok(collector.seeded(pilot, &seeds).await?)
 }
 
 #[cfg(test)]
