@@ -8,7 +8,8 @@
 #   eval      every BC and DAgger policy, greedy, on seeds 10000..10099 (`lander eval`);
 #   finetune  REINFORCE from the 20k-label DAgger policy (`lander learn --init-from`, 200k
 #             steps, no entropy bonus; by default --lr 0.001 --eval-every 5: a policy that
-#             already lands is fine-tuned gently), its served policy evaluated the same way;
+#             already lands is fine-tuned gently; --init-temperature 5: the clone's logits
+#             divided by 5, so that it explores), its served policy evaluated the same way;
 #   wide      the expert, BC-20000, DAgger-20000 and the fine-tuned policy on WIDE_EPISODES
 #             seeds from 10000 (default 1000; 0 skips it), each episode in a CSV
 #             (`--episodes-csv`), compared seed by seed with the expert's: 100 seeds tell
@@ -22,7 +23,7 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 budgets=${1:-"1000 2000 5000 10000 20000 50000"}
 shift $(( $# < 1 ? $# : 1 ))
-[ $# -gt 0 ] || set -- --lr 0.001 --eval-every 5
+[ $# -gt 0 ] || set -- --lr 0.001 --eval-every 5 --init-temperature 5
 landers=${LANDERS:-16}
 wide=${WIDE_EPISODES:-1000}
 bash launch_scripts/setup.sh >&2

@@ -8,7 +8,7 @@ use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
-    GAE_LAMBDA, GAMMA, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
+    GAE_LAMBDA, GAMMA, INIT_TEMPERATURE, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
 };
 use lander::learn::imitation::{
     CloneConfig, BETA0, BETA_DECAY, CLONE_LEARNING_RATE, VALIDATION_FRACTION,
@@ -22,7 +22,7 @@ use lander::ros::collector::{Fleet, Interface};
 use lander::ros::context::RosEnv;
 use lander::ros::expert_node::{self, ExpertOptions};
 use lander::ros::imitation::{self, CloneOptions, DaggerOptions};
-use lander::ros::learner_node::{self, LearnOptions};
+use lander::ros::learner_node::{self, InitFrom, LearnOptions};
 use lander::ros::recorder::{self, RecordOptions};
 use lander::ros::ros_args::{self, Flags, Mapping, RosArgs};
 use lander::ros::sim_node::{SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
@@ -469,6 +469,9 @@ struct LearnArgs {
     /// fresh critic and optimizer.
     #[arg(long, conflicts_with = "resume")]
     init_from: Option<PathBuf>,
+    #[arg(long, requires = "init_from", default_value_t = INIT_TEMPERATURE.default,
+          value_parser = float(&INIT_TEMPERATURE), help = INIT_TEMPERATURE.to_string())]
+    init_temperature: f64,
     /// CSV log, one row per update (the README lists the columns).
     #[arg(long, default_value = "runs/progress.csv")]
     csv: PathBuf,
@@ -939,7 +942,10 @@ fn learn(a: LearnArgs) -> Result<()> {
         interface: a.link.interface,
         policy: a.policy,
         resume: a.resume,
-        init_from: a.init_from,
+        init_from: a.init_from.map(|path| InitFrom {
+            path,
+            temperature: a.init_temperature,
+        }),
         checkpoint_every: t.checkpoint_every,
         overlap: t.overlap_updates,
         eval: t.eval(),

@@ -120,6 +120,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --baseline critic",
         "learn --clip-around sideways",
         "learn --overlap-updates maybe",
+        "learn --init-temperature 2",
+        "learn --init-from p --init-temperature 0",
         "sim --command-timeout 0",
         "bench topics --steps 0",
         "bench topics --landers 0",

@@ -23,6 +23,14 @@ pub const LEARNING_RATE: FloatSpec = FloatSpec {
     default: 5e-3,
     range: Range::Above(0.0),
 };
+pub const INIT_TEMPERATURE: FloatSpec = FloatSpec {
+    name: "init_temperature",
+    description: "With --init-from: the started-from policy's logits divided by this (a \
+                  Gaussian's std multiplied by it), its greedy actions unchanged, so a sharp \
+                  clone explores",
+    default: 1.0,
+    range: Range::Above(0.0),
+};
 pub const GAMMA: FloatSpec = FloatSpec {
     name: "gamma",
     description: "Discount of the reward-to-go",

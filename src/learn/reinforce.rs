@@ -268,15 +268,26 @@ impl Reinforce {
     }
 
     /// Copies `other`'s actor weights into this learner's actor (a warm start: the critic
-    /// and the optimizer stay fresh).
-    pub fn init_actor_from(&mut self, other: &Reinforce) {
+    /// and the optimizer stay fresh), its sampling spread widened by `temperature`: the
+    /// categorical logits divided by it, the Gaussian's standard deviation multiplied by
+    /// it; the greedy actions stay the same. A clone fitted to a deterministic expert
+    /// samples nearly its greedy actions, and REINFORCE learns little from those.
+    pub fn init_actor_from(&mut self, other: &Reinforce, temperature: f64) {
         let source = other.vs.variables();
         let mut mine = self.vs.variables();
         for (name, value) in source.iter().filter(|(n, _)| n.starts_with("actor.")) {
             let var = mine
                 .get_mut(name)
                 .expect("the same actor kind has the same tensors");
-            tch::no_grad(|| var.copy_(value));
+            // The tensor names are policy.rs's: l2 is the logits' layer.
+            let value = match (self.actor.kind, name.as_str()) {
+                (ActorKind::Categorical, "actor.l2.weight" | "actor.l2.bias") => {
+                    value / temperature
+                }
+                (ActorKind::Gaussian, "actor.log_std") => value + temperature.ln(),
+                _ => value.shallow_clone(),
+            };
+            tch::no_grad(|| var.copy_(&value));
         }
     }
 
@@ -910,13 +921,46 @@ mod tests {
 
     /// `lander learn --init-from`: the clone's actor, a fresh critic.
     #[test]
+    fn a_warm_start_at_a_temperature_widens_the_spread_and_keeps_the_greedy_actions() {
+        let obs = Tensor::from_slice(&[
+            0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0, 0.0, -0.4, 0.2, 0.1, -0.3, 0.2, 1.0, 0.0,
+        ])
+        .view([2, 8]);
+        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
+            let source = Reinforce::new(kind, one_step(), 1);
+            let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
+            target.init_actor_from(&source, 4.0);
+            let close = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) < 1e-6;
+            let ((ours, _), (theirs, _)) = (target.actor.greedy(&obs), source.actor.greedy(&obs));
+            assert_eq!(ours, theirs, "{kind:?}: the greedy actions");
+            match kind {
+                ActorKind::Categorical => assert!(close(
+                    &target.actor.head(&obs),
+                    &(source.actor.head(&obs) / 4.0)
+                )),
+                ActorKind::Gaussian => {
+                    let (t, s) = (
+                        target.actor.log_std().unwrap(),
+                        source.actor.log_std().unwrap(),
+                    );
+                    for k in 0..2 {
+                        assert!((t[k] - s[k] - 4f32.ln()).abs() < 1e-6, "{t:?} {s:?}");
+                    }
+                }
+            }
+            let entropy = |l: &Reinforce| l.actor.entropy(&obs).mean(Kind::Float).double_value(&[]);
+            assert!(entropy(&target) > entropy(&source), "{kind:?}");
+        }
+    }
+
+    #[test]
     fn init_from_copies_the_actor_and_nothing_else() {
         let obs = Tensor::from_slice(&[0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0]).view([1, 8]);
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
             let source = Reinforce::new(kind, one_step(), 1);
             let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
             let critic_before = target.critic.as_ref().unwrap().scaled_value(&obs);
-            target.init_actor_from(&source);
+            target.init_actor_from(&source, 1.0);
             let same = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) == 0.0;
             assert!(same(&target.actor.head(&obs), &source.actor.head(&obs)));
             assert!(same(

@@ -12,7 +12,7 @@ use super::collector::{CollectError, Collector, Fleet, Interface, Policy};
 use super::setup::SetupError;
 use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
-use crate::learn::config::{ConfigError, ReinforceConfig};
+use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{EvalReport, EvalTally, Finished};
@@ -41,6 +41,14 @@ pub enum LearnerError {
     Options(String),
 }
 
+/// The policy a fresh run starts from.
+#[derive(Clone, Debug)]
+pub struct InitFrom {
+    pub path: PathBuf,
+    /// `Reinforce::init_actor_from`'s.
+    pub temperature: f64,
+}
+
 /// Hyperparameters and run options of `lander learn`.
 #[derive(Clone, Debug)]
 pub struct LearnOptions {
@@ -57,7 +65,7 @@ pub struct LearnOptions {
     pub policy: PathBuf,
     pub resume: bool,
     /// Start from this checkpoint's actor (fresh critic and optimizer).
-    pub init_from: Option<PathBuf>,
+    pub init_from: Option<InitFrom>,
     pub checkpoint_every: u64,
     /// `RunOptions::overlap`.
     pub overlap: bool,
@@ -74,6 +82,11 @@ impl LearnOptions {
     /// Refuses what would panic or never finish, before DDS starts.
     pub fn validate(&self) -> Result<(), LearnerError> {
         self.reinforce.validate()?;
+        if let Some(init) = &self.init_from {
+            INIT_TEMPERATURE
+                .check(init.temperature)
+                .map_err(ConfigError::from)?;
+        }
         let positive = [
             ("landers", self.fleet.landers as u64),
             ("checkpoint_every", self.checkpoint_every),
@@ -116,10 +129,10 @@ fn start_or_resume(
     };
     if !o.resume {
         let mut learner = Reinforce::new(kind, o.reinforce.clone(), o.seed);
-        if let Some(path) = &o.init_from {
-            let (from, _) = checkpoint::load(path)?;
-            check_kind(&from, path)?;
-            learner.init_actor_from(&from);
+        if let Some(init) = &o.init_from {
+            let (from, _) = checkpoint::load(&init.path)?;
+            check_kind(&from, &init.path)?;
+            learner.init_actor_from(&from, init.temperature);
         }
         return Ok((learner, Progress::default(), None));
     }
