@@ -919,7 +919,8 @@ mod tests {
         ));
     }
 
-    /// `lander learn --init-from`: the clone's actor, a fresh critic.
+    /// `lander learn --init-from --init-temperature`: a wider spread around the same greedy
+    /// actions.
     #[test]
     fn a_warm_start_at_a_temperature_widens_the_spread_and_keeps_the_greedy_actions() {
         let obs = Tensor::from_slice(&[
@@ -953,6 +954,7 @@ mod tests {
         }
     }
 
+    /// `lander learn --init-from`: the clone's actor, a fresh critic.
     #[test]
     fn init_from_copies_the_actor_and_nothing_else() {
         let obs = Tensor::from_slice(&[0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0]).view([1, 8]);
