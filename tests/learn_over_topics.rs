@@ -4,6 +4,7 @@ mod common;
 
 use common::{result_json, run_isolated};
 use lander::learn::checkpoint;
+use lander::learn::run_log::ProgressRow;
 
 #[test]
 fn short_training_run_checkpoints_resumes_and_serves() {
@@ -51,7 +52,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .collect();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed"
+        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,episodes_dropped"
     );
     assert!(rows.len() >= 6, "{csv}");
     let column = |name: &str| {
@@ -63,11 +64,14 @@ fn short_training_run_checkpoints_resumes_and_serves() {
             .unwrap()
     };
     let (loss, epochs, eval) = (column("loss"), column("epochs"), column("eval_mean_return"));
+    let dropped = column("episodes_dropped");
     assert!(
         rows.iter()
             .all(|r| r[loss].unwrap().is_finite() && r[epochs] >= Some(1.0)),
         "{csv}"
     );
+    // Nothing broke a stream here: no episode was thrown away.
+    assert!(rows.iter().all(|r| r[dropped] == Some(0.0)), "{csv}");
     // A greedy evaluation every second update (and after the last), empty otherwise.
     assert!(rows[0][eval].is_none() && rows[1][eval].is_some(), "{csv}");
     let best = checkpoint::sidecar_if_any(&dir.join("p-best"))
@@ -276,6 +280,16 @@ fn learner_survives_a_sim_restart() {
         "{:?}",
         sidecar.progress
     );
+    // The episode the kill broke is counted in the CSV, as on the statistics topic.
+    let csv = std::fs::read_to_string(dir.join("r.csv")).unwrap();
+    let rows: Vec<ProgressRow> = csv::Reader::from_reader(csv.as_bytes())
+        .deserialize()
+        .collect::<Result<_, _>>()
+        .unwrap();
+    let dropped: Vec<u64> = rows.iter().map(|r| r.episodes_dropped).collect();
+    assert_eq!(dropped[0], 0, "{csv}");
+    assert!(*dropped.last().unwrap() >= 1, "{csv}");
+    assert!(dropped.windows(2).all(|w| w[0] <= w[1]), "{csv}");
 }
 
 /// Several sim processes, one learner: `--namespace /a --namespace /b` drives both sims'

@@ -2,6 +2,7 @@
 //! a CSV row and the progress bar (or a plain line every ten updates off a terminal). A
 //! write that fails is reported once, on stderr, and training goes on.
 use std::fs::File;
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 
 use indicatif::{ProgressBar, ProgressStyle};
@@ -43,6 +44,9 @@ pub struct ProgressRow {
     /// Greedy evaluation on the validation seeds after this update (empty when none).
     pub eval_mean_return: Option<f64>,
     pub eval_landed: Option<f64>,
+    /// Episodes thrown away so far because their lander's stream broke (a sim restarted,
+    /// states lost), as the statistics topic counts them.
+    pub episodes_dropped: u64,
 }
 
 impl ProgressRow {
@@ -62,6 +66,7 @@ impl ProgressRow {
             entropy_coef: r.update.entropy_coef,
             eval_mean_return: r.eval.as_ref().map(|e| e.mean_return),
             eval_landed: r.eval.as_ref().map(|e| e.landed),
+            episodes_dropped: r.episodes_dropped,
         }
     }
 }
@@ -72,6 +77,9 @@ pub struct CsvLog {
     path: PathBuf,
     /// None once a write failed: the log stops there.
     writer: Option<csv::Writer<File>>,
+    /// The header line of the file appended to, until the first row is checked against it:
+    /// rows of other columns (another build's log) would corrupt it.
+    appending_to: Option<String>,
 }
 
 impl CsvLog {
@@ -84,7 +92,11 @@ impl CsvLog {
         if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(err)?;
         }
-        let fresh = !append || !path.exists();
+        let appending_to = match append {
+            true if path.exists() => first_line(path).map_err(err)?,
+            _ => None,
+        };
+        let fresh = appending_to.is_none();
         let file = std::fs::OpenOptions::new()
             .create(true)
             .append(!fresh)
@@ -99,6 +111,7 @@ impl CsvLog {
                     .has_headers(fresh)
                     .from_writer(file),
             ),
+            appending_to,
         })
     }
 
@@ -108,8 +121,8 @@ impl CsvLog {
         let Some(writer) = self.writer.as_mut() else {
             return Ok(());
         };
-        let written = writer
-            .serialize(row)
+        let written = continues(self.appending_to.take(), row)
+            .and_then(|()| writer.serialize(row))
             .and_then(|()| writer.flush().map_err(csv::Error::from));
         written.map_err(|source| {
             self.writer = None;
@@ -123,6 +136,42 @@ impl CsvLog {
     pub fn stopped(&self) -> bool {
         self.writer.is_none()
     }
+}
+
+/// A file's first line (None when it is empty).
+fn first_line(path: &Path) -> std::io::Result<Option<String>> {
+    let mut line = String::new();
+    BufReader::new(File::open(path)?).read_line(&mut line)?;
+    let line = line.trim_end_matches(['\r', '\n']);
+    Ok((!line.is_empty()).then(|| line.to_string()))
+}
+
+/// Whether rows like `row` may go on after `header`, the first line of the file appended to
+/// (None: a new file).
+fn continues<R: Serialize>(header: Option<String>, row: &R) -> Result<(), csv::Error> {
+    let Some(header) = header else {
+        return Ok(());
+    };
+    let ours = header_of(row)?;
+    if header == ours {
+        return Ok(());
+    }
+    Err(std::io::Error::new(
+        std::io::ErrorKind::InvalidData,
+        format!("its columns ({header}) are not the ones this build writes ({ours}); it is left as it was: log to a new file"),
+    )
+    .into())
+}
+
+/// The header line the csv crate writes for rows like `row`.
+fn header_of<R: Serialize>(row: &R) -> Result<String, csv::Error> {
+    let mut writer = csv::Writer::from_writer(Vec::new());
+    writer.serialize(row)?;
+    let bytes = writer
+        .into_inner()
+        .map_err(|e| csv::Error::from(e.into_error()))?;
+    let text = String::from_utf8_lossy(&bytes);
+    Ok(text.lines().next().unwrap_or_default().to_string())
 }
 
 /// How a run shows its progress on the terminal.
@@ -243,6 +292,7 @@ mod tests {
             entropy_coef: 0.02,
             eval_mean_return: (env_steps == 200).then_some(150.5),
             eval_landed: (env_steps == 200).then_some(0.5),
+            episodes_dropped: 2,
         }
     }
 
@@ -259,7 +309,7 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text.lines().next().unwrap(),
-            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed"
+            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,episodes_dropped"
         );
         let rows: Vec<ProgressRow> = csv::Reader::from_path(&path)
             .unwrap()
@@ -267,6 +317,33 @@ mod tests {
             .collect::<Result<_, _>>()
             .unwrap();
         assert_eq!(rows, vec![row(100), row(200)]);
+    }
+
+    /// A resumed run appended this build's rows under another build's header (the CSV
+    /// gained `episodes_dropped`), misaligning every column after it.
+    #[test]
+    fn regression_a_resumed_log_of_other_columns_is_refused_and_left_as_it_was() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("progress.csv");
+        let before = "env_steps,wall_seconds,mean_return\n100,1.5,-120.25\n";
+        std::fs::write(&path, before).unwrap();
+        let mut resumed = CsvLog::open(&path, true).unwrap();
+        let err = resumed.write(&row(200)).unwrap_err();
+        let cause = std::error::Error::source(&err).unwrap().to_string();
+        assert!(err.to_string().contains("progress.csv"), "{err}");
+        assert!(
+            cause.contains("env_steps,wall_seconds,mean_return)"),
+            "{cause}"
+        );
+        assert!(cause.contains("episodes_dropped"), "{cause}");
+        assert!(resumed.stopped());
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), before);
+        // An empty file is a new log: it gets the header.
+        std::fs::write(&path, "").unwrap();
+        CsvLog::open(&path, true).unwrap().write(&row(100)).unwrap();
+        assert!(std::fs::read_to_string(&path)
+            .unwrap()
+            .starts_with("env_steps,"));
     }
 
     /// `let _ =` on a row used to lose the log silently on a full disk.
