@@ -323,9 +323,8 @@ struct TrainArgs {
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
     steps_per_batch: usize,
-    #[arg(long, default_value_t = ReinforceConfig::default().learning_rate,
-          value_parser = float(&LEARNING_RATE), help = LEARNING_RATE.to_string())]
-    lr: f64,
+    #[arg(long, value_parser = float(&LEARNING_RATE), help = LEARNING_RATE.to_string())]
+    lr: Option<f64>,
     /// linear: down to 5% of --lr at --total-steps; constant: --lr throughout.
     #[arg(long, value_parser = choice::<LrSchedule>(),
           default_value = ReinforceConfig::default().lr_schedule.flag_name())]
@@ -375,10 +374,10 @@ struct TrainArgs {
           default_value = ReinforceConfig::default().clip_around.flag_name())]
     clip_around: ClipAround,
     /// Generalised advantage estimation's λ, in [0, 1], with --baseline value (none: the
-    /// reward-to-go minus V).
-    #[arg(long, value_parser = limit(&GAE_LAMBDA),
-          default_value_t = Limit(ReinforceConfig::default().gae_lambda))]
-    gae_lambda: Limit,
+    /// reward-to-go minus V; the default for the discrete lander, 0.95 for the continuous
+    /// one with the value baseline).
+    #[arg(long, value_parser = limit(&GAE_LAMBDA))]
+    gae_lambda: Option<Limit>,
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_until,
           value_parser = float(&ENTROPY_UNTIL), help = ENTROPY_UNTIL.to_string())]
     entropy_until: f64,
@@ -416,9 +415,10 @@ struct TrainArgs {
 
 impl TrainArgs {
     fn reinforce(&self) -> ReinforceConfig {
+        let defaults = ReinforceConfig::defaults_for(ActorKind::for_continuous(self.continuous));
         ReinforceConfig {
             gamma: self.gamma,
-            learning_rate: self.lr,
+            learning_rate: self.lr.unwrap_or(defaults.learning_rate),
             lr_schedule: self.lr_schedule,
             steps_per_batch: self.steps_per_batch,
             importance_weights: self.importance_weights,
@@ -428,14 +428,16 @@ impl TrainArgs {
             max_weight: self.max_weight.0,
             target_kl: self.target_kl.0,
             baseline: self.baseline,
-            entropy_coef: self.entropy_coef.unwrap_or_else(|| {
-                let kind = ActorKind::for_continuous(self.continuous);
-                ReinforceConfig::defaults_for(kind).entropy_coef
-            }),
+            entropy_coef: self.entropy_coef.unwrap_or(defaults.entropy_coef),
             entropy_until: self.entropy_until,
             clip_ratio: self.clip_ratio.0,
             clip_around: self.clip_around,
-            gae_lambda: self.gae_lambda.0,
+            // The default λ goes with the value baseline it needs.
+            gae_lambda: match self.gae_lambda {
+                Some(Limit(lambda)) => lambda,
+                None if self.baseline == Baseline::Value => defaults.gae_lambda,
+                None => None,
+            },
         }
     }
 
@@ -1461,6 +1463,43 @@ mod tests {
             panic!("bench learn")
         };
         assert_eq!(b.train.reinforce(), ReinforceConfig::default());
+        // The continuous lander's own: its rate, GAE, no entropy bonus.
+        let Command::Learn(a) = Cli::parse_from(["lander", "learn", "--continuous"]).command else {
+            panic!("learn")
+        };
+        let gaussian = ReinforceConfig::defaults_for(ActorKind::Gaussian);
+        assert_eq!(a.train.reinforce(), gaussian);
+        assert_eq!(
+            (
+                gaussian.learning_rate,
+                gaussian.gae_lambda,
+                gaussian.entropy_coef
+            ),
+            (2e-3, Some(0.95), 0.0)
+        );
+        // Flags given win; the mean baseline, which GAE cannot use, drops the default λ.
+        let Command::Learn(a) = Cli::parse_from([
+            "lander",
+            "learn",
+            "--continuous",
+            "--lr",
+            "0.005",
+            "--gae-lambda",
+            "none",
+        ])
+        .command
+        else {
+            panic!("learn")
+        };
+        let c = a.train.reinforce();
+        assert_eq!((c.learning_rate, c.gae_lambda), (0.005, None));
+        let Command::Learn(a) =
+            Cli::parse_from(["lander", "learn", "--continuous", "--baseline", "mean"]).command
+        else {
+            panic!("learn")
+        };
+        assert_eq!(a.train.reinforce().gae_lambda, None);
+        assert!(a.train.reinforce().validate().is_ok());
         let Command::Learn(a) = Cli::parse_from([
             "lander",
             "learn",

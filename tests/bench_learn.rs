@@ -111,3 +111,38 @@ fn an_overlapped_run_in_process_is_the_same_run_every_time() {
     assert!(first.len() >= 8, "{first:?}");
     assert_eq!(first, run());
 }
+
+/// The Gaussian actor learnt at the categorical's rate (0.005), where on seeds 0, 1 and 3
+/// its first update moved the policy by a KL of 6.6–11.2 (Adam carrying the unbounded mean
+/// on after the clip had zeroed its gradient), and half the seeds ended falling unbraked.
+/// With the continuous lander's own defaults (0.002, GAE) the first update stays near the
+/// policy that flew its batch; the old rate is run beside them, so the test can fail.
+#[test]
+fn regression_the_continuous_defaults_keep_the_first_update_near_its_policy() {
+    let first_kl = |seed: &str, extra: &[&str]| {
+        let out = tempfile::tempdir().unwrap();
+        let mut args = vec![
+            "--continuous",
+            "--seeds",
+            seed,
+            "--total-steps",
+            "6000",
+            "--eval-every",
+            "0",
+            "--report-episodes",
+            "1",
+        ];
+        args.extend_from_slice(extra);
+        bench_learn(&args, out.path());
+        let path = out.path().join(seed).join("progress.csv");
+        let mut rows = csv::Reader::from_path(path).unwrap();
+        let row: lander::learn::run_log::ProgressRow = rows.deserialize().next().unwrap().unwrap();
+        row.kl
+    };
+    let old = first_kl("1", &["--lr", "0.005", "--gae-lambda", "none"]);
+    assert!(old > 1.0, "the old rate's first KL: {old}");
+    for seed in ["0", "1", "3"] {
+        let kl = first_kl(seed, &[]);
+        assert!(kl < 0.1, "seed {seed}: the first update's KL {kl}");
+    }
+}

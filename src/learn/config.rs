@@ -17,9 +17,10 @@ pub enum ConfigError {
     GaeWithoutValue,
 }
 
+/// The discrete lander's default; the continuous one's is 0.002 ([`ReinforceConfig::defaults_for`]).
 pub const LEARNING_RATE: FloatSpec = FloatSpec {
     name: "lr",
-    description: "Adam's learning rate (at the start, with --lr-schedule linear)",
+    description: "Adam's learning rate (at the start, with --lr-schedule linear; default 0.005 for the discrete lander, 0.002 for the continuous)",
     default: 5e-3,
     range: Range::Above(0.0),
 };
@@ -77,7 +78,7 @@ pub const CLIP_RATIO: FloatSpec = FloatSpec {
 };
 pub const GAE_LAMBDA: FloatSpec = FloatSpec {
     name: "gae_lambda",
-    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go)",
+    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go, for the discrete lander; 0.95 for the continuous)",
     default: f64::INFINITY,
     range: Range::Within(0.0, 1.0),
 };
@@ -228,14 +229,18 @@ impl Default for ReinforceConfig {
 }
 
 impl ReinforceConfig {
-    /// The defaults for an actor. The entropy bonus is the categorical actor's only: it keeps
-    /// "no engine" likely while the policy is young, where the Gaussian actor's widens its
-    /// throttle noise (continuous, seeds 0..2: 1 of 3 served policies landed with it, 2
-    /// without; docs/benchmarks.md).
+    /// The defaults for an actor (docs/benchmarks.md has the measurements). The entropy
+    /// bonus is the categorical actor's only: it keeps "no engine" likely while the policy
+    /// is young, where the Gaussian actor's widens its throttle noise. The Gaussian learns
+    /// at 0.002, with GAE: at the categorical's 0.005 (whose first update moved it by a KL
+    /// of 6–11 on 3 of 8 seeds) 4 of 8 seeds ended falling unbraked, crashing in 70–100
+    /// steps, and 1 of 8 passed; at 0.002 with λ = 0.95, 5 of 16 passed and none fell.
     pub fn defaults_for(kind: ActorKind) -> Self {
         let mut c = ReinforceConfig::default();
         if kind == ActorKind::Gaussian {
             c.entropy_coef = 0.0;
+            c.learning_rate = 2e-3;
+            c.gae_lambda = Some(0.95);
         }
         c
     }
