@@ -1452,10 +1452,14 @@ mod tests {
     /// KL stop that `ReinforceConfig::default()` has (and diverged over topics).
     #[test]
     fn regression_the_command_line_defaults_are_the_library_defaults() {
-        let Command::Learn(a) = Cli::parse_from(["lander", "learn"]).command else {
-            panic!("learn")
+        let learn = |flags: &[&str]| {
+            let args = ["lander", "learn"].iter().chain(flags);
+            let Command::Learn(a) = Cli::parse_from(args).command else {
+                panic!("learn")
+            };
+            a.train.reinforce()
         };
-        assert_eq!(a.train.reinforce(), ReinforceConfig::default());
+        assert_eq!(learn(&[]), ReinforceConfig::default());
         let Command::Bench {
             what: Bench::Learn(b),
         } = Cli::parse_from(["lander", "bench", "learn"]).command
@@ -1464,11 +1468,8 @@ mod tests {
         };
         assert_eq!(b.train.reinforce(), ReinforceConfig::default());
         // The continuous lander's own: its rate, GAE, no entropy bonus.
-        let Command::Learn(a) = Cli::parse_from(["lander", "learn", "--continuous"]).command else {
-            panic!("learn")
-        };
         let gaussian = ReinforceConfig::defaults_for(ActorKind::Gaussian);
-        assert_eq!(a.train.reinforce(), gaussian);
+        assert_eq!(learn(&["--continuous"]), gaussian);
         assert_eq!(
             (
                 gaussian.learning_rate,
@@ -1478,31 +1479,12 @@ mod tests {
             (2e-3, Some(0.95), 0.0)
         );
         // Flags given win; the mean baseline, which GAE cannot use, drops the default λ.
-        let Command::Learn(a) = Cli::parse_from([
-            "lander",
-            "learn",
-            "--continuous",
-            "--lr",
-            "0.005",
-            "--gae-lambda",
-            "none",
-        ])
-        .command
-        else {
-            panic!("learn")
-        };
-        let c = a.train.reinforce();
+        let c = learn(&["--continuous", "--lr", "0.005", "--gae-lambda", "none"]);
         assert_eq!((c.learning_rate, c.gae_lambda), (0.005, None));
-        let Command::Learn(a) =
-            Cli::parse_from(["lander", "learn", "--continuous", "--baseline", "mean"]).command
-        else {
-            panic!("learn")
-        };
-        assert_eq!(a.train.reinforce().gae_lambda, None);
-        assert!(a.train.reinforce().validate().is_ok());
-        let Command::Learn(a) = Cli::parse_from([
-            "lander",
-            "learn",
+        let c = learn(&["--continuous", "--baseline", "mean"]);
+        assert_eq!(c.gae_lambda, None);
+        assert!(c.validate().is_ok());
+        let c = learn(&[
             "--target-kl",
             "0.02",
             "--max-weight",
@@ -1513,12 +1495,7 @@ mod tests {
             "0.95",
             "--clip-around",
             "acting",
-        ])
-        .command
-        else {
-            panic!("learn")
-        };
-        let c = a.train.reinforce();
+        ]);
         assert_eq!((c.target_kl, c.max_weight), (Some(0.02), Some(2.0)));
         assert_eq!((c.clip_ratio, c.gae_lambda), (None, Some(0.95)));
         assert_eq!(c.clip_around, ClipAround::Acting);
