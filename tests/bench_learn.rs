@@ -114,7 +114,8 @@ fn an_overlapped_run_in_process_is_the_same_run_every_time() {
 
 /// The Gaussian actor learnt at the categorical's rate (0.005), where on seeds 0, 1 and 3
 /// its first update moved the policy by a KL of 6.6–11.2 (Adam carrying the unbounded mean
-/// on after the clip had zeroed its gradient), and half the seeds ended falling unbraked.
+/// on after the clip had zeroed its gradient), and half the seeds ended crashing every
+/// episode, the main throttle's mean far outside [−1, 1].
 /// With the continuous lander's own defaults (0.002, GAE) the first update stays near the
 /// policy that flew its batch; the old rate is run beside them, so the test can fail.
 #[test]

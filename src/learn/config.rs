@@ -233,8 +233,9 @@ impl ReinforceConfig {
     /// bonus is the categorical actor's only: it keeps "no engine" likely while the policy
     /// is young, where the Gaussian actor's widens its throttle noise. The Gaussian learns
     /// at 0.002, with GAE: at the categorical's 0.005 (whose first update moved it by a KL
-    /// of 6–11 on 3 of 8 seeds) 4 of 8 seeds ended falling unbraked, crashing in 70–100
-    /// steps, and 1 of 8 passed; at 0.002 with λ = 0.95, 5 of 16 passed and none fell.
+    /// of 6–11 on 3 of 8 seeds) 4 of 8 seeds ended with the main throttle's mean far
+    /// outside [−1, 1] (engine never on, or always full), crashing every episode, and 1 of 8
+    /// passed; at 0.002 with λ = 0.95, 5 of 16 passed and none saturated so.
     pub fn defaults_for(kind: ActorKind) -> Self {
         let mut c = ReinforceConfig::default();
         if kind == ActorKind::Gaussian {
