@@ -709,6 +709,10 @@ enum Bench {
         /// and policy in-process; without it, one lander with Gymnasium's heuristic.
         #[arg(long, value_parser = count::<usize>())]
         landers: Option<usize>,
+        /// With --landers: then fly the same landers split over this many sim processes
+        /// (each on a thread and DDS participant of its own), printed beside one sim.
+        #[arg(long, default_value_t = 1, requires = "landers", value_parser = count::<usize>())]
+        sims: usize,
     },
     /// The training loop on in-process landers (no ROS), per seed: the batch curve, the
     /// served policy's greedy and sampled evaluation on the report seeds, the wall time.
@@ -1058,6 +1062,18 @@ fn command_line() -> Result<Cli> {
     Ok(Cli::from_arg_matches(&matches)?)
 }
 
+/// Answers the vendor check of MKL, the BLAS and vector maths inside libtorch, which runs
+/// its generic kernels on any CPU it does not take for Intel's: on this machine's AMD EPYC
+/// its tanh (a fifth of the training loop's CPU) took 6× as long as the AVX-512 kernel it
+/// picks from the CPU's features once the check passes, and 800k in-process training steps
+/// 25 s against 16.5 s (docs/benchmarks.md). MKL still picks its kernels by the features
+/// the CPU reports (AVX-512 here). The binary exports this symbol (rustc exports `#[no_mangle]` functions), so libtorch's call binds here (tested in
+/// tests/bench_learn.rs); on Intel's CPUs it changes nothing.
+#[no_mangle]
+pub extern "C" fn mkl_serv_intel_cpu_true() -> std::ffi::c_int {
+    1
+}
+
 fn main() -> Result<()> {
     match command_line()?.command {
         Command::Sim(args) => sim(args),
@@ -1192,10 +1208,15 @@ fn main() -> Result<()> {
             what: Bench::Sim { steps },
         } => bench_sim(steps),
         Command::Bench {
-            what: Bench::Topics { steps, landers },
+            what:
+                Bench::Topics {
+                    steps,
+                    landers,
+                    sims,
+                },
         } => match landers {
             None => bench_topics(steps),
-            Some(n) => bench_fleet(steps, n),
+            Some(n) => bench_fleet(steps, n, sims),
         },
         Command::Bench {
             what: Bench::Learn(args),
@@ -1370,17 +1391,32 @@ fn dagger(a: DaggerArgs) -> Result<()> {
     Ok(())
 }
 
-fn bench_fleet(steps: u64, landers: usize) -> Result<()> {
+fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<()> {
     tch::set_num_threads(1);
-    let f = lander::ros::bench::bench_fleet(steps, landers)?;
+    let f = lander::ros::bench::bench_fleet(steps, landers, sims)?;
     out!(
-        "{landers} landers through the batch endpoint: {:.0} steps/s; on their own topics: \
-         {:.0} steps/s; in-process with the same policy: {:.0} steps/s; ratio {:.3}",
+        "{landers} landers through the batch endpoint: {:.0} steps/s (round trip median {:.0} µs, \
+         p99 {:.0} µs); on their own topics: {:.0} steps/s; in-process with the same policy: \
+         {:.0} steps/s; ratio {:.3}",
         f.steps_per_s,
+        f.round_trip_us_median,
+        f.round_trip_us_p99,
         f.per_lander_steps_per_s,
         f.in_process_steps_per_s,
         f.ratio
     );
+    if let (Some(split), Some(median), Some(p99)) = (
+        f.split_steps_per_s,
+        f.split_round_trip_us_median,
+        f.split_round_trip_us_p99,
+    ) {
+        out!(
+            "the same {landers} landers in {sims} sim processes of {}: {split:.0} steps/s \
+             (round trip median {median:.0} µs, p99 {p99:.0} µs), {:.2}x one sim's",
+            landers / sims,
+            split / f.steps_per_s
+        );
+    }
     out!("{}", serde_json::to_string(&f)?);
     Ok(())
 }

@@ -147,3 +147,33 @@ fn regression_the_continuous_defaults_keep_the_first_update_near_its_policy() {
         assert!(kl < 0.1, "seed {seed}: the first update's KL {kl}");
     }
 }
+
+/// MKL inside libtorch runs its generic kernels on CPUs it does not take for Intel's
+/// unless the binary answers its vendor check (src/main.rs): 800k in-process steps took
+/// 25 s instead of 16 s on an AMD EPYC. Without the answer (or its export) libtorch's call binds
+/// to MKL's own answer; glibc's loader says where it bound.
+#[test]
+fn regression_libtorch_s_mkl_asks_the_binary_whether_to_use_its_fast_kernels() {
+    let log = tempfile::tempdir().unwrap();
+    let run = Command::new(env!("CARGO_BIN_EXE_lander"))
+        .arg("--version")
+        .env("LD_BIND_NOW", "1")
+        .env("LD_DEBUG", "bindings")
+        .env("LD_DEBUG_OUTPUT", log.path().join("ld"))
+        .output()
+        .unwrap();
+    assert!(run.status.success());
+    let bindings: String = std::fs::read_dir(log.path())
+        .unwrap()
+        .map(|f| std::fs::read_to_string(f.unwrap().path()).unwrap())
+        .collect();
+    let binding = bindings
+        .lines()
+        .find(|l| l.ends_with("`mkl_serv_intel_cpu_true'"))
+        .expect("libtorch_cpu.so calls mkl_serv_intel_cpu_true");
+    let to = binding.split(" to ").nth(1).unwrap();
+    assert!(
+        binding.contains("libtorch_cpu.so") && to.contains("lander ["),
+        "{binding}"
+    );
+}

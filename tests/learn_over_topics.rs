@@ -324,20 +324,38 @@ fn one_learner_trains_on_two_sim_processes() {
     assert!(a >= 1000 && b >= 1000 && a + b >= 4000, "/a {a}, /b {b}");
 }
 
-/// `lander bench topics --landers N` flies the landers through the batch endpoint, then
-/// on their own topics, then in-process, and reports all three (no timing asserted).
+/// `lander bench topics --landers N --sims 2` flies the landers through the batch
+/// endpoint, then on their own topics, then split over two sims, then in-process, and
+/// reports all four with the batch round trips (no timing asserted).
 #[test]
-fn bench_topics_with_landers_reports_the_batch_the_topics_and_in_process() {
-    let out = run_isolated("\"$LANDER\" bench topics --landers 4 --steps 3000", 58);
+fn bench_topics_with_landers_reports_the_batch_the_topics_two_sims_and_in_process() {
+    let out = run_isolated(
+        "\"$LANDER\" bench topics --landers 4 --sims 2 --steps 3000",
+        58,
+    );
     let f = result_line(&out);
     assert_eq!(f["landers"], 4, "{f}");
+    assert_eq!(f["sims"], 2, "{f}");
     for k in [
         "steps_per_s",
+        "round_trip_us_median",
+        "round_trip_us_p99",
         "per_lander_steps_per_s",
+        "split_steps_per_s",
+        "split_round_trip_us_median",
+        "split_round_trip_us_p99",
         "in_process_steps_per_s",
         "ratio",
     ] {
         let v = f[k].as_f64().unwrap();
         assert!(v.is_finite() && v > 0.0, "{k}: {f}");
     }
+    for split in ["", "split_"] {
+        let (median, p99) = (
+            f[format!("{split}round_trip_us_median")].as_f64().unwrap(),
+            f[format!("{split}round_trip_us_p99")].as_f64().unwrap(),
+        );
+        assert!(median <= p99, "{f}");
+    }
+    assert!(out.contains("in 2 sim processes of 2"), "{out}");
 }

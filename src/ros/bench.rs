@@ -1,5 +1,5 @@
 //! `lander bench topics`: lock-step over DDS against the same policy in-process.
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 use ros2_client::NodeOptions;
 use serde::Serialize;
@@ -34,8 +34,10 @@ pub enum BenchError {
     Runtime(#[source] std::io::Error),
     #[error("the sim node thread panicked")]
     Panicked,
-    #[error("steps and landers must be at least 1")]
+    #[error("steps, landers and sims must be at least 1")]
     NoSteps,
+    #[error("--landers {landers} cannot be split evenly over --sims {sims}")]
+    UnevenSplit { landers: usize, sims: usize },
     #[error(transparent)]
     Collect(#[from] CollectError),
     #[error(transparent)]
@@ -65,7 +67,7 @@ impl SimThread {
     fn start(
         context: ros2_client::Context,
         options: Vec<SimNodeOptions>,
-        namespace: &'static str,
+        namespace: String,
     ) -> Self {
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
         let thread = std::thread::spawn(move || {
@@ -73,7 +75,7 @@ impl SimThread {
                 .enable_all()
                 .build()
                 .map_err(BenchError::Runtime)?;
-            rt.block_on(run_process(context, options, namespace, async {
+            rt.block_on(run_process(context, options, &namespace, async {
                 let _ = stopped.await;
             }))
             .map_err(BenchError::from)
@@ -88,8 +90,8 @@ impl SimThread {
     }
 }
 
-/// `lander bench topics --landers N`: the same policy's rollouts over DDS (through the
-/// batch endpoint) and in-process.
+/// `lander bench topics --landers N [--sims K]`: the same policy's rollouts over DDS
+/// (through the batch endpoint) and in-process.
 #[derive(Clone, Debug, Serialize)]
 pub struct FleetFigures {
     pub landers: usize,
@@ -97,74 +99,152 @@ pub struct FleetFigures {
     /// Lock-step over DDS (loopback) through the sim process's batch endpoint: the sim
     /// nodes on one thread, the collector (one batched forward pass per round) on another.
     pub steps_per_s: f64,
+    /// From a command message out to the message of the states it stepped in (half the
+    /// landers each: the collector pipelines two groups).
+    pub round_trip_us_median: f64,
+    pub round_trip_us_p99: f64,
     /// The same over each lander's own state and thrust topics.
     pub per_lander_steps_per_s: f64,
+    /// The sim processes of the split below (1: no split flown).
+    pub sims: usize,
+    /// The same landers split over `sims` sim processes (`landers / sims` each, every one
+    /// on a thread and DDS participant of its own, as `lander sim` runs), through their
+    /// batch endpoints; None with one.
+    pub split_steps_per_s: Option<f64>,
+    pub split_round_trip_us_median: Option<f64>,
+    pub split_round_trip_us_p99: Option<f64>,
     /// The same landers and policy on the core in-process, with the same batched forward
     /// pass, measured in the same run.
     pub in_process_steps_per_s: f64,
-    /// Through the batch endpoint against in-process.
+    /// Through the batch endpoint (one sim) against in-process.
     pub ratio: f64,
 }
 
 /// Steps/s of `landers` flown with `actor` (sampled) for `steps` steps of whole episodes,
-/// after a tenth as many to warm up.
-async fn rollout<L: Landers>(landers: &mut L, actor: &Actor, steps: u64) -> Result<f64, L::Error> {
+/// after a tenth as many to warm up; `timed` is called between the two.
+async fn rollout<L: Landers>(
+    landers: &mut L,
+    actor: &Actor,
+    steps: u64,
+    timed: impl FnOnce(&mut L),
+) -> Result<f64, L::Error> {
     let count = |f: &[Finished]| f.iter().map(|x| x.episode.len() as u64).sum::<u64>();
     let warm_up = (steps / 10).max(1);
     landers
         .fly(actor, true, &mut |f| count(f) >= warm_up)
         .await?;
+    timed(landers);
     let start = Instant::now();
     let done = landers.fly(actor, true, &mut |f| count(f) >= steps).await?;
     Ok(count(&done) as f64 / start.elapsed().as_secs_f64())
 }
 
+/// The median and 99th percentile of `round_trips`, in µs (NaN for none).
+fn median_and_p99_us(round_trips: &[Duration]) -> (f64, f64) {
+    let mut sorted = round_trips.to_vec();
+    sorted.sort();
+    let quantile = |p: f64| match sorted.len() {
+        0 => f64::NAN,
+        n => sorted[((n - 1) as f64 * p) as usize].as_secs_f64() * 1e6,
+    };
+    (quantile(0.5), quantile(0.99))
+}
+
+/// `sims` sim processes of `landers` landers each, in namespaces under `/lander_bench`
+/// (seeds counted through all of them; one `/clock`), each on a thread of its own.
+fn start_sims(
+    env: &RosEnv,
+    landers: usize,
+    sims: usize,
+) -> Result<(Fleet, Vec<SimThread>), BenchError> {
+    let namespaces: Vec<String> = match sims {
+        1 => vec!["/lander_bench".into()],
+        _ => (0..sims).map(|k| format!("/lander_bench_{k}")).collect(),
+    };
+    let mut threads = Vec::with_capacity(sims);
+    for (k, namespace) in namespaces.iter().enumerate() {
+        let options = (0..landers)
+            .map(|i| SimNodeOptions {
+                namespace: lander_namespace(namespace, i, landers),
+                seed: (k * landers + i) as u64,
+                publish_clock: k == 0 && i == 0,
+                index: i,
+                ..Default::default()
+            })
+            .collect();
+        threads.push(SimThread::start(env.context()?, options, namespace.clone()));
+    }
+    let fleet = Fleet {
+        namespaces,
+        landers,
+    };
+    Ok((fleet, threads))
+}
+
+/// Stops every sim (all of them, whatever one ended with); the first error.
+fn stop_sims(sims: Vec<SimThread>) -> Result<(), BenchError> {
+    let ended: Vec<_> = sims.into_iter().map(SimThread::stop).collect();
+    ended.into_iter().collect()
+}
+
 /// Runs `steps` lock-step steps of an untrained categorical policy on `landers` landers of
-/// one sim process over DDS, then in-process. Loopback only; `ROS_DOMAIN_ID` is honoured.
-pub fn bench_fleet(steps: u64, landers: usize) -> Result<FleetFigures, BenchError> {
-    if steps == 0 || landers == 0 {
+/// one sim process over DDS, then (`sims` > 1) on the same landers split over `sims` sim
+/// processes, then in-process. Loopback only; `ROS_DOMAIN_ID` is honoured.
+pub fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<FleetFigures, BenchError> {
+    if steps == 0 || landers == 0 || sims == 0 {
         return Err(BenchError::NoSteps);
+    }
+    if !landers.is_multiple_of(sims) {
+        return Err(BenchError::UnevenSplit { landers, sims });
     }
     let env = RosEnv {
         range: DiscoveryRange::Localhost,
         ..RosEnv::from_env()?
     };
-    let (context, sim_context) = (env.context()?, env.context()?);
-    let namespace = "/lander_bench";
-    let options = (0..landers)
-        .map(|i| SimNodeOptions {
-            namespace: lander_namespace(namespace, i, landers),
-            seed: i as u64,
-            publish_clock: i == 0,
-            index: i,
-            ..Default::default()
-        })
-        .collect();
-    let sim = SimThread::start(sim_context, options, namespace);
+    let context = env.context()?;
     let learner = Reinforce::new(ActorKind::Categorical, Default::default(), 0);
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .map_err(BenchError::Runtime)?;
-    let over_dds = |interface, name| {
+    // Steps/s and round trips of `fleet` flown through `interface`.
+    let over_dds = |fleet: &Fleet, interface, name| {
         rt.block_on(async {
-            let fleet = Fleet::new(namespace, landers);
-            let node = (namespace, name);
+            let node = (fleet.home(), name);
             let mut collector = Collector::new(&context, node, fleet.groups(), interface)?;
-            Ok::<_, BenchError>(rollout(&mut collector, &learner.actor, steps).await?)
+            let rate = rollout(&mut collector, &learner.actor, steps, |c| {
+                c.record_round_trips()
+            })
+            .await?;
+            Ok::<_, BenchError>((rate, median_and_p99_us(collector.round_trips())))
         })
     };
-    let batched = over_dds(Interface::Batched, "bench_batched");
-    let per_lander = over_dds(Interface::PerLander, "bench_per_lander");
-    sim.stop()?;
-    let (steps_per_s, per_lander_steps_per_s) = (batched?, per_lander?);
+    let (fleet, one) = start_sims(&env, landers, 1)?;
+    let batched = over_dds(&fleet, Interface::Batched, "bench_batched");
+    let per_lander = over_dds(&fleet, Interface::PerLander, "bench_per_lander");
+    stop_sims(one)?;
+    let ((steps_per_s, (median, p99)), (per_lander_steps_per_s, _)) = (batched?, per_lander?);
+    let split = if sims > 1 {
+        let (fleet, threads) = start_sims(&env, landers / sims, sims)?;
+        let split = over_dds(&fleet, Interface::Batched, "bench_split");
+        stop_sims(threads)?;
+        Some(split?)
+    } else {
+        None
+    };
     let mut local = LocalLanders::new(LanderConfig::default(), landers, 0)?;
-    let in_process_steps_per_s = rt.block_on(rollout(&mut local, &learner.actor, steps))?;
+    let in_process_steps_per_s = rt.block_on(rollout(&mut local, &learner.actor, steps, |_| {}))?;
     Ok(FleetFigures {
         landers,
         steps,
         steps_per_s,
+        round_trip_us_median: median,
+        round_trip_us_p99: p99,
         per_lander_steps_per_s,
+        sims,
+        split_steps_per_s: split.map(|s| s.0),
+        split_round_trip_us_median: split.map(|s| s.1 .0),
+        split_round_trip_us_p99: split.map(|s| s.1 .1),
         in_process_steps_per_s,
         ratio: steps_per_s / in_process_steps_per_s,
     })
@@ -200,7 +280,7 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         namespace: "/lander_bench".into(),
         ..Default::default()
     };
-    let sim = SimThread::start(sim_context, vec![options], "/lander_bench");
+    let sim = SimThread::start(sim_context, vec![options], "/lander_bench".into());
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
@@ -239,10 +319,8 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
             }
         }
         let rate = steps as f64 / start.elapsed().as_secs_f64();
-        round_trips.sort();
-        let pct =
-            |p: f64| round_trips[((round_trips.len() - 1) as f64 * p) as usize].as_secs_f64() * 1e6;
-        Ok::<_, BenchError>((rate, pct(0.5), pct(0.99)))
+        let (median, p99) = median_and_p99_us(&round_trips);
+        Ok::<_, BenchError>((rate, median, p99))
     });
     sim.stop()?;
     let (steps_per_s, median, p99) = figures?;
@@ -255,4 +333,17 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         round_trip_us_median: median,
         round_trip_us_p99: p99,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_p99_of_round_trips_in_any_order() {
+        let trips: Vec<Duration> = (1..=200).rev().map(Duration::from_micros).collect();
+        assert_eq!(median_and_p99_us(&trips), (100.0, 198.0));
+        let (median, p99) = median_and_p99_us(&[]);
+        assert!(median.is_nan() && p99.is_nan());
+    }
 }

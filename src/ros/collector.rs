@@ -3,6 +3,7 @@
 //! `episode_stream.rs`; this module only moves messages.
 use std::future::Future;
 use std::pin::Pin;
+use std::time::{Duration, Instant};
 
 use futures::future::select_all;
 use indicatif::ProgressBar;
@@ -78,7 +79,7 @@ impl Choice for Interface {
 pub const PIPELINE_GROUPS: usize = 2;
 
 /// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
-pub const BATCH_DISCOVERY: std::time::Duration = std::time::Duration::from_millis(1500);
+pub const BATCH_DISCOVERY: Duration = Duration::from_millis(1500);
 
 /// Which landers a node drives: `landers` in each of `namespaces`, one `lander sim
 /// --landers N` process each (a user with more cores, or hosts, adds sims).
@@ -290,11 +291,16 @@ impl Slot {
 fn pipeline_groups(msg: ThrustCommands, landers: usize) -> Vec<ThrustCommands> {
     let mut groups = vec![ThrustCommands::default(); PIPELINE_GROUPS];
     for (lander, command) in msg.landers.into_iter().zip(msg.commands) {
-        let g = &mut groups[(lander as usize * PIPELINE_GROUPS / landers).min(PIPELINE_GROUPS - 1)];
+        let g = &mut groups[pipeline_group(lander, landers)];
         g.landers.push(lander);
         g.commands.push(command);
     }
     groups
+}
+
+/// Which of [`PIPELINE_GROUPS`] lander `lander` of a sim of `landers` is sent in.
+fn pipeline_group(lander: u32, landers: usize) -> usize {
+    (lander as usize * PIPELINE_GROUPS / landers).min(PIPELINE_GROUPS - 1)
 }
 
 /// What the wait for the next state brought.
@@ -310,6 +316,8 @@ struct BatchGroup {
     client: BatchClient,
     first: usize,
     len: usize,
+    /// When each pipeline group's last command message went out, until its states came.
+    sent: [Option<Instant>; PIPELINE_GROUPS],
 }
 
 /// Keeps an episode that ended on an active lander (which is then done, with `one_each`).
@@ -364,13 +372,16 @@ pub struct Collector {
     progress: ProgressBar,
     /// Since when no lander has sent a state while the collector waited for one (after
     /// [`SILENCE`]; None while they talk).
-    silent_since: Option<std::time::Instant>,
+    silent_since: Option<Instant>,
+    /// Round trips through the batch endpoints (a command message out, the message of
+    /// the states it stepped in), while they are recorded.
+    round_trips: Option<Vec<Duration>>,
 }
 
 /// No state from any lander for this long, while waiting for one, is reported: a sim
 /// stopped, or the network between it and this node is down (lock-step sims re-publish an
 /// unanswered state every 200 ms, so a live one is never this quiet).
-const SILENCE: std::time::Duration = std::time::Duration::from_millis(750);
+const SILENCE: Duration = Duration::from_millis(750);
 
 impl Collector {
     /// The node `home/name` with the endpoints of the landers of `groups` (each
@@ -394,10 +405,10 @@ impl Collector {
                 let offered = |node: &Node| -> Vec<bool> {
                     topics.iter().map(|t| node.publisher_count(t) > 0).collect()
                 };
-                let deadline = std::time::Instant::now() + BATCH_DISCOVERY;
+                let deadline = Instant::now() + BATCH_DISCOVERY;
                 // Discovery runs on RustDDS's threads: polling it blocks nothing else.
-                while !offered(&node).iter().all(|&b| b) && std::time::Instant::now() < deadline {
-                    std::thread::sleep(std::time::Duration::from_millis(20));
+                while !offered(&node).iter().all(|&b| b) && Instant::now() < deadline {
+                    std::thread::sleep(Duration::from_millis(20));
                 }
                 offered(&node)
             }
@@ -409,6 +420,7 @@ impl Collector {
                     client: BatchClient::new(&mut node, &namespace)?,
                     first: slots.len(),
                     len: topics.len(),
+                    sent: [None; PIPELINE_GROUPS],
                 });
             }
             for t in topics {
@@ -427,12 +439,24 @@ impl Collector {
             node,
             progress: ProgressBar::hidden(),
             silent_since: None,
+            round_trips: None,
         })
     }
 
     /// The node, for the endpoints of the caller's own (the learner's statistics).
     pub fn node_mut(&mut self) -> &mut Node {
         &mut self.node
+    }
+
+    /// Records the batch endpoints' round trips from now on ([`Self::round_trips`]).
+    pub fn record_round_trips(&mut self) {
+        self.round_trips = Some(Vec::new());
+    }
+
+    /// The round trips recorded since [`Self::record_round_trips`] (none if it was not
+    /// called), in the order they ended.
+    pub fn round_trips(&self) -> &[Duration] {
+        self.round_trips.as_deref().unwrap_or_default()
     }
 
     /// How many of the sims are driven through their batch endpoints.
@@ -450,6 +474,12 @@ impl Collector {
         finished: &mut Vec<Finished>,
     ) {
         let (first, len) = (self.batches[k].first, self.batches[k].len);
+        // A message of stepped states answers the last command message of its group.
+        if let (Some(trips), Some(&lander)) = (&mut self.round_trips, msg.landers.first()) {
+            if let Some(sent) = self.batches[k].sent[pipeline_group(lander, len)].take() {
+                trips.push(sent.elapsed());
+            }
+        }
         for (&local, state) in msg.landers.iter().zip(msg.states) {
             let local = local as usize;
             if local < len {
@@ -481,8 +511,12 @@ impl Collector {
                 None => self.slots[i].client.send(c),
             }
         }
-        for (b, msg) in self.batches.iter().zip(messages) {
-            for group in pipeline_groups(msg, b.len) {
+        let now = Instant::now();
+        for (b, msg) in self.batches.iter_mut().zip(messages) {
+            for (g, group) in pipeline_groups(msg, b.len).into_iter().enumerate() {
+                if !group.commands.is_empty() {
+                    b.sent[g] = Some(now);
+                }
                 b.client.send(group);
             }
         }
@@ -585,7 +619,7 @@ impl Collector {
     /// Reports, once per silence, that no lander has sent a state for [`SILENCE`].
     fn note_silence(&mut self) {
         if self.silent_since.is_none() {
-            self.silent_since = Some(std::time::Instant::now() - SILENCE);
+            self.silent_since = Some(Instant::now() - SILENCE);
             let n = self.slots.len();
             self.progress.suspend(|| {
                 eprintln!(
