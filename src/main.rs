@@ -1067,8 +1067,9 @@ fn command_line() -> Result<Cli> {
 /// its tanh (a fifth of the training loop's CPU) took 6× as long as the AVX-512 kernel it
 /// picks from the CPU's features once the check passes, and 800k in-process training steps
 /// 25 s against 16.5 s (docs/benchmarks.md). MKL still picks its kernels by the features
-/// the CPU reports (AVX-512 here). The binary exports this symbol (rustc exports `#[no_mangle]` functions), so libtorch's call binds here (tested in
-/// tests/bench_learn.rs); on Intel's CPUs it changes nothing.
+/// the CPU reports (AVX-512 here). rustc exports `#[no_mangle]` functions from the binary,
+/// so libtorch's call binds here (tests/bench_learn.rs checks it); on Intel's CPUs it
+/// changes nothing.
 #[no_mangle]
 pub extern "C" fn mkl_serv_intel_cpu_true() -> std::ffi::c_int {
     1

@@ -232,6 +232,10 @@ pub fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<FleetFigur
     } else {
         None
     };
+    let (split_steps_per_s, split_median, split_p99) = match split {
+        Some((rate, (median, p99))) => (Some(rate), Some(median), Some(p99)),
+        None => (None, None, None),
+    };
     let mut local = LocalLanders::new(LanderConfig::default(), landers, 0)?;
     let in_process_steps_per_s = rt.block_on(rollout(&mut local, &learner.actor, steps, |_| {}))?;
     Ok(FleetFigures {
@@ -242,9 +246,9 @@ pub fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<FleetFigur
         round_trip_us_p99: p99,
         per_lander_steps_per_s,
         sims,
-        split_steps_per_s: split.map(|s| s.0),
-        split_round_trip_us_median: split.map(|s| s.1 .0),
-        split_round_trip_us_p99: split.map(|s| s.1 .1),
+        split_steps_per_s,
+        split_round_trip_us_median: split_median,
+        split_round_trip_us_p99: split_p99,
         in_process_steps_per_s,
         ratio: steps_per_s / in_process_steps_per_s,
     })
