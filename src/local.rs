@@ -16,9 +16,8 @@ use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{Ending, EvalReport, Finished};
 use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
-use crate::learn::trainer::{
-    self, EvalSchedule, Landers, RunOptions, Serve, TrainError, TrainingLog, UpdateRecord,
-};
+use crate::learn::trainer::{self, EvalSchedule, Landers, RunOptions, Serve, TrainError};
+use crate::learn::update_record::{TrainingLog, UpdateRecord};
 use crate::sim::{Action, LanderConfig, LunarLander, Outcome, SimError};
 
 pub struct LocalLanders {
@@ -403,7 +402,7 @@ mod tests {
         // The first episode of lander i is seed 7 + i: its actions replay to its rewards.
         let first = done.iter().find(|f| f.lander == 1).unwrap();
         let mut env = LunarLander::new(LanderConfig::default(), 8).unwrap();
-        let crate::learn::reinforce::Actions::Discrete(actions) = &first.episode.actions else {
+        let crate::learn::episode::Actions::Discrete(actions) = &first.episode.actions else {
             panic!("discrete")
         };
         for (t, &a) in actions.iter().enumerate() {

@@ -14,9 +14,10 @@ use tiny_skia::{Color, FillRule, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::learn::policy::Actor;
 use crate::learn::rollout::act;
-use crate::ros::bag::{read_markers, BagError};
-use crate::ros::markers::id;
-use crate::ros::msgs::{MarkerArray, Point, MARKER_ADD};
+use crate::ros::bags::format::BagError;
+use crate::ros::bags::reader::read_markers;
+use crate::ros::graph::msgs::{MarkerArray, Point, MARKER_ADD};
+use crate::ros::sim::markers::id;
 use crate::sim::heuristic::heuristic;
 use crate::sim::scene::Scene;
 use crate::sim::{LunarLander, Outcome, SimError, SCALE, VIEWPORT_H, VIEWPORT_W};
@@ -408,8 +409,8 @@ mod tests {
 
     #[test]
     fn a_recorded_marker_array_gives_back_the_scene() {
-        use crate::ros::markers::markers;
-        use crate::ros::msgs::{LanderState, Time};
+        use crate::ros::graph::msgs::{LanderState, Time};
+        use crate::ros::sim::markers::markers;
         let mut env = LunarLander::new(LanderConfig::default(), 8).unwrap();
         let mut step = env.step(Action::Discrete(2)).unwrap();
         for _ in 0..30 {
@@ -434,7 +435,7 @@ mod tests {
             assert!(close(&back.flags[k].1, &scene.flags[k].1));
         }
         assert_eq!(back.legs_contact, scene.legs_contact);
-        let thrust = crate::ros::markers::thrust_of(&state);
+        let thrust = crate::ros::sim::markers::thrust_of(&state);
         assert_eq!(flames.len(), scene.flames(&thrust).len());
         assert!(scene_from_markers(&MarkerArray::default()).is_none());
     }

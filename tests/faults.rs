@@ -121,7 +121,8 @@ fn sigint_and_sigterm_end_learn_record_and_sim_cleanly() {
     assert!(rows >= after_term.progress.updates, "{rows} rows");
     // The bag was closed: renamed from its .partial folder, and readable.
     assert!(!dir.join("bag.partial").exists());
-    let demos = lander::ros::bag::read_demos(&dir.join("bag"), ActorKind::Categorical).unwrap();
+    let demos =
+        lander::ros::bags::reader::read_demos(&dir.join("bag"), ActorKind::Categorical).unwrap();
     assert!(!demos.observations.is_empty());
 }
 

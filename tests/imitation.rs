@@ -4,7 +4,7 @@
 mod common;
 
 use common::{result_json, run_isolated};
-use lander::ros::msgs::{LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand};
+use lander::ros::graph::msgs::{LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand};
 use serde::de::DeserializeOwned;
 
 /// Every message of the bag's MCAP file, decoded by this crate, as rosbags prints them.

@@ -6,11 +6,11 @@ use std::io::Write;
 use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
-use lander::ros::markers::markers;
-use lander::ros::msgs::{
+use lander::ros::graph::msgs::{
     LabelRequest, LabelResponse, LanderState, LanderStates, LearnerStats, ResetRequest,
     ResetResponse, SimStatus, ThrustCommand, ThrustCommands, Time, OUTCOME_CRASHED,
 };
+use lander::ros::sim::markers::markers;
 use serde::Serialize;
 
 fn rust_cdr<T: Serialize>(value: &T) -> String {

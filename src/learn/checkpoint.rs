@@ -330,7 +330,7 @@ mod tests {
 
     /// A learner after `updates` updates on a made-up episode, so its moments are not zero.
     fn trained(kind: ActorKind, updates: usize) -> Reinforce {
-        use crate::learn::reinforce::{Actions, Episode};
+        use crate::learn::episode::{Actions, Episode};
         let mut learner = Reinforce::new(kind, ReinforceConfig::default(), 7);
         let ep = Episode {
             observations: vec![[0.1; 8], [0.2; 8], [0.3; 8]],

@@ -1,9 +1,12 @@
 //! The learning core: policies, REINFORCE on whole episodes, the training loop, checkpoints
 //! (no ROS, no simulator).
 
+pub mod actor_copy;
 pub mod adam;
 pub mod checkpoint;
 pub mod config;
+pub mod episode;
+pub mod estimators;
 pub mod imitation;
 pub mod policy;
 pub mod reinforce;
@@ -11,3 +14,4 @@ pub mod report;
 pub mod rollout;
 pub mod run_log;
 pub mod trainer;
+pub mod update_record;

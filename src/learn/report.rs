@@ -2,7 +2,7 @@
 //! evaluation's mean return and outcome fractions).
 use serde::{Deserialize, Serialize};
 
-use super::reinforce::Episode;
+use super::episode::Episode;
 
 /// How an episode ended, as the lander says.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -130,7 +130,7 @@ impl EvalTally {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::reinforce::Actions;
+    use crate::learn::episode::Actions;
 
     fn finished(rewards: Vec<f32>, ending: Ending) -> Finished {
         let n = rewards.len();

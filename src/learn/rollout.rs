@@ -2,8 +2,8 @@
 //! (observation, action) pairs and the rewards that followed.
 use tch::{Device, Kind, Tensor};
 
+use super::episode::{Actions, Episode};
 use super::policy::{Actor, OBS_DIM};
-use super::reinforce::{Actions, Episode};
 
 /// An action as the actor produced it.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-use super::trainer::{TrainingLog, UpdateRecord};
+use super::update_record::{TrainingLog, UpdateRecord};
 
 #[derive(Debug, thiserror::Error)]
 #[error("{}", path.display())]

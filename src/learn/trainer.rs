@@ -3,15 +3,18 @@
 //! By default each update runs on a thread of its own while the landers collect the next
 //! batch with the policy from before it (`RunOptions::overlap`).
 //! Where the episodes come from (landers over ROS topics, or in-process ones) and where the
-//! records go are the caller's: [`Landers`] and [`TrainingLog`].
+//! records go are the caller's: [`Landers`] and [`TrainingLog`] (in `update_record.rs`).
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+use super::actor_copy::ActorCopy;
 use super::checkpoint::{self, CheckpointError, Progress};
+use super::episode::Episode;
 use super::policy::Actor;
-use super::reinforce::{Episode, LearnError, Reinforce, UpdateStats};
+use super::reinforce::{LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
 use super::run_log::RunLog;
+use super::update_record::{TrainingLog, UpdateRecord};
 use crate::spec::Choice;
 
 /// A source of episodes: the landers a learner flies.
@@ -41,28 +44,6 @@ pub trait Landers {
 
     /// Episodes thrown away because their stream broke.
     fn dropped(&self) -> u64;
-}
-
-/// Everything an update reports.
-#[derive(Clone, Debug)]
-pub struct UpdateRecord {
-    pub progress: Progress,
-    pub update: UpdateStats,
-    /// Fraction of the batch's episodes that landed: a hovering policy earns a mean return
-    /// near a landing one's, but lands nothing.
-    pub landed: f64,
-    pub learning_rate: f64,
-    pub steps_per_s: f64,
-    pub episodes_dropped: u64,
-    /// The greedy evaluation made after this update, if one was.
-    pub eval: Option<EvalReport>,
-    /// The best greedy evaluation so far.
-    pub best: Option<EvalReport>,
-}
-
-/// Where a run's records go (CSV, a ROS topic, a progress bar).
-pub trait TrainingLog {
-    fn update(&mut self, record: &UpdateRecord, total_steps: u64);
 }
 
 /// The greedy evaluations made during training.
@@ -209,7 +190,7 @@ pub async fn train<L: Landers>(
     let mut enough =
         |done: &[Finished]| done.iter().map(|f| f.episode.len()).sum::<usize>() >= batch;
     // What the landers fly while the learner's actor is updated.
-    let mut acting = o.overlap.then(|| learner.actor_copy());
+    let mut acting = o.overlap.then(|| ActorCopy::of(&learner));
     // The next batch, flown during the last update.
     let mut flown = None;
     while progress.env_steps < o.total_steps {
@@ -346,8 +327,8 @@ async fn finished(in_flight: InFlight) -> (Reinforce, Result<UpdateStats, LearnE
 mod tests {
     use super::*;
     use crate::learn::config::ReinforceConfig;
+    use crate::learn::episode::Actions;
     use crate::learn::policy::ActorKind;
-    use crate::learn::reinforce::Actions;
     use crate::learn::report::Ending;
 
     /// Ten-step episodes to learn from; evaluations whose returns follow a script.

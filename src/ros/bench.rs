@@ -4,17 +4,18 @@ use std::time::{Duration, Instant};
 use ros2_client::NodeOptions;
 use serde::Serialize;
 
-use super::client::{ClientError, LanderClient, LanderTopics};
-use super::collector::{lander_namespace, CollectError, Collector, Fleet, Interface};
-use super::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
-use super::setup::{new_node, SetupError};
-use super::sim_batch::run_process;
-use super::sim_node::{SimNodeError, SimNodeOptions};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::Reinforce;
 use crate::learn::report::Finished;
 use crate::learn::trainer::Landers;
 use crate::local::LocalLanders;
+use crate::ros::graph::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
+use crate::ros::graph::setup::{new_node, SetupError};
+use crate::ros::learner::client::{ClientError, LanderClient, LanderTopics};
+use crate::ros::learner::collector::{CollectError, Collector};
+use crate::ros::learner::fleet::{lander_namespace, Fleet, Interface};
+use crate::ros::sim::batch::run_process;
+use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
 use crate::sim::heuristic::heuristic;
 use crate::sim::{Action, LanderConfig, LunarLander};
 

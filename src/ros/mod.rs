@@ -1,22 +1,11 @@
-//! Thin ROS 2 adapters over the simulation and learning cores (ros2-client on RustDDS).
+//! The ROS 2 nodes (ros2-client on RustDDS): adapters over the simulation and learning cores,
+//! in rooms by role. Each room may use [`graph`] and the cores; [`imitation`], [`bags`] and
+//! [`bench`] also drive landers through [`learner`]'s fleet; [`bench`] starts [`sim`] nodes.
+//! No room uses [`bench`], and the cores use none of them.
 
-pub mod bag;
+pub mod bags;
 pub mod bench;
-pub mod client;
-pub mod collector;
-pub mod context;
-pub mod episode_stream;
-pub mod expert_node;
+pub mod graph;
 pub mod imitation;
-pub mod learner_node;
-pub mod markers;
-pub mod msgs;
-pub mod parameters;
-pub mod qos;
-pub mod recorder;
-pub mod ros_args;
-pub mod setup;
-pub mod sim_batch;
-pub mod sim_node;
-pub mod sim_session;
-pub mod training_log;
+pub mod learner;
+pub mod sim;

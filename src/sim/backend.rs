@@ -4,17 +4,18 @@
 //! operations.
 use glam::{DVec2, Vec2};
 
-use super::box2d::collide::{Edge, Polygon};
-use super::box2d::island::{BodyState, RevoluteJoint, SETTLING_STEPS};
-use super::box2d::world::{Fixture, GroundEdge, World};
+use super::bodies::{gymnasium_bodies, leg_anchor, leg_limits, LEG_SIGNS};
+use super::box2d::body::BodyState;
+use super::box2d::collide::Edge;
+use super::box2d::island::{RevoluteJoint, SETTLING_STEPS};
+use super::box2d::world::{GroundEdge, World};
 use super::config::LanderConfig;
 use super::engines::Loads;
-use super::physics::{self, LanderKinematics, LanderWorld, LEG_SIGNS};
+use super::physics::{LanderKinematics, LanderWorld};
 use super::terrain::{Terrain, CHUNKS};
 use super::{
-    BOTTOM_EDGE_FRICTION, FPS, H, LANDER_DENSITY, LANDER_FRICTION, LEG_AWAY, LEG_DENSITY,
-    LEG_FRICTION, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, SCALE, TERRAIN_FRICTION,
-    W,
+    BOTTOM_EDGE_FRICTION, FPS, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE,
+    TERRAIN_FRICTION, W,
 };
 
 // One per lander, replaced once an episode: boxing either variant buys nothing.
@@ -40,74 +41,16 @@ pub struct Settling {
     pub position_solved: bool,
 }
 
-/// The lander's and the legs' fixtures, `[lander, legs[0], legs[1]]`, and their densities.
-fn fixtures() -> [(Fixture, f64); 3] {
-    let leg = Fixture {
-        polygon: Polygon::boxed(physics::leg_half_extents().as_vec2()),
-        friction: LEG_FRICTION as f32,
-    };
-    let lander_vertices: Vec<Vec2> = physics::lander_vertices()
-        .into_iter()
-        .map(|v| v.as_vec2())
-        .collect();
-    [
-        (
-            Fixture {
-                polygon: Polygon::new(&lander_vertices),
-                friction: LANDER_FRICTION as f32,
-            },
-            LANDER_DENSITY,
-        ),
-        (leg.clone(), LEG_DENSITY),
-        (leg, LEG_DENSITY),
-    ]
-}
-
-/// The fixtures and the three bodies as Gymnasium creates them before the reset step,
-/// `[lander, legs[0], legs[1]]`, each body at its origin with its fixture's mass. The same
-/// every episode, so made once.
-pub(super) fn gymnasium_bodies() -> &'static ([Fixture; 3], [BodyState; 3]) {
-    static BODIES: std::sync::OnceLock<([Fixture; 3], [BodyState; 3])> = std::sync::OnceLock::new();
-    BODIES.get_or_init(|| {
-        let fixtures = fixtures();
-        let bodies = bodies_of(&fixtures);
-        (fixtures.map(|(f, _)| f), bodies)
-    })
-}
-
-fn bodies_of(fixtures: &[(Fixture, f64); 3]) -> [BodyState; 3] {
-    let origins = [
-        (DVec2::new(W / 2.0, H), 0.0),
-        (
-            DVec2::new(W / 2.0 - LEG_SIGNS[0] * LEG_AWAY / SCALE, H),
-            LEG_SIGNS[0] * LEG_REFERENCE_ANGLE,
-        ),
-        (
-            DVec2::new(W / 2.0 - LEG_SIGNS[1] * LEG_AWAY / SCALE, H),
-            LEG_SIGNS[1] * LEG_REFERENCE_ANGLE,
-        ),
-    ];
-    std::array::from_fn(|i| {
-        let (fixture, density) = &fixtures[i];
-        let (origin, angle) = origins[i];
-        BodyState::new(
-            origin.as_vec2(),
-            angle as f32,
-            &fixture.polygon.mass(*density as f32),
-        )
-    })
-}
-
 /// Box2D builds islands from the most recently created body and joint first, so the joint of
 /// `legs[1]` is solved before that of `legs[0]`.
 fn leg_joints_in_island_order() -> [RevoluteJoint; 2] {
     let joint = |k: usize| {
         let sign = LEG_SIGNS[k];
-        let [lower, upper] = physics::leg_limits(sign);
+        let [lower, upper] = leg_limits(sign);
         RevoluteJoint {
             leg: k + 1,
             local_anchor_a: Vec2::ZERO,
-            local_anchor_b: physics::leg_anchor(sign).as_vec2(),
+            local_anchor_b: leg_anchor(sign).as_vec2(),
             reference_angle: (sign * LEG_REFERENCE_ANGLE) as f32,
             lower: lower as f32,
             upper: upper as f32,

@@ -6,6 +6,7 @@
 
 pub mod action;
 mod backend;
+mod bodies;
 mod box2d;
 pub mod config;
 mod engines;

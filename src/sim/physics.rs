@@ -18,13 +18,13 @@
 use glam::DVec2;
 use rapier2d::prelude::*;
 
-use super::box2d::island::BodyState;
+use super::bodies::{lander_vertices, leg_anchor, leg_half_extents, leg_limits, LEG_SIGNS};
+use super::box2d::body::BodyState;
 use super::box2d::{ANGULAR_SLEEP_TOLERANCE, ANGULAR_SLOP, LINEAR_SLEEP_TOLERANCE, POLYGON_RADIUS};
 use super::terrain::{Terrain, CHUNKS};
 use super::{
-    BOTTOM_EDGE_FRICTION, FPS, LANDER_DENSITY, LANDER_FRICTION, LANDER_POLY, LEG_AWAY, LEG_DENSITY,
-    LEG_DOWN, LEG_FRICTION, LEG_H, LEG_LIMITS, LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE,
-    LEG_SPRING_TORQUE, LEG_W, SCALE, TERRAIN_FRICTION, W,
+    BOTTOM_EDGE_FRICTION, FPS, LANDER_DENSITY, LANDER_FRICTION, LEG_DENSITY, LEG_FRICTION,
+    LEG_MOTOR_SPEED, LEG_REFERENCE_ANGLE, LEG_SPRING_TORQUE, TERRAIN_FRICTION, W,
 };
 
 /// Every collider's contact skin.
@@ -36,35 +36,6 @@ const SOLVER_ITERATIONS: usize = 32;
 const MOTOR_FACTOR: f32 = 1.0e6;
 const GROUND_GROUP: Group = Group::GROUP_1;
 const LANDER_GROUP: Group = Group::GROUP_2;
-
-/// Leg `k` (0: Gymnasium's `legs[0]`, i = −1) has sign i; its motor speed is +0.3·i and its
-/// resting limit is the one that motor drives it into.
-pub const LEG_SIGNS: [f64; 2] = [-1.0, 1.0];
-
-/// The joint limits `[lower, upper]` of the leg with `sign`.
-pub fn leg_limits(sign: f64) -> [f64; 2] {
-    if sign < 0.0 {
-        [-LEG_LIMITS[1], -LEG_LIMITS[0]]
-    } else {
-        LEG_LIMITS
-    }
-}
-
-pub fn lander_vertices() -> Vec<DVec2> {
-    LANDER_POLY
-        .iter()
-        .map(|&(x, y)| DVec2::new(x / SCALE, y / SCALE))
-        .collect()
-}
-
-pub fn leg_half_extents() -> DVec2 {
-    DVec2::new(LEG_W / SCALE, LEG_H / SCALE)
-}
-
-/// Local anchor of the leg joint on the leg (Box2D's localAnchorB).
-pub fn leg_anchor(sign: f64) -> DVec2 {
-    DVec2::new(sign * LEG_AWAY / SCALE, LEG_DOWN / SCALE)
-}
 
 /// The lander's origin and velocity in Box2D's terms (the angle is unwrapped by the env).
 #[derive(Clone, Copy, Debug)]
@@ -474,7 +445,7 @@ mod tests {
 
     /// The lander and legs at rest relative to each other, the lander turned by `angle`.
     fn world_with(angle: f32, angvel: f32) -> LanderWorld {
-        let [mut lander, leg0, leg1] = super::super::backend::gymnasium_bodies().1;
+        let [mut lander, leg0, leg1] = super::super::bodies::gymnasium_bodies().1;
         lander.c = Vec2::new(10.0, 12.0) + Vec2::from_angle(angle).rotate(lander.local_center);
         lander.a = angle;
         lander.w = angvel;

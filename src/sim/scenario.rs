@@ -3,8 +3,8 @@ use serde::{Deserialize, Serialize};
 
 use super::action::Action;
 use super::config::LanderConfig;
-use super::env::Wind;
 use super::terrain::CHUNKS;
+use super::wind::Wind;
 use super::SimError;
 
 /// Everything an episode's reset draws, given instead of drawn.

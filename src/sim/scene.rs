@@ -6,7 +6,7 @@
 use glam::DVec2;
 
 use super::action::Thrust;
-use super::physics;
+use super::bodies;
 use super::terrain::{Terrain, CHUNKS, HELIPAD_X1, HELIPAD_X2, HELIPAD_Y};
 use super::{LANDER_POLY, MAIN_ENGINE_Y_LOCATION, SCALE, SIDE_ENGINE_AWAY, SIDE_ENGINE_HEIGHT};
 
@@ -56,7 +56,7 @@ impl Scene {
                 ],
             )
         };
-        let half = physics::leg_half_extents();
+        let half = bodies::leg_half_extents();
         let corners = [
             DVec2::new(-half.x, -half.y),
             DVec2::new(half.x, -half.y),

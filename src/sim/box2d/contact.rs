@@ -4,8 +4,8 @@
 //! restitution bias is always 0 and left out.
 use glam::Vec2;
 
+use super::body::BodyState;
 use super::collide::{Manifold, ManifoldKind};
-use super::island::BodyState;
 use super::{LINEAR_SLOP, POLYGON_RADIUS};
 
 /// How hard a position iteration pushes, and when it is done: the discrete step's

@@ -5,6 +5,7 @@
 //! steps them in Box2D's order. In float32, each formula in Box2D's order of operations, so
 //! that its results are Box2D's to the bit (docs/simulator.md).
 
+pub mod body;
 pub mod collide;
 pub mod contact;
 pub mod island;

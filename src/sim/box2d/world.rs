@@ -8,9 +8,10 @@
 //! against the ground alone for the rest of the step.
 use glam::Vec2;
 
+use super::body::BodyState;
 use super::collide::{collide_edge_and_polygon, Aabb, Edge, Manifold, Polygon};
 use super::contact::{self, Contact, ContactSolver};
-use super::island::{BodyState, Island, RevoluteJoint};
+use super::island::{Island, RevoluteJoint};
 use super::toi::{time_of_impact, Proxy, Sweep, EPSILON};
 #[cfg(test)]
 use super::LINEAR_SLOP;

@@ -9,15 +9,16 @@ use std::path::PathBuf;
 
 use ros2_client::{Context, ServiceMapping};
 
-use super::client::ClientError;
-use super::collector::{CollectError, Collector, Fleet, Flying, Interface, Pilot};
-use super::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
-use super::qos::{default_qos, lock_step_qos};
-use super::setup::{endpoint, name, SetupError};
 use crate::learn::policy::ActorKind;
 use crate::learn::report::{EpisodeRow, EvalReport, EvalTally, Finished};
 use crate::learn::rollout::{ActorAction, Decision};
 use crate::learn::run_log::{CsvLog, LogError};
+use crate::ros::graph::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
+use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::setup::{endpoint, name, SetupError};
+use crate::ros::learner::client::ClientError;
+use crate::ros::learner::collector::{CollectError, Collector, Flying, Pilot};
+use crate::ros::learner::fleet::{Fleet, Interface};
 use crate::sim::action::Action;
 use crate::sim::heuristic::heuristic;
 

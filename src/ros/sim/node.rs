@@ -5,7 +5,7 @@
 //! `<ns>/thrust` (`lander_msgs/ThrustCommand`); serves `<ns>/reset` (`lander_msgs/Reset`) and
 //! the ROS 2 parameter services. No ros2-client spinner runs (see `parameters.rs`). Of a
 //! process with several landers, each is one such node, and all of them also take commands
-//! and give states through the process's batch endpoint (`sim_batch.rs`).
+//! and give states through the process's batch endpoint (`batch.rs`).
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
@@ -15,134 +15,22 @@ use ros2_client::{
     ServiceMapping,
 };
 
-use super::context::RosEnv;
-use super::markers;
-use super::msgs::{
+use crate::ros::graph::context::RosEnv;
+use crate::ros::graph::msgs::{
     reset_service_type, Clock, LanderState, MarkerArray, ResetRequest, ResetResponse, SimStatus,
     ThrustCommand,
 };
-use super::parameters::{self, ParamKind, ParamSpec, ParameterServices};
-use super::qos::{clock_qos, default_qos, lock_step_qos};
-use super::setup::{endpoint, name, new_node, SetupError};
-use super::sim_batch::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
-use super::sim_session::{Mode, Rejection, SimSession};
+use crate::ros::graph::qos::{clock_qos, default_qos, lock_step_qos};
+use crate::ros::graph::setup::{endpoint, name, new_node};
+use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
+use crate::ros::sim::markers;
+use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
+use crate::ros::sim::parameters::{self, ParamKind, ParamSpec, ParameterServices};
+use crate::ros::sim::session::{Mode, Rejection, SimSession};
 
 use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
-use crate::spec::{names, Choice, FloatSpec, OutOfRange, Range};
-
-#[derive(Clone, Debug)]
-pub struct SimNodeOptions {
-    pub namespace: String,
-    pub node_name: String,
-    /// Relative names resolve in the namespace.
-    pub state_topic: String,
-    pub command_topic: String,
-    pub status_topic: String,
-    pub reset_service: String,
-    pub mode: Mode,
-    pub lander: LanderConfig,
-    pub seed: u64,
-    /// Real-time: steps per second.
-    pub rate_hz: f64,
-    /// Real-time: how long a command is held before the lander falls back to no-op.
-    pub command_timeout: Duration,
-    /// Lock-step: re-publish the current state when no answer came for this long (a
-    /// volatile topic loses what was published before a subscriber matched).
-    pub resend_after: Duration,
-    /// Publish `/clock`. One clock per graph: of several landers, only the first does.
-    pub publish_clock: bool,
-    /// `visualization_msgs/MarkerArray` topic (None: no markers).
-    pub markers_topic: Option<String>,
-    /// At most this many marker arrays a second, whatever the step rate.
-    pub markers_hz: f64,
-    /// This lander's place among the process's landers: its markers are shifted by
-    /// `index * LANDER_SPACING` metres in x.
-    pub index: usize,
-    /// Real-time: take every publisher's commands, instead of only the episode's first
-    /// commander's until it is silent for `command_timeout`.
-    pub any_commander: bool,
-}
-
-/// Marker arrays a second at most.
-pub const MARKERS_HZ: FloatSpec = FloatSpec {
-    name: "markers_hz",
-    description: "Marker arrays a second at most, however fast the sim steps",
-    default: 30.0,
-    range: Range::Above(0.0),
-};
-
-/// Real-time steps per second.
-pub const RATE: FloatSpec = FloatSpec {
-    name: "rate",
-    description: "Real-time steps per second",
-    default: FPS,
-    range: Range::Above(0.0),
-};
-/// Real-time: how long a command is held before the lander falls back to no-op.
-pub const COMMAND_TIMEOUT: FloatSpec = FloatSpec {
-    name: "command_timeout",
-    description: "Real-time: seconds a command is held before falling back to no-op",
-    default: 0.5,
-    range: Range::Above(0.0),
-};
-
-impl Default for SimNodeOptions {
-    /// `/lander/sim` in lock-step, seed 0, what `lander sim` starts without flags.
-    fn default() -> Self {
-        SimNodeOptions {
-            namespace: "/lander".into(),
-            node_name: "sim".into(),
-            state_topic: "state".into(),
-            command_topic: "thrust".into(),
-            status_topic: "sim_status".into(),
-            reset_service: "reset".into(),
-            mode: Mode::default(),
-            lander: LanderConfig::default(),
-            seed: 0,
-            rate_hz: RATE.default,
-            command_timeout: Duration::from_secs_f64(COMMAND_TIMEOUT.default),
-            resend_after: Duration::from_millis(200),
-            publish_clock: true,
-            markers_topic: Some("markers".into()),
-            markers_hz: MARKERS_HZ.default,
-            index: 0,
-            any_commander: false,
-        }
-    }
-}
-
-impl SimNodeOptions {
-    /// Refuses what would panic or never step, before DDS starts.
-    pub fn validate(&self) -> Result<(), SimNodeError> {
-        self.lander.validate()?;
-        RATE.check(self.rate_hz)?;
-        COMMAND_TIMEOUT.check(self.command_timeout.as_secs_f64())?;
-        MARKERS_HZ.check(self.markers_hz)?;
-        if self.resend_after.is_zero() {
-            return Err(SimNodeError::ResendAfter);
-        }
-        Ok(())
-    }
-}
-
-#[derive(Debug, thiserror::Error)]
-pub enum SimNodeError {
-    #[error(transparent)]
-    Env(#[from] super::context::EnvError),
-    #[error(transparent)]
-    Dds(#[from] super::context::DdsError),
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    #[error(transparent)]
-    Sim(#[from] crate::sim::SimError),
-    #[error(transparent)]
-    Option(#[from] OutOfRange),
-    #[error("resend_after must be longer than zero")]
-    ResendAfter,
-    #[error("a lander's node panicked")]
-    Panicked,
-}
+use crate::spec::{names, Choice};
 
 /// The sim node's parameters (`ros2 param describe /lander/sim NAME` shows these).
 pub static PARAMETERS: [ParamSpec; 8] = [

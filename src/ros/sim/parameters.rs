@@ -11,8 +11,8 @@ use ros2_client::{
     Message, Node, NodeOptions, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
 };
 
-use super::qos::default_qos;
-use super::setup::{endpoint, name, SetupError};
+use crate::ros::graph::qos::default_qos;
+use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::spec::FloatSpec;
 
 /// What a parameter accepts.

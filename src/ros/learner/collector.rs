@@ -9,17 +9,17 @@ use futures::future::select_all;
 use indicatif::ProgressBar;
 use ros2_client::{Context, Node, NodeOptions};
 
-use super::client::{BatchClient, ClientError, LanderClient, LanderTopics};
-use super::episode_stream::{EpisodeStream, Next};
-use super::msgs::{
-    LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
-};
-use super::setup::{new_node, SetupError};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::report::{Ending, Finished};
 use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::trainer::Landers;
-use crate::spec::Choice;
+use crate::ros::graph::msgs::{
+    LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
+};
+use crate::ros::graph::setup::{new_node, SetupError};
+use crate::ros::learner::client::{BatchClient, ClientError, LanderClient, LanderTopics};
+use crate::ros::learner::episode_stream::{EpisodeStream, Next};
+use crate::ros::learner::fleet::{Interface, BATCH_DISCOVERY};
 
 #[derive(Debug, thiserror::Error)]
 pub enum CollectError {
@@ -46,99 +46,12 @@ pub enum CollectError {
     },
 }
 
-/// How the collector exchanges states and commands with the sims.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Interface {
-    /// The batch endpoint if a sim process offers one in the namespace (its publisher is
-    /// discovered within [`BATCH_DISCOVERY`]), else each lander's own topics.
-    #[default]
-    Auto,
-    /// `<namespace>/batch/states` and `<namespace>/batch/thrust`: two messages per round.
-    Batched,
-    /// Each lander's `state` and `thrust` topics: two messages per lander and step.
-    PerLander,
-}
-
-impl Choice for Interface {
-    const ALL: &'static [Self] = &[Interface::Auto, Interface::Batched, Interface::PerLander];
-
-    fn name(self) -> &'static str {
-        match self {
-            Interface::Auto => "auto",
-            Interface::Batched => "batched",
-            Interface::PerLander => "per-lander",
-        }
-    }
-}
-
 /// A round's commands for one sim go out in this many messages (its landers split by
 /// index), each answered by a message of states: the sim steps one group while the
 /// learner computes the other's actions, where one message keeps each waiting on the
 /// other. Two groups took 18.8–19.6 s for 400k training steps against 22.5–26.6 s for one;
 /// four were no faster than two (docs/benchmarks.md).
 pub const PIPELINE_GROUPS: usize = 2;
-
-/// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
-pub const BATCH_DISCOVERY: Duration = Duration::from_millis(1500);
-
-/// Which landers a node drives: `landers` in each of `namespaces`, one `lander sim
-/// --landers N` process each (a user with more cores, or hosts, adds sims).
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Fleet {
-    pub namespaces: Vec<String>,
-    /// Landers per namespace.
-    pub landers: usize,
-}
-
-impl Fleet {
-    pub fn new(namespace: &str, landers: usize) -> Self {
-        Fleet {
-            namespaces: vec![namespace.to_string()],
-            landers,
-        }
-    }
-
-    /// Each namespace with its landers' topics, in order: the collector's lander indices
-    /// count through the first namespace's landers, then the next one's, ...
-    pub fn groups(&self) -> Vec<(String, Vec<LanderTopics>)> {
-        self.namespaces
-            .iter()
-            .map(|ns| (ns.clone(), lander_topics(ns, self.landers)))
-            .collect()
-    }
-
-    /// All the landers.
-    pub fn len(&self) -> usize {
-        self.namespaces.len() * self.landers
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
-    }
-
-    /// The namespace the driving node lives in (the first).
-    pub fn home(&self) -> &str {
-        &self.namespaces[0]
-    }
-}
-
-/// Lander `index` of `landers` in `namespace`: `namespace` itself for one,
-/// `namespace_index` for several (what `lander sim --landers N` creates).
-pub fn lander_namespace(namespace: &str, index: usize, landers: usize) -> String {
-    if landers == 1 {
-        namespace.to_string()
-    } else {
-        format!("{}_{index}", namespace.trim_end_matches('/'))
-    }
-}
-
-/// The landers to drive: `namespace` for one, `namespace_0 .. namespace_{n-1}` for several
-/// (what `lander sim --landers n` creates).
-pub fn lander_topics(namespace: &str, landers: usize) -> Vec<LanderTopics> {
-    (0..landers)
-        .map(|i| LanderTopics::in_namespace(&lander_namespace(namespace, i, landers)))
-        .collect()
-}
 
 /// What chooses the actions for the states waiting on the landers: a policy, the expert's
 /// heuristic (`lander expert`), or DAgger's mix of the two.

@@ -1,9 +1,9 @@
 //! One lander's state stream turned into whole episodes, without DDS: which state needs an
 //! action, which is a re-publication to answer again, which breaks the episode in progress.
 //! `collector.rs` only moves messages.
-use super::msgs::LanderState;
-use crate::learn::reinforce::Episode;
+use crate::learn::episode::Episode;
 use crate::learn::rollout::{ActorAction, Decision, EpisodeBuilder};
+use crate::ros::graph::msgs::LanderState;
 
 /// What to do after taking in a state.
 #[derive(Clone, Debug, PartialEq)]

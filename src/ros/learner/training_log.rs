@@ -2,13 +2,13 @@
 //! beside the console and CSV of [`RunLog`]. A failed publish is reported once.
 use ros2_client::{Node, Publisher};
 
-use super::msgs::{wall_clock_nanos, LearnerStats, Time};
-use super::qos::default_qos;
-use super::setup::{endpoint, name, SetupError};
 use crate::learn::checkpoint::Progress;
 use crate::learn::report::EvalReport;
 use crate::learn::run_log::RunLog;
-use crate::learn::trainer::{TrainingLog, UpdateRecord};
+use crate::learn::update_record::{TrainingLog, UpdateRecord};
+use crate::ros::graph::msgs::{wall_clock_nanos, LearnerStats, Time};
+use crate::ros::graph::qos::default_qos;
+use crate::ros::graph::setup::{endpoint, name, SetupError};
 
 fn wall_time() -> Time {
     Time::from_nanos(wall_clock_nanos())

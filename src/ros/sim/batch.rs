@@ -12,7 +12,7 @@
 //! go to its task, which answers with what it held; the message goes out once every one of
 //! them is answered. States a lander publishes on its own (a reset, a lock-step resend, a
 //! real-time tick) go out as they come, several at once when they queue up.
-use std::cell::{Cell, RefCell, RefMut};
+use std::cell::{Cell, RefMut};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
@@ -21,81 +21,13 @@ use ros2_client::ros2::LogLevel;
 use ros2_client::{rosout, NodeOptions};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
 
-use super::msgs::{LanderState, LanderStates, ThrustCommand, ThrustCommands};
-use super::qos::{default_qos, lock_step_qos};
-use super::setup::{endpoint, name, new_node, SetupError};
-use super::sim_node::{self, SimNodeError, SimNodeOptions};
-use super::sim_session::{Mode, Rejection, SimSession};
-
-/// What a lander's task and the batch endpoint share: the endpoint steps the lander
-/// itself while it is in lock-step.
-pub struct SharedLander {
-    pub session: RefCell<SimSession>,
-    /// The lander's `mode` parameter, kept current by its task.
-    pub mode: Cell<Mode>,
-}
-
-impl SharedLander {
-    pub fn new(options: &SimNodeOptions) -> Result<Rc<Self>, SimNodeError> {
-        options.validate()?;
-        Ok(Rc::new(SharedLander {
-            session: RefCell::new(SimSession::new(options.lander, options.seed)?),
-            mode: Cell::new(options.mode),
-        }))
-    }
-}
-
-/// A batched command's element, on its way to its lander's task.
-pub enum BatchElement {
-    /// For the task to apply (its lander is in real-time mode): it answers with a
-    /// [`Reply`] for `round`, the command message it came in.
-    Apply {
-        command: ThrustCommand,
-        publisher: [u8; 16],
-        round: u64,
-    },
-    /// Applied in lock-step by the endpoint, which has sent the states: what it did.
-    Applied {
-        command: ThrustCommand,
-        publisher: [u8; 16],
-        verdict: Result<Vec<LanderState>, Rejection>,
-    },
-}
-
-/// What a lander's task hands the batch endpoint: states it published, in answer to an
-/// element of `round` (empty when that element was refused) or on its own (None).
-pub struct Reply {
-    pub lander: u32,
-    pub round: Option<u64>,
-    pub states: Vec<LanderState>,
-}
-
-/// One lander's end of the batch endpoint.
-pub struct BatchLink {
-    pub shared: Rc<SharedLander>,
-    pub elements: UnboundedReceiver<BatchElement>,
-    pub outlet: BatchOutlet,
-}
-
-/// Where a lander's states go to the batch endpoint.
-pub struct BatchOutlet {
-    pub index: u32,
-    pub replies: UnboundedSender<Reply>,
-    /// Elements refused for no lander, in the whole process (every status shows it).
-    pub rejected: Rc<Cell<u64>>,
-    /// When the last batched command came: while the batch is in use, a lander publishes
-    /// on its own state topic only while someone reads it.
-    pub last_used: Rc<Cell<Option<Instant>>>,
-}
-
-impl BatchOutlet {
-    /// Whether a learner drove this process through the batch in the last second.
-    pub fn in_use(&self) -> bool {
-        self.last_used
-            .get()
-            .is_some_and(|t| t.elapsed() < Duration::from_secs(1))
-    }
-}
+use crate::ros::graph::msgs::{LanderStates, ThrustCommand, ThrustCommands};
+use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::setup::{endpoint, name, new_node, SetupError};
+use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
+use crate::ros::sim::node;
+use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
+use crate::ros::sim::session::{Mode, SimSession};
 
 /// The endpoint's end of one lander.
 struct LanderEnd {
@@ -342,12 +274,7 @@ pub async fn run_process(
                 .collect::<Result<Vec<_>, _>>()?;
             let (hub, links) = links(shared);
             for (o, link) in options.into_iter().zip(links) {
-                nodes.spawn_local(sim_node::run_linked(
-                    context.clone(),
-                    o,
-                    Some(link),
-                    stopping(),
-                ));
+                nodes.spawn_local(node::run_linked(context.clone(), o, Some(link), stopping()));
             }
             let (hub_context, hub_namespace, hub_stop) =
                 (context.clone(), namespace.to_string(), stopping());
@@ -384,6 +311,7 @@ fn add(out: &mut LanderStates, reply: Reply) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ros::sim::session::Rejection;
 
     fn command(step: u32) -> ThrustCommand {
         ThrustCommand {

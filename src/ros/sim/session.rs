@@ -1,10 +1,10 @@
 //! What the sim node decides, without DDS: which commands apply to which state, counting
-//! what is refused, auto-reset, sim time. `sim_node.rs` only moves messages.
+//! what is refused, auto-reset, sim time. `node.rs` only moves messages.
 use std::collections::BTreeSet;
 
 use serde::{Deserialize, Serialize};
 
-use super::msgs::{LanderState, SimStatus, ThrustCommand, Time};
+use crate::ros::graph::msgs::{LanderState, SimStatus, ThrustCommand, Time};
 use crate::sim::{Action, LanderConfig, LunarLander, SimError, Step, FPS};
 use crate::spec::Choice;
 

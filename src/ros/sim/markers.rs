@@ -5,7 +5,7 @@
 //! landers stand side by side instead of on top of each other.
 use glam::DVec2;
 
-use super::msgs::{
+use crate::ros::graph::msgs::{
     ColorRgba, Header, LanderState, Marker, MarkerArray, Point, Time, MARKER_ADD, MARKER_DELETE,
     MARKER_LINE_LIST, MARKER_LINE_STRIP, MARKER_TRIANGLE_LIST,
 };

@@ -6,12 +6,12 @@ use futures::StreamExt;
 use ros2_client::service::Client;
 use ros2_client::{MessageTypeName, Node, Publisher, ServiceMapping, Subscription};
 
-use super::msgs::{
+use crate::ros::graph::msgs::{
     reset_service_type, LanderState, LanderStates, ResetRequest, ResetResponse, SimStatus,
     ThrustCommand, ThrustCommands,
 };
-use super::qos::{default_qos, lock_step_qos};
-use super::setup::{endpoint, name, SetupError};
+use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::setup::{endpoint, name, SetupError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum ClientError {

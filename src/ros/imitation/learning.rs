@@ -11,14 +11,6 @@ use ros2_client::{Context, ServiceMapping};
 use serde::Serialize;
 use tch::{Device, Kind, Tensor};
 
-use super::bag::{read_all, BagError, BagType, BagWriter};
-use super::client::LanderTopics;
-use super::collector::{CollectError, Collector, Fleet, Flying, Interface, Pilot};
-use super::msgs::{
-    label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
-};
-use super::qos::lock_step_qos;
-use super::setup::{endpoint, name, SetupError};
 use crate::learn::checkpoint::{self, CheckpointError, Progress};
 use crate::learn::config::{Baseline, ReinforceConfig};
 use crate::learn::imitation::{
@@ -30,6 +22,17 @@ use crate::learn::reinforce::Reinforce;
 use crate::learn::report::EvalReport;
 use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
+use crate::ros::bags::format::{BagError, BagType};
+use crate::ros::bags::reader::read_all;
+use crate::ros::bags::writer::BagWriter;
+use crate::ros::graph::msgs::{
+    label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
+};
+use crate::ros::graph::qos::lock_step_qos;
+use crate::ros::graph::setup::{endpoint, name, SetupError};
+use crate::ros::learner::client::LanderTopics;
+use crate::ros::learner::collector::{CollectError, Collector, Flying, Pilot};
+use crate::ros::learner::fleet::{Fleet, Interface};
 use crate::spec::OutOfRange;
 
 #[derive(Debug, thiserror::Error)]

@@ -8,9 +8,6 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use super::collector::{CollectError, Collector, Fleet, Interface, Policy};
-use super::setup::SetupError;
-use super::training_log::StatsLog;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::policy::{Actor, ActorKind};
@@ -20,6 +17,10 @@ use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::trainer::{
     self, best_path, EvalSchedule, Landers, RunOptions, Serve, TrainError,
 };
+use crate::ros::graph::setup::SetupError;
+use crate::ros::learner::collector::{CollectError, Collector, Policy};
+use crate::ros::learner::fleet::{Fleet, Interface};
+use crate::ros::learner::training_log::StatsLog;
 
 #[derive(Debug, thiserror::Error)]
 pub enum LearnerError {

@@ -1,5 +1,5 @@
 //! `lander record`: a lander's topics (state, thrust, sim_status and markers; every lander of
-//! a `--landers N` sim) and the learner's statistics into a rosbag2 bag (`bag.rs`), as `ros2
+//! a `--landers N` sim) and the learner's statistics into a rosbag2 bag (`writer.rs`), as `ros2
 //! bag record` would, until Ctrl-C or until `--episodes` have ended, so a run can be replayed
 //! in Foxglove or with `ros2 bag play`. Readers are best effort like every lock-step endpoint:
 //! a killed recorder never stalls the sim's writers. Commands sent through the sim's batch
@@ -12,16 +12,17 @@ use std::time::Duration;
 use futures::stream::{select_all, Stream, StreamExt};
 use ros2_client::{Context, Node, NodeOptions, Subscription};
 
-use super::bag::{BagError, BagType, BagWriter};
-use super::client::LanderTopics;
-use super::collector::Fleet;
-use super::msgs::{
+use crate::learn::policy::ActorKind;
+use crate::ros::bags::format::{BagError, BagType};
+use crate::ros::bags::writer::BagWriter;
+use crate::ros::graph::msgs::{
     wall_clock_nanos, LanderState, LearnerStats, MarkerArray, SimStatus, ThrustCommand,
     ThrustCommands,
 };
-use super::qos::{default_qos, lock_step_qos};
-use super::setup::{endpoint, name, new_node, SetupError};
-use crate::learn::policy::ActorKind;
+use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::setup::{endpoint, name, new_node, SetupError};
+use crate::ros::learner::client::LanderTopics;
+use crate::ros::learner::fleet::Fleet;
 
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {

@@ -1,0 +1,9 @@
+//! The plumbing every node shares: the ROS 2 environment and its context, QoS profiles,
+//! `--ros-args`, the message types, and creating nodes and endpoints. Uses no other room of
+//! `ros`, and of the cores only their plain types.
+
+pub mod context;
+pub mod msgs;
+pub mod qos;
+pub mod ros_args;
+pub mod setup;

@@ -1,0 +1,11 @@
+//! The learner's side of the topics (`lander learn`, `control`, `eval`): a lock-step client,
+//! the collector that flies a fleet of landers with one batched forward pass, the episode
+//! stream it builds from states, the learner node and its statistics topic. Uses
+//! [`crate::ros::graph`] and the learning core; never the sim node's code.
+
+pub mod client;
+pub mod collector;
+pub mod episode_stream;
+pub mod fleet;
+pub mod node;
+pub mod training_log;
