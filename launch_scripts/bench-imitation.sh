@@ -82,7 +82,7 @@ isolated bash -c '
     echo "fine-tuning the 20000-label DAgger policy with REINFORCE" >&2
     t=$(now)
     # No entropy bonus: it is for exploring from scratch, and would blur the DAgger policy.
-    "$lander" learn --landers "$n" --init-from "$out/dagger-20000" --total-steps 200000 \
+    "$lander" learn --landers "$n" --init-from "$out/dagger-20000" --total-steps 200000 --max-steps 200000 \
         --entropy-coef 0 --policy "$out/finetune" --csv "$out/finetune.csv" --serve-episodes 1 \
         --quiet "$@" > /dev/null
     served="$out/finetune-best"; [ -e "$served.safetensors" ] || served="$out/finetune"

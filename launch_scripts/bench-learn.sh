@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Benchmark of the learner over topics: for each seed, train TOTAL_STEPS env steps with the
-# defaults (16 landers, one sim process, a private network namespace), then evaluate the
+# defaults (16 landers, one sim process, a private network namespace; past TOTAL_STEPS on
+# while the best validation is below the landing bar, up to --max-steps), then evaluate the
 # served policy (the best greedy one, POLICY-best) on seeds 10000..10099, greedy and
-# sampled. Prints per seed the batch mean return around 100k, 200k, 400k, 600k and 800k
-# steps, the batch landed fraction at the end, the training wall time (greedy evaluations
-# during training included) and both evaluations; last line JSON with the medians. The
+# sampled, and the policy the run served at exactly TOTAL_STEPS (POLICY-best-at-budget, when
+# it went past). Prints per seed the batch mean return around 100k, 200k, 400k, 600k and 800k
+# steps, the batch landed fraction at the end, the steps to the landing bar (on validation)
+# and trained, the training wall time (greedy evaluations during training included) and the
+# evaluations; last line JSON with the medians and the pass counts. The
 # learning curves (batch mean return against env steps, one line per seed) go to
 # curve.svg beside the runs' CSVs, whose folder the script names.
 # Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)] [LEARN FLAGS...]
@@ -44,6 +47,13 @@ for seed in $seeds; do
             "$lander" eval --policy "$served" --landers "$n" --episodes 100 --seed 10000 $flag \
                 | tail -n 1 > "$out/$mode-$seed.json"
         done
+        at_budget="$out/policy-$seed-best-at-budget"
+        if [ -e "$at_budget.safetensors" ]; then
+            "$lander" eval --policy "$at_budget" --landers "$n" --episodes 100 --seed 10000 \
+                | tail -n 1 > "$out/at-budget-$seed.json"
+        else
+            cp "$out/greedy-$seed.json" "$out/at-budget-$seed.json"
+        fi
     ' bench "$out" "$seed" "$total" "$landers" "${sim_flags[*]:-}" "$@"
 done
 curves=()
@@ -71,14 +81,20 @@ for seed in seeds:
     wall = int(open(f"{out}/wall-{seed}").read()) / 1000
     greedy = json.load(open(f"{out}/greedy-{seed}.json"))
     sampled = json.load(open(f"{out}/sampled-{seed}.json"))
+    at_budget = json.load(open(f"{out}/at-budget-{seed}.json"))
+    landed_at = next((int(r["landed_at_steps"]) for r in rows if r.get("landed_at_steps")), None)
     runs.append({"seed": int(seed), "mean_return": curve, "batch_landed_at_end": around(total, "landed"),
-                 "train_wall_s": round(wall, 1), "greedy": greedy, "sampled": sampled})
+                 "train_wall_s": round(wall, 1), "trained_steps": steps[-1], "landed_at_steps": landed_at,
+                 "greedy_at_total": at_budget, "greedy": greedy, "sampled": sampled})
     ev = lambda e: (f"mean {e['mean_return']:.1f} (std {e['std_return']:.1f}), landed {100*e['landed']:.0f}%, "
                     f"crashed {100*e['crashed']:.0f}%, truncated {100*e['truncated']:.0f}%")
     print(f"seed {seed}: " + "  ".join(f"{int(m)//1000}k {v:7.1f}" for m, v in curve.items())
           + f" | batch landed {100*runs[-1]['batch_landed_at_end']:.0f}% | wall {wall:5.1f} s"
-          + f" | greedy {ev(greedy)} | sampled {ev(sampled)}")
+          + f" | landed at {landed_at if landed_at is not None else 'never'} of {steps[-1]} steps"
+          + f" | greedy at the budget {ev(at_budget)} | greedy {ev(greedy)} | sampled {ev(sampled)}")
 last = str(marks[-1])
+passes = lambda e: e["mean_return"] >= 200 and e["landed"] >= 0.9
+landed = [r["landed_at_steps"] for r in runs if r["landed_at_steps"] is not None]
 summary = {
     "runs": runs,
     "median_mean_return_at_end": statistics.median(r["mean_return"][last] for r in runs),
@@ -86,9 +102,16 @@ summary = {
     "min_greedy_landed": min(r["greedy"]["landed"] for r in runs),
     "median_train_wall_s": statistics.median(r["train_wall_s"] for r in runs),
     "total_steps": total,
+    # The README's bar: greedy mean >= 200 and >= 90% landed on seeds 10000..10099.
+    "passed": sum(passes(r["greedy"]) for r in runs),
+    "passed_at_total": sum(passes(r["greedy_at_total"]) for r in runs),
+    "median_landed_at_steps": statistics.median(landed) if landed else None,
+    "max_landed_at_steps": max(landed) if landed else None,
 }
 print(f"median batch mean return at {int(last)//1000}k: {summary['median_mean_return_at_end']:.1f}; "
       f"median greedy mean return {summary['median_greedy_mean_return']:.1f}, "
-      f"lowest greedy landed {100*summary['min_greedy_landed']:.0f}%; median wall {summary['median_train_wall_s']:.1f} s")
+      f"lowest greedy landed {100*summary['min_greedy_landed']:.0f}%; median wall {summary['median_train_wall_s']:.1f} s; "
+      f"passed {summary['passed']} of {len(runs)} ({summary['passed_at_total']} at {total // 1000}k); "
+      f"median steps to the bar {summary['median_landed_at_steps']}")
 print(json.dumps(summary))
 PY

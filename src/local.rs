@@ -9,14 +9,18 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::learn::checkpoint::{CheckpointError, Progress};
+use crate::learn::budget::{Budget, LandingBar};
+use crate::learn::checkpoint::{self, CheckpointError, Progress};
 use crate::learn::config::ReinforceConfig;
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{Ending, EvalReport, Finished};
 use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
-use crate::learn::trainer::{self, EvalSchedule, Landers, RunOptions, Serve, TrainError};
+use crate::learn::serve::Serve;
+use crate::learn::trainer::{
+    self, best_at_budget_path, EvalSchedule, Landers, RunOptions, TrainError,
+};
 use crate::learn::update_record::{TrainingLog, UpdateRecord};
 use crate::sim::{Action, LanderConfig, LunarLander, Outcome, SimError};
 
@@ -170,6 +174,8 @@ pub enum BenchError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]
     Log(#[from] LogError),
+    #[error("max_steps ({max}) must be at least total_steps ({total})")]
+    MaxSteps { max: u64, total: u64 },
     #[error("cannot start a runtime")]
     Runtime(#[source] std::io::Error),
     #[error(transparent)]
@@ -183,6 +189,9 @@ pub struct BenchOptions {
     pub lander: LanderConfig,
     pub landers: usize,
     pub total_steps: u64,
+    /// `LearnOptions::max_steps`: past `total_steps`, on while the best validation is
+    /// below the landing bar, up to this.
+    pub max_steps: u64,
     pub checkpoint_every: u64,
     /// `RunOptions::overlap`.
     pub overlap: bool,
@@ -204,6 +213,13 @@ pub struct BenchRun {
     pub train_wall_s: f64,
     /// The best greedy evaluation on the validation seeds during training.
     pub best_validation: Option<EvalReport>,
+    /// Env steps trained (past `total_steps` when the rule went on).
+    pub trained_steps: u64,
+    /// Env steps at which the best validation first met the landing bar (None: never).
+    pub landed_at_steps: Option<u64>,
+    /// The policy served at exactly `total_steps` (the best validated one then), greedy on
+    /// the report seeds: what a run of exactly `total_steps` serves.
+    pub greedy_at_total: EvalReport,
     pub greedy: EvalReport,
     pub sampled: EvalReport,
 }
@@ -225,12 +241,17 @@ impl BenchRun {
                 100.0 * r.truncated
             )
         };
+        let landed_at = self
+            .landed_at_steps
+            .map_or("never".to_string(), |n| n.to_string());
         format!(
-            "seed {}: {} | batch landed {:.0}% | wall {:.1} s | greedy {} | sampled {}",
+            "seed {}: {} | batch landed {:.0}% | wall {:.1} s | landed at {landed_at} of {} steps | greedy at the budget {} | greedy {} | sampled {}",
             self.seed,
             curve.join("  "),
             100.0 * self.batch_landed_at_end,
             self.train_wall_s,
+            self.trained_steps,
+            e(&self.greedy_at_total),
             e(&self.greedy),
             e(&self.sampled)
         )
@@ -245,6 +266,13 @@ pub struct BenchSummary {
     pub median_greedy_mean_return: f64,
     pub min_greedy_landed: f64,
     pub median_train_wall_s: f64,
+    /// Seeds whose served policy passes the landing bar on the report seeds: after the
+    /// stopping rule, and at exactly `total_steps`.
+    pub passed: usize,
+    pub passed_at_total: usize,
+    /// Median and largest env steps to the bar over the seeds that met it on validation.
+    pub median_landed_at_steps: Option<f64>,
+    pub max_landed_at_steps: Option<u64>,
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -259,6 +287,11 @@ fn median(mut v: Vec<f64>) -> f64 {
 impl BenchSummary {
     pub fn new(runs: Vec<BenchRun>) -> Self {
         let at_end = |r: &BenchRun| r.mean_return.values().last().copied().unwrap_or(f64::NAN);
+        let bar = LandingBar::DEFAULT;
+        let landed_at: Vec<f64> = runs
+            .iter()
+            .filter_map(|r| r.landed_at_steps.map(|n| n as f64))
+            .collect();
         BenchSummary {
             median_mean_return_at_end: median(runs.iter().map(at_end).collect()),
             median_greedy_mean_return: median(runs.iter().map(|r| r.greedy.mean_return).collect()),
@@ -267,6 +300,13 @@ impl BenchSummary {
                 .map(|r| r.greedy.landed)
                 .fold(f64::INFINITY, f64::min),
             median_train_wall_s: median(runs.iter().map(|r| r.train_wall_s).collect()),
+            passed: runs.iter().filter(|r| bar.passes(&r.greedy)).count(),
+            passed_at_total: runs
+                .iter()
+                .filter(|r| bar.passes(&r.greedy_at_total))
+                .count(),
+            median_landed_at_steps: Some(median(landed_at.clone())).filter(|m| m.is_finite()),
+            max_landed_at_steps: runs.iter().filter_map(|r| r.landed_at_steps).max(),
             runs,
         }
     }
@@ -298,17 +338,32 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
+    if o.max_steps < o.total_steps {
+        return Err(BenchError::MaxSteps {
+            max: o.max_steps,
+            total: o.total_steps,
+        });
+    }
     let kind = ActorKind::for_continuous(o.lander.continuous);
     let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();
     // As `lander sim --landers N`: the landers' own seeds are 0..N whatever the learner's.
     let mut landers = LocalLanders::new(o.lander, o.landers, 0)?;
     let csv = CsvLog::open(&dir.join("progress.csv"), false)?;
+    let policy = dir.join("policy");
     let mut log = Recorder {
         run: RunLog::new(Some(csv), o.display, o.total_steps),
         batches: Vec::new(),
     };
-    let policy = dir.join("policy");
+    let budget = Budget {
+        total_steps: o.total_steps,
+        max_steps: if o.eval.every > 0 {
+            o.max_steps
+        } else {
+            o.total_steps
+        },
+        bar: LandingBar::DEFAULT,
+    };
     let runtime = tokio::runtime::Builder::new_current_thread()
         .build()
         .map_err(BenchError::Runtime)?;
@@ -319,7 +374,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         &mut landers,
         &mut log,
         &RunOptions {
-            total_steps: o.total_steps,
+            budget,
             seed,
             policy: policy.clone(),
             checkpoint_every: o.checkpoint_every,
@@ -331,11 +386,23 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
     ))?;
     let train_wall_s = start.elapsed().as_secs_f64();
     log.run.finish();
+    log.run
+        .note(&budget.verdict(progress.env_steps, result.landed_at));
     let best_validation = result.best.clone();
+    let landed_at_steps = result.landed_at;
     let served = result.served(o.serve, &policy, &log.run)?;
-    let report = |sample| -> Result<EvalReport, SimError> {
-        let done = landers.seeded(&served.actor, &o.report_seeds, sample)?;
+    let report = |actor: &Actor, sample| -> Result<EvalReport, SimError> {
+        let done = landers.seeded(actor, &o.report_seeds, sample)?;
         Ok(EvalReport::from_episodes(&done))
+    };
+    let greedy = report(&served.actor, false)?;
+    // A run that went past the budget kept the best policy as it stood there.
+    let at_budget = best_at_budget_path(&policy);
+    let greedy_at_total = match o.serve {
+        Serve::Best if checkpoint::paths(&at_budget).0.exists() => {
+            report(&checkpoint::load(&at_budget)?.0.actor, false)?
+        }
+        _ => greedy.clone(),
     };
     let marks = [100_000, 200_000, 400_000, 600_000, 800_000];
     let b = &log.batches;
@@ -353,8 +420,11 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         batch_landed_at_end: around(b, o.total_steps, |x| x.2),
         train_wall_s,
         best_validation,
-        greedy: report(false)?,
-        sampled: report(true)?,
+        trained_steps: progress.env_steps,
+        landed_at_steps,
+        greedy_at_total,
+        greedy,
+        sampled: report(&served.actor, true)?,
     })
 }
 

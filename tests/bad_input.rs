@@ -122,6 +122,10 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --overlap-updates maybe",
         "learn --init-temperature 2",
         "learn --init-from p --init-temperature 0",
+        "learn --total-steps 2000 --max-steps 1000",
+        "learn --eval-episodes 0",
+        "bench learn --total-steps 2000 --max-steps 1000 --seeds 1",
+        "bench learn --eval-episodes 0",
         "sim --command-timeout 0",
         "bench topics --steps 0",
         "bench topics --landers 0",
@@ -153,4 +157,19 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         assert_eq!(panics, "0", "{case} panicked");
     }
     assert_eq!(out.lines().count(), cases.len(), "{out}");
+}
+
+/// A cap below the budget names both numbers, before DDS starts or a step is trained.
+#[test]
+fn a_cap_below_the_budget_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::run_isolated(
+        &format!(
+            "cd {}\nfor c in learn 'bench learn'; do timeout 10 \"$LANDER\" $c --total-steps 2000 --max-steps 1000 2>&1 || true; done",
+            dir.path().display()
+        ),
+        64,
+    );
+    let said = "max_steps (1000) must be at least total_steps (2000)";
+    assert_eq!(out.matches(said).count(), 2, "{out}");
 }

@@ -57,15 +57,27 @@ fn a_short_in_process_run_reports_every_seed_and_serves_the_best_policy() {
         assert_eq!(r["greedy"]["episodes"], 3, "{r}");
         assert_eq!(r["sampled"]["episodes"], 3, "{r}");
         assert_eq!(r["best_validation"]["episodes"], 2, "{r}");
+        // Below the landing bar at 3000 steps, the run went on to the default cap (1.875x),
+        // and reports the policy it served at 3000 beside the one it serves now.
+        assert!(r["landed_at_steps"].is_null(), "{r}");
+        assert!(r["trained_steps"].as_u64().unwrap() >= 5625, "{r}");
+        assert_eq!(r["greedy_at_total"]["episodes"], 3, "{r}");
         let seed = r["seed"].to_string();
         assert!(out
             .path()
             .join(&seed)
             .join("policy-best.safetensors")
             .exists());
+        assert!(out
+            .path()
+            .join(&seed)
+            .join("policy-best-at-budget.safetensors")
+            .exists());
         assert!(out.path().join(&seed).join("progress.csv").exists());
     }
     assert!(summary["median_greedy_mean_return"].is_f64());
+    assert_eq!(summary["passed"], 0, "{summary}");
+    assert!(summary["median_landed_at_steps"].is_null(), "{summary}");
 }
 
 /// The update runs on a thread of its own while the landers fly the next batch (the

@@ -21,12 +21,12 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 {d}/echo.ready > {d}/stats.txt) & echo_pid=$!\n\
              for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
-             timeout 120 {learn} --total-steps 3000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
+             timeout 120 {learn} --total-steps 3000 --max-steps 5000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
              cp {d}/p.safetensors {d}/first.safetensors\n\
              cp {d}/p-best.safetensors {d}/first-best.safetensors\n\
              timeout 120 \"$LANDER\" eval --policy {d}/first-best --landers 3 --episodes 5 --seed 20000 \
                  --episodes-csv {d}/best.csv > {d}/best.txt\n\
-             timeout 120 {learn} --total-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
+             timeout 120 {learn} --total-steps 6000 --max-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
              timeout 120 \"$LANDER\" eval --policy {d}/p --namespace /lander_1 --episodes 3 --seed 10000 > {d}/eval.txt\n\
@@ -52,7 +52,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
         .collect();
     assert_eq!(
         csv.lines().next().unwrap(),
-        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,episodes_dropped"
+        "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,eval_episodes,eval_landed_low,eval_landed_high,episodes_dropped,landed_at_steps"
     );
     assert!(rows.len() >= 6, "{csv}");
     let column = |name: &str| {
@@ -72,8 +72,30 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     );
     // Nothing broke a stream here: no episode was thrown away.
     assert!(rows.iter().all(|r| r[dropped] == Some(0.0)), "{csv}");
-    // A greedy evaluation every second update (and after the last), empty otherwise.
+    // A greedy evaluation every second update (and after the last), empty otherwise, with
+    // its size and its landed fraction's interval beside it.
     assert!(rows[0][eval].is_none() && rows[1][eval].is_some(), "{csv}");
+    let (size, landed) = (column("eval_episodes"), column("eval_landed"));
+    let (low, high) = (column("eval_landed_low"), column("eval_landed_high"));
+    for r in rows.iter().filter(|r| r[eval].is_some()) {
+        assert_eq!(r[size], Some(5.0), "{csv}");
+        assert!(
+            r[low] <= r[landed] && r[landed] <= r[high] && r[high] <= Some(1.0),
+            "{csv}"
+        );
+    }
+    // Train until it lands: an untrained policy is below the bar at 3000 steps, so the
+    // first run went on to its cap (5000), said so, and landed_at_steps stayed empty.
+    let landed_at = column("landed_at_steps");
+    assert!(rows.iter().all(|r| r[landed_at].is_none()), "{csv}");
+    let first_rows: Vec<_> = rows.iter().filter(|r| r[0] <= Some(5999.0)).collect();
+    assert!(first_rows.last().unwrap()[0] >= Some(5000.0), "{csv}");
+    assert!(
+        read("first.txt").contains("was not met by"),
+        "{}",
+        read("first.txt")
+    );
+    assert!(read("first.txt").contains("best validation: mean return"));
     let best = checkpoint::sidecar_if_any(&dir.join("p-best"))
         .unwrap()
         .unwrap();
@@ -87,7 +109,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     let first = checkpoint::sidecar_if_any(&dir.join("first"))
         .unwrap()
         .unwrap();
-    assert!(first.progress.env_steps >= 3000);
+    assert!(first.progress.env_steps >= 5000 && first.progress.env_steps < 6000);
     // The evaluation flew each validation seed once, from its reset: `lander eval` of the
     // best policy on the same seeds agrees (to float rounding: its batches of states differ).
     let again = result_line(&read("best.txt"));
@@ -169,6 +191,15 @@ fn short_training_run_checkpoints_resumes_and_serves() {
             .any(|s| s["eval_episodes"] == 5 && s["eval_mean_return"].is_f64()),
         "{stats:?}"
     );
+    // So are the validation's interval and the steps to the bar (0: not met).
+    assert!(
+        stats.iter().any(
+            |s| s["eval_landed_low"].as_f64() <= s["eval_landed_high"].as_f64()
+                && s["eval_landed_high"].is_f64()
+        ),
+        "{stats:?}"
+    );
+    assert!(stats.iter().all(|s| s["landed_at_steps"] == 0), "{stats:?}");
     assert!(stats.iter().all(|s| s["landed_fraction"].is_f64()));
     // `ros2 node list`: one learner node for all the landers (it used to be one per lander,
     // plus one for the statistics).
@@ -240,7 +271,7 @@ fn continuous_lander_learns_with_the_gaussian_actor() {
             "\"$LANDER\" sim --continuous --landers 2 & sim=$!\n\
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              timeout 120 \"$LANDER\" learn --continuous --landers 2 --steps-per-batch 1000 --quiet \
-                 --interface per-lander --total-steps 2000 --policy {d}/g --csv {d}/g.csv --serve-episodes 1 | tail -n 1"
+                 --interface per-lander --total-steps 2000 --max-steps 2000 --eval-episodes 4 --policy {d}/g --csv {d}/g.csv --serve-episodes 1 | tail -n 1"
         ),
         53,
     );
@@ -261,7 +292,7 @@ fn learner_survives_a_sim_restart() {
     let out = run_isolated(
         &format!(
             "\"$LANDER\" sim & sim=$!\n\
-             timeout 120 \"$LANDER\" learn --steps-per-batch 1000 --total-steps 12000 --quiet \
+             timeout 120 \"$LANDER\" learn --steps-per-batch 1000 --total-steps 12000 --max-steps 12000 --eval-episodes 10 --quiet \
                  --policy {d}/r --csv {d}/r.csv --serve-episodes 1 > {d}/out.txt & learner=$!\n\
              for _ in $(seq 600); do [ -s {d}/r.csv ] && [ $(wc -l < {d}/r.csv) -ge 3 ] && break; sleep 0.05; done\n\
              kill -9 $sim; sleep 0.5\n\

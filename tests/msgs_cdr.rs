@@ -160,7 +160,11 @@ fn messages_match_an_independent_cdr_encoder() {
                 eval_episodes: 71,
                 eval_mean_return: 210.5,
                 eval_landed_fraction: 0.875,
+                eval_landed_low: 0.75,
+                eval_landed_high: 0.9375,
                 best_eval_mean_return: 230.25,
+                best_eval_landed_fraction: 0.9375,
+                landed_at_steps: 73,
             };
             (
                 "lander_msgs/msg/LearnerStats",

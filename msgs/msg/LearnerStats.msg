@@ -34,6 +34,15 @@ float64 entropy_coef
 uint32 eval_episodes
 float64 eval_mean_return
 float64 eval_landed_fraction
+# That fraction's 95% confidence interval (Wilson's score interval; NaN with no evaluation):
+# what eval_episodes episodes can tell.
+float64 eval_landed_low
+float64 eval_landed_high
 # Mean return of the best greedy evaluation so far (the policy saved as NAME-best; NaN
 # before the first).
 float64 best_eval_mean_return
+# The best greedy evaluation's landed fraction (NaN before the first), and the env steps at
+# which the best evaluation first met the landing bar (mean >= 200 and >= 90% landed; 0:
+# not yet). Past --total-steps, training goes on while it has not, up to --max-steps.
+float64 best_eval_landed_fraction
+uint64 landed_at_steps

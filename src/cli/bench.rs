@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use clap::Subcommand;
-use lander::learn::trainer::Serve;
+use lander::learn::serve::Serve;
 use lander::local::{bench_run, BenchOptions, BenchSummary};
 use lander::sim::rng::NumpyRng;
 use lander::sim::{Action, LanderConfig, LunarLander, PhysicsProfile};
@@ -193,6 +193,7 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
         lander: config,
         landers: a.landers,
         total_steps: t.total_steps,
+        max_steps: t.max_steps(),
         checkpoint_every: t.checkpoint_every,
         overlap: t.overlap_updates,
         eval: t.eval(),

@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
+use lander::learn::budget::default_max_steps;
 use lander::learn::checkpoint;
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
@@ -12,7 +13,8 @@ use lander::learn::config::{
 use lander::learn::policy::ActorKind;
 use lander::learn::report::{EpisodeRow, EvalReport};
 use lander::learn::run_log::{CsvLog, Display};
-use lander::learn::trainer::{EvalSchedule, Serve};
+use lander::learn::serve::Serve;
+use lander::learn::trainer::EvalSchedule;
 use lander::ros::learner::node::{self, InitFrom, LearnOptions};
 use lander::spec::Choice;
 
@@ -28,6 +30,12 @@ pub struct TrainArgs {
     /// Environment steps to learn from.
     #[arg(long, default_value_t = 800_000, value_parser = count::<u64>())]
     pub total_steps: u64,
+    /// Past --total-steps, training goes on while the best validated policy is below the
+    /// landing bar (greedy mean >= 200 and >= 90% landed on the validation seeds), one
+    /// evaluation period at a time, up to this many steps (default: 1.875 x --total-steps,
+    /// 1.5M for 800k; --total-steps: exactly that). Needs --eval-every > 0.
+    #[arg(long, value_parser = count::<u64>())]
+    pub max_steps: Option<u64>,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
@@ -99,8 +107,9 @@ pub struct TrainArgs {
     /// last (0: none); the best one is kept as POLICY-best.
     #[arg(long, default_value_t = 10)]
     pub eval_every: u64,
-    /// Validation episodes per evaluation, seeds --eval-seed, --eval-seed + 1, ...
-    #[arg(long, default_value_t = 10, value_parser = count::<u64>())]
+    /// Validation episodes per evaluation, seeds --eval-seed, --eval-seed + 1, ..., spread
+    /// over the landers (50 tell a policy landing 90% from one landing 70%).
+    #[arg(long, default_value_t = 50, value_parser = count::<u64>())]
     pub eval_episodes: u64,
     /// First validation seed (10000.. stays for reporting).
     #[arg(long, default_value_t = 20_000)]
@@ -148,6 +157,12 @@ impl TrainArgs {
                 None => None,
             },
         }
+    }
+
+    /// The cap of the stopping rule.
+    pub fn max_steps(&self) -> u64 {
+        self.max_steps
+            .unwrap_or_else(|| default_max_steps(self.total_steps))
     }
 
     pub fn eval(&self) -> EvalSchedule {
@@ -238,6 +253,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
     let options = LearnOptions {
         reinforce: t.reinforce(),
         total_steps: t.total_steps,
+        max_steps: t.max_steps(),
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),
@@ -265,10 +281,17 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         tch::set_num_threads(a.train.torch_threads);
         node::learn(&context, &options, stop_signal()).await
     })?;
-    match report {
-        Some(report) => print_report(
+    let Some(report) = report else {
+        return Ok(());
+    };
+    out!("trained {} env steps: {}", report.env_steps, report.verdict);
+    if let Some(best) = &report.best_validation {
+        out!("best validation: {}", best.summary());
+    }
+    match &report.served {
+        Some(served) => print_report(
             &format!("served policy ({}, greedy)", a.serve.name()),
-            &report,
+            served,
         ),
         None => Ok(()),
     }

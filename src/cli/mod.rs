@@ -43,12 +43,15 @@ pub async fn stop_signal() {
 }
 
 pub fn print_report(what: &str, r: &EvalReport) -> Result<()> {
+    let (low, high) = r.landed_interval();
     out!(
-        "{what}: {} episodes, mean return {:.1} (std {:.1}), landed {:.0}%, crashed {:.0}%, truncated {:.0}%, mean length {:.0}",
+        "{what}: {} episodes, mean return {:.1} (std {:.1}), landed {:.0}% (95% interval {:.0}–{:.0}%), crashed {:.0}%, truncated {:.0}%, mean length {:.0}",
         r.episodes,
         r.mean_return,
         r.std_return,
         100.0 * r.landed,
+        100.0 * low,
+        100.0 * high,
         100.0 * r.crashed,
         100.0 * r.truncated,
         r.mean_length

@@ -3,6 +3,7 @@
 
 pub mod actor_copy;
 pub mod adam;
+pub mod budget;
 pub mod checkpoint;
 pub mod config;
 pub mod episode;
@@ -13,5 +14,6 @@ pub mod reinforce;
 pub mod report;
 pub mod rollout;
 pub mod run_log;
+pub mod serve;
 pub mod trainer;
 pub mod update_record;

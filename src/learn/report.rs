@@ -65,10 +65,32 @@ impl EvalReport {
         tally.report()
     }
 
-    /// Whether this evaluation beats `best` (a higher mean return; the first of equals
-    /// stays).
-    pub fn beats(&self, best: Option<&EvalReport>) -> bool {
-        best.is_none_or(|b| self.mean_return > b.mean_return)
+    /// The landed fraction's 95% confidence interval (Wilson's score interval for a
+    /// binomial proportion): what `episodes` episodes can tell. 10 episodes all landed
+    /// say only ≥ 72%; 50 tell a policy landing 90% from one landing 70%.
+    pub fn landed_interval(&self) -> (f64, f64) {
+        if self.episodes == 0 {
+            return (0.0, 1.0);
+        }
+        const Z: f64 = 1.959_963_984_540_054;
+        let (n, p) = (self.episodes as f64, self.landed);
+        let centre = (p + Z * Z / (2.0 * n)) / (1.0 + Z * Z / n);
+        let half = Z / (1.0 + Z * Z / n) * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt();
+        ((centre - half).max(0.0), (centre + half).min(1.0))
+    }
+
+    /// `mean return 251.3, landed 47 of 50 (94%; 95% interval 84–98%)`.
+    pub fn summary(&self) -> String {
+        let (low, high) = self.landed_interval();
+        format!(
+            "mean return {:.1}, landed {} of {} ({:.0}%; 95% interval {:.0}–{:.0}%)",
+            self.mean_return,
+            (self.landed * self.episodes as f64).round(),
+            self.episodes,
+            100.0 * self.landed,
+            100.0 * low,
+            100.0 * high
+        )
     }
 }
 
@@ -209,14 +231,28 @@ mod tests {
     }
 
     #[test]
-    fn a_better_mean_return_is_the_new_best_and_ties_keep_the_first() {
-        let at = |mean_return| EvalReport {
-            mean_return,
+    fn the_landed_interval_by_hand_and_what_ten_episodes_cannot_tell() {
+        let at = |episodes, landed| EvalReport {
+            episodes,
+            landed,
             ..Default::default()
         };
-        assert!(at(-300.0).beats(None));
-        assert!(at(120.0).beats(Some(&at(110.0))));
-        assert!(!at(110.0).beats(Some(&at(110.0))));
-        assert!(!at(90.0).beats(Some(&at(110.0))));
+        // Wilson's interval for 45 of 50: 0.786 to 0.957 (by hand from the formula).
+        let (low, high) = at(50, 0.9).landed_interval();
+        assert!(
+            (low - 0.7864).abs() < 1e-3 && (high - 0.9565).abs() < 1e-3,
+            "{low} {high}"
+        );
+        // 10 of 10 cannot tell a 72% lander from a perfect one; 50 of 50 says ≥ 92.9%.
+        assert!((at(10, 1.0).landed_interval().0 - 0.7225).abs() < 1e-3);
+        assert!((at(50, 1.0).landed_interval().0 - 0.9287).abs() < 1e-3);
+        // 50 episodes tell 90% from 70% (each outside the other's interval); 10 do not.
+        assert!(at(50, 0.7).landed_interval().1 < 0.9 && at(50, 0.9).landed_interval().0 > 0.7);
+        assert!(at(10, 0.9).landed_interval().0 < 0.7);
+        assert_eq!(at(0, 0.0).landed_interval(), (0.0, 1.0));
+        assert_eq!(
+            at(50, 0.94).summary(),
+            "mean return 0.0, landed 47 of 50 (94%; 95% interval 84–98%)"
+        );
     }
 }

@@ -44,9 +44,16 @@ pub struct ProgressRow {
     /// Greedy evaluation on the validation seeds after this update (empty when none).
     pub eval_mean_return: Option<f64>,
     pub eval_landed: Option<f64>,
+    /// The validation's size, and its landed fraction's 95% interval (Wilson's).
+    pub eval_episodes: Option<usize>,
+    pub eval_landed_low: Option<f64>,
+    pub eval_landed_high: Option<f64>,
     /// Episodes thrown away so far because their lander's stream broke (a sim restarted,
     /// states lost), as the statistics topic counts them.
     pub episodes_dropped: u64,
+    /// Env steps at which the best validated policy first met the landing bar (empty until
+    /// it has): how many steps the run took to land.
+    pub landed_at_steps: Option<u64>,
 }
 
 impl ProgressRow {
@@ -66,7 +73,11 @@ impl ProgressRow {
             entropy_coef: r.update.entropy_coef,
             eval_mean_return: r.eval.as_ref().map(|e| e.mean_return),
             eval_landed: r.eval.as_ref().map(|e| e.landed),
+            eval_episodes: r.eval.as_ref().map(|e| e.episodes),
+            eval_landed_low: r.eval.as_ref().map(|e| e.landed_interval().0),
+            eval_landed_high: r.eval.as_ref().map(|e| e.landed_interval().1),
             episodes_dropped: r.episodes_dropped,
+            landed_at_steps: r.landed_at,
         }
     }
 }
@@ -252,10 +263,14 @@ impl TrainingLog for RunLog {
             r.update.entropy
         );
         if let Some(e) = &r.eval {
+            let (low, high) = e.landed_interval();
             summary += &format!(
-                " | greedy {:.1}, landed {:.0}%",
+                " | greedy {:.1}, landed {:.0}% ({:.0}–{:.0}%, {} episodes)",
                 e.mean_return,
-                100.0 * e.landed
+                100.0 * e.landed,
+                100.0 * low,
+                100.0 * high,
+                e.episodes
             );
         }
         if let Some(b) = &r.best {
@@ -292,7 +307,11 @@ mod tests {
             entropy_coef: 0.02,
             eval_mean_return: (env_steps == 200).then_some(150.5),
             eval_landed: (env_steps == 200).then_some(0.5),
+            eval_episodes: (env_steps == 200).then_some(50),
+            eval_landed_low: (env_steps == 200).then_some(0.25),
+            eval_landed_high: (env_steps == 200).then_some(0.75),
             episodes_dropped: 2,
+            landed_at_steps: (env_steps == 200).then_some(200),
         }
     }
 
@@ -309,7 +328,7 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         assert_eq!(
             text.lines().next().unwrap(),
-            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,episodes_dropped"
+            "env_steps,wall_seconds,mean_return,landed,episodes,loss,learning_rate,max_weight,kl,epochs,entropy,entropy_coef,eval_mean_return,eval_landed,eval_episodes,eval_landed_low,eval_landed_high,episodes_dropped,landed_at_steps"
         );
         let rows: Vec<ProgressRow> = csv::Reader::from_path(&path)
             .unwrap()

@@ -8,14 +8,13 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::actor_copy::ActorCopy;
+use super::budget::Budget;
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::episode::Episode;
 use super::policy::Actor;
 use super::reinforce::{LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
-use super::run_log::RunLog;
 use super::update_record::{TrainingLog, UpdateRecord};
-use crate::spec::Choice;
 
 /// A source of episodes: the landers a learner flies.
 #[allow(async_fn_in_trait)] // used by generics in this crate, never as `dyn` or across threads
@@ -81,13 +80,16 @@ impl EvalSchedule {
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {
-    pub total_steps: u64,
+    /// How long it trains: `total_steps`, then on while the best validation is below the
+    /// landing bar, up to the cap.
+    pub budget: Budget,
     pub seed: i64,
     /// Checkpoint path of the latest policy; the best greedy one goes to [`best_path`].
     pub policy: PathBuf,
     pub checkpoint_every: u64,
     pub eval: EvalSchedule,
-    /// The best evaluation of the run so far (a resumed run's, from its best checkpoint).
+    /// The best evaluation of the run so far (a resumed run's, from its best checkpoint):
+    /// by the budget's bar ([`super::budget::LandingBar::prefers`]).
     pub best: Option<EvalReport>,
     /// Fly the next batch while each update runs on a thread of its own, so that the
     /// landers do not wait for it: every batch after the first is then flown by the policy
@@ -98,6 +100,12 @@ pub struct RunOptions {
 /// Where the best greedy policy of a run at `policy` is kept: `NAME-best`.
 pub fn best_path(policy: &Path) -> PathBuf {
     checkpoint::with_suffix(policy, "best")
+}
+
+/// Where a run that goes past `total_steps` keeps the best greedy policy as it stood there,
+/// `NAME-best-at-budget`: what a run of exactly `total_steps` would serve.
+pub fn best_at_budget_path(policy: &Path) -> PathBuf {
+    checkpoint::with_suffix(policy, "best-at-budget")
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -116,55 +124,17 @@ pub struct RunResult {
     pub learner: Reinforce,
     /// The best greedy evaluation, saved at [`best_path`] (None when no evaluation ran).
     pub best: Option<EvalReport>,
+    /// The env steps at which the best validated policy first met the landing bar (None:
+    /// it never did, or the run resumed past it).
+    pub landed_at: Option<u64>,
     /// `stop` completed before `total_steps`: the last update's policy is checkpointed.
     pub stopped: bool,
 }
 
-/// Which policy a run serves after training.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Serve {
-    /// The best greedy evaluation's (the latest when no evaluation ran).
-    Best,
-    Latest,
-}
-
-impl Choice for Serve {
-    const ALL: &'static [Self] = &[Serve::Best, Serve::Latest];
-
-    fn name(self) -> &'static str {
-        match self {
-            Serve::Best => "best",
-            Serve::Latest => "latest",
-        }
-    }
-}
-
-impl RunResult {
-    /// The learner to serve: the latest one, or the best one loaded from beside `policy`.
-    pub fn served(
-        self,
-        serve: Serve,
-        policy: &Path,
-        log: &RunLog,
-    ) -> Result<Reinforce, CheckpointError> {
-        match (serve, &self.best) {
-            (Serve::Best, Some(best)) => {
-                let path = best_path(policy);
-                log.note(&format!(
-                    "serving the best greedy policy, {}: mean return {:.1}, landed {:.0}% on the validation seeds",
-                    path.display(),
-                    best.mean_return,
-                    100.0 * best.landed
-                ));
-                Ok(checkpoint::load(&path)?.0)
-            }
-            _ => Ok(self.learner),
-        }
-    }
-}
-
-/// Trains `learner` from `progress` to `o.total_steps` on `landers`, or until `stop`
-/// completes: then the batch in flight is abandoned and the last update's policy saved.
+/// Trains `learner` from `progress` on `landers` as long as `o.budget` says (to
+/// `total_steps`, then on while the best validation is below the bar, up to the cap), or
+/// until `stop` completes: then the batch in flight is abandoned and the last update's
+/// policy saved.
 /// With `o.overlap`, each update runs on its own thread while the landers fly the next
 /// batch with the policy from before it.
 pub async fn train<L: Landers>(
@@ -178,12 +148,31 @@ pub async fn train<L: Landers>(
     let start = Instant::now() - Duration::from_secs_f64(progress.wall_seconds);
     let batch = learner.config.steps_per_batch;
     let mut best = o.best.clone();
+    let budget = o.budget;
+    let mut landed_at = None;
+    // A resumed run past total_steps has made that validation already; before it, an older
+    // run's policy at the budget is not this one's.
+    let mut validated_past_total = progress.env_steps >= budget.total_steps;
+    if !validated_past_total {
+        let (stale, _) = checkpoint::paths(&best_at_budget_path(&o.policy));
+        match std::fs::remove_file(&stale) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(CheckpointError::Io {
+                    path: stale,
+                    source: e,
+                }
+                .into())
+            }
+            _ => {}
+        }
+    }
     tokio::pin!(stop);
-    let stopped = |learner: Reinforce, progress: &Progress, best| {
+    let stopped = |learner: Reinforce, progress: &Progress, best, landed_at| {
         checkpoint::save(&learner, o.seed, progress, &o.policy)?;
         Ok(RunResult {
             learner,
             best,
+            landed_at,
             stopped: true,
         })
     };
@@ -193,7 +182,7 @@ pub async fn train<L: Landers>(
     let mut acting = o.overlap.then(|| ActorCopy::of(&learner));
     // The next batch, flown during the last update.
     let mut flown = None;
-    while progress.env_steps < o.total_steps {
+    while budget.goes_on(progress.env_steps, best.as_ref()) {
         let t = Instant::now();
         let done = match flown.take() {
             Some(done) => done,
@@ -205,7 +194,7 @@ pub async fn train<L: Landers>(
                     done = landers.fly(actor, true, &mut enough) => Some(done),
                 };
                 let Some(done) = done else {
-                    return stopped(learner, progress, best);
+                    return stopped(learner, progress, best, landed_at);
                 };
                 done.map_err(TrainError::Landers)?
             }
@@ -213,9 +202,11 @@ pub async fn train<L: Landers>(
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
         let steps: usize = episodes.iter().map(Episode::len).sum();
-        learner.schedule(progress.env_steps, o.total_steps);
+        learner.schedule(progress.env_steps, budget.total_steps);
         let learning_rate = learner.learning_rate();
-        let another = progress.env_steps + (steps as u64) < o.total_steps;
+        // Past total_steps another batch is likely but not sure: one flown for nothing (the
+        // validation passed) is dropped.
+        let another = budget.goes_on(progress.env_steps + steps as u64, best.as_ref());
         let mut stopped_flying = false;
         let update = match &mut acting {
             Some(acting) if another => {
@@ -246,7 +237,10 @@ pub async fn train<L: Landers>(
         let steps_per_s = update.steps as f64 / t.elapsed().as_secs_f64();
         // A stop during the flight or the evaluation still logs the update it saves.
         let mut stopping = stopped_flying;
-        let eval = if !stopping && o.eval.due(progress, progress.env_steps >= o.total_steps) {
+        let must = budget.must_validate(progress.env_steps, validated_past_total);
+        let at_budget = must && !validated_past_total;
+        let eval = if !stopping && o.eval.due(progress, must) {
+            validated_past_total |= progress.env_steps >= budget.total_steps;
             let evaluated = tokio::select! {
                 biased;
                 _ = &mut stop => None,
@@ -259,7 +253,7 @@ pub async fn train<L: Landers>(
                 }
                 Some(done) => {
                     let report = EvalReport::from_episodes(&done.map_err(TrainError::Landers)?);
-                    if report.beats(best.as_ref()) {
+                    if budget.bar.prefers(&report, best.as_ref()) {
                         checkpoint::save_with_eval(
                             &learner,
                             o.seed,
@@ -268,6 +262,9 @@ pub async fn train<L: Landers>(
                             &best_path(&o.policy),
                         )?;
                         best = Some(report.clone());
+                    }
+                    if landed_at.is_none() && best.as_ref().is_some_and(|b| budget.bar.passes(b)) {
+                        landed_at = Some(progress.env_steps);
                     }
                     Some(report)
                 }
@@ -285,11 +282,22 @@ pub async fn train<L: Landers>(
                 episodes_dropped: landers.dropped(),
                 eval,
                 best: best.clone(),
+                landed_at,
             },
-            o.total_steps,
+            budget.total_steps.max(progress.env_steps),
         );
         if stopping {
-            return stopped(learner, progress, best);
+            return stopped(learner, progress, best, landed_at);
+        }
+        if at_budget && best.is_some() && budget.goes_on(progress.env_steps, best.as_ref()) {
+            let (kept, sidecar) = checkpoint::load(&best_path(&o.policy))?;
+            checkpoint::save_with_eval(
+                &kept,
+                o.seed,
+                &sidecar.progress,
+                sidecar.eval.as_ref(),
+                &best_at_budget_path(&o.policy),
+            )?;
         }
         if progress.updates.is_multiple_of(o.checkpoint_every) {
             checkpoint::save(&learner, o.seed, progress, &o.policy)?;
@@ -299,6 +307,7 @@ pub async fn train<L: Landers>(
     Ok(RunResult {
         learner,
         best,
+        landed_at,
         stopped: false,
     })
 }
@@ -416,7 +425,7 @@ mod tests {
     /// A run of `total_steps` from seed 1, its checkpoints in `dir`.
     fn options(dir: &Path, total_steps: u64, eval: EvalSchedule, overlap: bool) -> RunOptions {
         RunOptions {
-            total_steps,
+            budget: Budget::fixed(total_steps),
             seed: 1,
             policy: dir.join("p"),
             checkpoint_every: 100,
@@ -519,6 +528,63 @@ mod tests {
             };
             assert_eq!(landers.calls, calls, "overlap {overlap}");
         }
+    }
+
+    /// Train until it lands: past total_steps the run goes on, an evaluation period at a
+    /// time, while the best validation is below the bar; it stops at the first that passes,
+    /// and never goes past the cap.
+    #[test]
+    fn past_the_budget_the_run_goes_on_until_a_validation_passes_or_the_cap() {
+        use crate::learn::budget::LandingBar;
+        for (script, updates, landed_at) in [
+            (vec![50.0, 150.0, 180.0, 250.0], 8, Some(80)),
+            (vec![50.0, 150.0, 160.0, 170.0, 180.0], 10, None),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let o = RunOptions {
+                budget: Budget {
+                    total_steps: 40,
+                    max_steps: 100,
+                    bar: LandingBar::DEFAULT,
+                },
+                ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2), true)
+            };
+            let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
+            let mut landers = Scripted::new(script.clone());
+            let result = run_through(
+                ten_step_learner(),
+                &mut progress,
+                &mut landers,
+                &mut log,
+                &o,
+            );
+            assert_eq!(progress.updates, updates, "{script:?}");
+            assert_eq!(
+                landers.evals,
+                script.len(),
+                "every second update, {script:?}"
+            );
+            assert_eq!(result.landed_at, landed_at);
+            assert_eq!(log.0.last().unwrap().landed_at, landed_at);
+            // A batch flown during the last update is not learnt from.
+            assert_eq!(progress.env_steps, 10 * updates);
+            // The best policy at the budget is kept beside: the one of update 4 (150).
+            let (_, at_budget) = checkpoint::load(&best_at_budget_path(&o.policy)).unwrap();
+            assert_eq!(at_budget.eval.unwrap().mean_return, 150.0);
+        }
+        // A fixed budget stops at total_steps below the bar, as before the rule.
+        let dir = tempfile::tempdir().unwrap();
+        let o = options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2), true);
+        let mut progress = Progress::default();
+        let mut landers = Scripted::new(vec![50.0, 150.0]);
+        let result = run_through(
+            ten_step_learner(),
+            &mut progress,
+            &mut landers,
+            &mut Kept(vec![]),
+            &o,
+        );
+        assert_eq!((progress.updates, result.landed_at), (4, None));
     }
 
     /// SIGINT/SIGTERM (issue 13): the run ends at once, with the last update's policy saved.

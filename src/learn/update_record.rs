@@ -20,6 +20,8 @@ pub struct UpdateRecord {
     pub eval: Option<EvalReport>,
     /// The best greedy evaluation so far.
     pub best: Option<EvalReport>,
+    /// The env steps at which the best validated policy first met the landing bar.
+    pub landed_at: Option<u64>,
 }
 
 /// Where a run's records go (CSV, a ROS topic, a progress bar).

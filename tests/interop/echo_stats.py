@@ -31,6 +31,9 @@ report({"stats": [{"phase": m.phase, "env_steps": m.env_steps, "loss": m.loss,
                    "entropy": m.entropy, "entropy_coef": m.entropy_coef,
                    "eval_episodes": m.eval_episodes,
                    "eval_mean_return": finite(m.eval_mean_return),
-                   "best_eval_mean_return": finite(m.best_eval_mean_return)} for m in got],
+                   "eval_landed_low": finite(m.eval_landed_low),
+                   "eval_landed_high": finite(m.eval_landed_high),
+                   "best_eval_mean_return": finite(m.best_eval_mean_return),
+                   "landed_at_steps": m.landed_at_steps} for m in got],
         "nodes": nodes})
 rclpy.shutdown()

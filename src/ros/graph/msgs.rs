@@ -240,7 +240,11 @@ pub struct LearnerStats {
     pub eval_episodes: u32,
     pub eval_mean_return: f64,
     pub eval_landed_fraction: f64,
+    pub eval_landed_low: f64,
+    pub eval_landed_high: f64,
     pub best_eval_mean_return: f64,
+    pub best_eval_landed_fraction: f64,
+    pub landed_at_steps: u64,
 }
 impl Message for LearnerStats {}
 

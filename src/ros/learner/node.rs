@@ -8,15 +8,15 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
+use crate::learn::budget::{Budget, LandingBar};
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{EvalReport, EvalTally, Finished};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
-use crate::learn::trainer::{
-    self, best_path, EvalSchedule, Landers, RunOptions, Serve, TrainError,
-};
+use crate::learn::serve::Serve;
+use crate::learn::trainer::{self, best_path, EvalSchedule, Landers, RunOptions, TrainError};
 use crate::ros::graph::setup::SetupError;
 use crate::ros::learner::collector::{CollectError, Collector, Policy};
 use crate::ros::learner::fleet::{Fleet, Interface};
@@ -55,6 +55,9 @@ pub struct InitFrom {
 pub struct LearnOptions {
     pub reinforce: ReinforceConfig,
     pub total_steps: u64,
+    /// Past `total_steps`, training goes on while the best validated policy is below the
+    /// landing bar, up to this (≥ `total_steps`; equal: exactly `total_steps`).
+    pub max_steps: u64,
     pub seed: i64,
     pub continuous: bool,
     pub fleet: Fleet,
@@ -80,6 +83,19 @@ pub struct LearnOptions {
 }
 
 impl LearnOptions {
+    /// How long the run trains: the cap applies only with validations to decide by.
+    pub fn budget(&self) -> Budget {
+        Budget {
+            total_steps: self.total_steps,
+            max_steps: if self.eval.every > 0 {
+                self.max_steps
+            } else {
+                self.total_steps
+            },
+            bar: LandingBar::DEFAULT,
+        }
+    }
+
     /// Refuses what would panic or never finish, before DDS starts.
     pub fn validate(&self) -> Result<(), LearnerError> {
         self.reinforce.validate()?;
@@ -97,6 +113,12 @@ impl LearnOptions {
             if value == 0 {
                 return Err(LearnerError::Options(format!("{name} must be at least 1")));
             }
+        }
+        if self.max_steps < self.total_steps {
+            return Err(LearnerError::Options(format!(
+                "max_steps ({}) must be at least total_steps ({})",
+                self.max_steps, self.total_steps
+            )));
         }
         if self.eval.every > 0 && self.eval.seeds.is_empty() {
             return Err(LearnerError::Options(
@@ -143,14 +165,28 @@ fn start_or_resume(
     Ok((learner, sidecar.progress, best))
 }
 
+/// What a run of `lander learn` did.
+#[derive(Clone, Debug)]
+pub struct LearnReport {
+    /// Env steps trained, and when the best validation first met the landing bar.
+    pub env_steps: u64,
+    pub landed_at: Option<u64>,
+    /// [`Budget::verdict`]: the bar met at how many steps, or not.
+    pub verdict: String,
+    /// The best greedy validation (what picked the served policy).
+    pub best_validation: Option<EvalReport>,
+    /// The served episodes (None when `stop` came while serving).
+    pub served: Option<EvalReport>,
+}
+
 /// Trains, checkpoints, then serves the greedy policy (the best one unless `o.serve` says
-/// the latest) until `stop` completes. Returns the serving report; None when `stop`
-/// completed during training (the last update's policy is checkpointed).
+/// the latest) until `stop` completes. None when `stop` completed during training (the
+/// last update's policy is checkpointed).
 pub async fn learn(
     context: &Context,
     o: &LearnOptions,
     stop: impl std::future::Future<Output = ()>,
-) -> Result<Option<EvalReport>, LearnerError> {
+) -> Result<Option<LearnReport>, LearnerError> {
     o.validate()?;
     let (learner, mut progress, best) = start_or_resume(o)?;
     let csv = o
@@ -170,7 +206,7 @@ pub async fn learn(
         &mut collector,
         &mut log,
         &RunOptions {
-            total_steps: o.total_steps,
+            budget: o.budget(),
             seed: o.seed,
             policy: o.policy.clone(),
             checkpoint_every: o.checkpoint_every,
@@ -191,6 +227,13 @@ pub async fn learn(
         ));
         return Ok(None);
     }
+    let mut report = LearnReport {
+        env_steps: progress.env_steps,
+        landed_at: result.landed_at,
+        verdict: o.budget().verdict(progress.env_steps, result.landed_at),
+        best_validation: result.best.clone(),
+        served: None,
+    };
     let served = result.served(o.serve, &o.policy, &log.run)?;
     let serving = serve(
         &mut collector,
@@ -199,9 +242,10 @@ pub async fn learn(
         Some((&mut log, &progress)),
     );
     tokio::select! {
-        report = serving => report.map(Some),
-        _ = &mut stop => Ok(None),
+        served = serving => report.served = Some(served?),
+        _ = &mut stop => {}
     }
+    Ok(Some(report))
 }
 
 /// Serves `actor` greedily on the landers until `episodes` have ended (None: forever),
@@ -279,6 +323,7 @@ mod tests {
         LearnOptions {
             reinforce: ReinforceConfig::default(),
             total_steps: 1000,
+            max_steps: 1000,
             seed: 0,
             continuous: false,
             fleet: Fleet::new("/lander", 1),
@@ -302,7 +347,7 @@ mod tests {
     #[test]
     fn regression_options_that_would_panic_are_refused_before_dds() {
         assert!(options().validate().is_ok());
-        let mut bad = vec![options(); 7];
+        let mut bad = vec![options(); 8];
         bad[0].checkpoint_every = 0;
         bad[1].fleet.landers = 0;
         bad[2].serve_episodes = Some(0);
@@ -310,6 +355,8 @@ mod tests {
         bad[4].reinforce.steps_per_batch = 0;
         bad[5].reinforce.epochs = 0;
         bad[6].eval = EvalSchedule::new(5, 20_000, 0);
+        // A cap below the budget.
+        bad[7].max_steps = 999;
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");
         }

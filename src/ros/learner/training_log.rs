@@ -65,7 +65,11 @@ impl StatsLog {
             landed_fraction: served.landed,
             eval_mean_return: f64::NAN,
             eval_landed_fraction: f64::NAN,
+            eval_landed_low: f64::NAN,
+            eval_landed_high: f64::NAN,
             best_eval_mean_return: f64::NAN,
+            best_eval_landed_fraction: f64::NAN,
+            landed_at_steps: 0,
             ..Default::default()
         });
     }
@@ -95,7 +99,11 @@ impl TrainingLog for StatsLog {
             eval_episodes: r.eval.as_ref().map_or(0, |e| e.episodes as u32),
             eval_mean_return: r.eval.as_ref().map_or(f64::NAN, |e| e.mean_return),
             eval_landed_fraction: r.eval.as_ref().map_or(f64::NAN, |e| e.landed),
+            eval_landed_low: r.eval.as_ref().map_or(f64::NAN, |e| e.landed_interval().0),
+            eval_landed_high: r.eval.as_ref().map_or(f64::NAN, |e| e.landed_interval().1),
             best_eval_mean_return: r.best.as_ref().map_or(f64::NAN, |b| b.mean_return),
+            best_eval_landed_fraction: r.best.as_ref().map_or(f64::NAN, |b| b.landed),
+            landed_at_steps: r.landed_at.unwrap_or(0),
         });
     }
 }

@@ -1,0 +1,193 @@
+//! How long a run trains: the tutorial's `total_steps`, then, while the best validated
+//! policy is below the landing bar, on a validation period at a time up to `max_steps`,
+//! stopping at the first validation that passes.
+use serde::{Deserialize, Serialize};
+
+use super::report::EvalReport;
+
+/// What a served policy must do on its validation episodes: a mean greedy return of at
+/// least `min_return` with at least `min_landed` of them landed (Gymnasium calls 200
+/// solved; a hovering policy can score near 200 and land nothing).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LandingBar {
+    pub min_return: f64,
+    pub min_landed: f64,
+}
+
+impl LandingBar {
+    /// ≥ 200 and ≥ 90% landed: the bar every benchmark of the README holds a policy to.
+    pub const DEFAULT: LandingBar = LandingBar {
+        min_return: 200.0,
+        min_landed: 0.9,
+    };
+
+    pub fn passes(&self, r: &EvalReport) -> bool {
+        r.episodes > 0 && r.mean_return >= self.min_return && r.landed >= self.min_landed
+    }
+
+    /// Whether `candidate` is a better policy to serve than `best`: one that passes beats
+    /// one that does not, then the higher mean return wins; the first of equals stays.
+    pub fn prefers(&self, candidate: &EvalReport, best: Option<&EvalReport>) -> bool {
+        best.is_none_or(|b| {
+            (self.passes(candidate), candidate.mean_return) > (self.passes(b), b.mean_return)
+        })
+    }
+}
+
+/// `max_steps` by default: 1.5M for the tutorial's 800k.
+pub fn default_max_steps(total_steps: u64) -> u64 {
+    total_steps.saturating_mul(15) / 8
+}
+
+/// The stopping rule of a run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Steps every run learns from (the figure benchmarks report at exactly this).
+    pub total_steps: u64,
+    /// The cap while the best validated policy is below `bar` (≥ `total_steps`; equal: no
+    /// extension).
+    pub max_steps: u64,
+    pub bar: LandingBar,
+}
+
+impl Budget {
+    /// Exactly `total_steps`, whatever the validations say.
+    pub fn fixed(total_steps: u64) -> Self {
+        Budget {
+            total_steps,
+            max_steps: total_steps,
+            bar: LandingBar::DEFAULT,
+        }
+    }
+
+    /// Whether training goes on after `env_steps`, the best validated policy so far being
+    /// `best`: always before `total_steps`, then while `best` is below the bar and the cap
+    /// is not reached.
+    pub fn goes_on(&self, env_steps: u64, best: Option<&EvalReport>) -> bool {
+        env_steps < self.total_steps
+            || (env_steps < self.max_steps && !best.is_some_and(|b| self.bar.passes(b)))
+    }
+
+    /// What the run's end says of the bar, for the console.
+    pub fn verdict(&self, env_steps: u64, landed_at: Option<u64>) -> String {
+        let bar = format!(
+            "the landing bar (greedy mean ≥ {}, ≥ {:.0}% landed on the validation seeds)",
+            self.bar.min_return,
+            100.0 * self.bar.min_landed
+        );
+        match landed_at {
+            Some(at) => format!("{bar} was met at {at} env steps; trained {env_steps}"),
+            None if env_steps >= self.max_steps && self.max_steps > self.total_steps => {
+                format!("{bar} was not met by {env_steps} env steps (--max-steps)")
+            }
+            None => format!("{bar} was not met in {env_steps} env steps"),
+        }
+    }
+
+    /// Whether the update that left `env_steps` must be validated whatever the schedule
+    /// says: the first one at or past `total_steps` (where a fixed run ends, and where the
+    /// rule first looks at the bar) and the one at the cap (the run's last).
+    pub fn must_validate(&self, env_steps: u64, validated_past_total: bool) -> bool {
+        (env_steps >= self.total_steps && !validated_past_total) || env_steps >= self.max_steps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(mean_return: f64, landed: f64) -> EvalReport {
+        EvalReport {
+            episodes: 50,
+            mean_return,
+            landed,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn the_bar_needs_both_the_return_and_the_landings() {
+        let bar = LandingBar::DEFAULT;
+        assert!(bar.passes(&report(200.0, 0.9)));
+        assert!(
+            !bar.passes(&report(250.0, 0.88)),
+            "a hover scores but lands too little"
+        );
+        assert!(!bar.passes(&report(199.9, 1.0)));
+        assert!(
+            !bar.passes(&EvalReport::default()),
+            "no episodes pass nothing"
+        );
+    }
+
+    #[test]
+    fn a_passing_policy_is_preferred_then_the_higher_return_and_ties_keep_the_first() {
+        let bar = LandingBar::DEFAULT;
+        assert!(bar.prefers(&report(-300.0, 0.0), None));
+        assert!(bar.prefers(&report(120.0, 0.0), Some(&report(110.0, 0.0))));
+        assert!(!bar.prefers(&report(110.0, 0.0), Some(&report(110.0, 0.0))));
+        assert!(!bar.prefers(&report(90.0, 0.0), Some(&report(110.0, 0.0))));
+        // A validation that decides: 92% landed at 230 beats 86% landed at 260.
+        assert!(bar.prefers(&report(230.0, 0.92), Some(&report(260.0, 0.86))));
+        assert!(!bar.prefers(&report(260.0, 0.86), Some(&report(230.0, 0.92))));
+        assert!(bar.prefers(&report(240.0, 0.92), Some(&report(230.0, 0.96))));
+    }
+
+    #[test]
+    fn the_rule_stops_at_the_bar_goes_on_below_it_and_never_past_the_cap() {
+        let budget = Budget {
+            total_steps: 800_000,
+            max_steps: 1_500_000,
+            bar: LandingBar::DEFAULT,
+        };
+        let (below, passing) = (report(180.0, 0.7), report(250.0, 0.95));
+        // Before total_steps it always goes on, passing or not.
+        assert!(budget.goes_on(600_000, Some(&passing)));
+        assert!(budget.goes_on(600_000, None));
+        // At total_steps: stops at the bar, goes on below it or with no validation yet.
+        assert!(!budget.goes_on(800_000, Some(&passing)));
+        assert!(budget.goes_on(800_000, Some(&below)));
+        assert!(budget.goes_on(1_100_000, None));
+        // Never past the cap.
+        assert!(!budget.goes_on(1_500_000, Some(&below)));
+        assert!(!budget.goes_on(1_600_000, None));
+        // A fixed budget is the tutorial's: exactly total_steps.
+        assert!(!Budget::fixed(800_000).goes_on(800_000, Some(&below)));
+        assert_eq!(default_max_steps(800_000), 1_500_000);
+    }
+
+    #[test]
+    fn the_first_update_past_total_steps_and_the_one_at_the_cap_are_validated() {
+        let budget = Budget {
+            total_steps: 100,
+            max_steps: 200,
+            bar: LandingBar::DEFAULT,
+        };
+        assert!(!budget.must_validate(90, false));
+        assert!(budget.must_validate(104, false));
+        assert!(
+            !budget.must_validate(150, true),
+            "the schedule decides in between"
+        );
+        assert!(budget.must_validate(203, true));
+        assert!(Budget::fixed(100).must_validate(100, false));
+    }
+
+    #[test]
+    fn the_verdict_says_when_the_bar_was_met_or_that_it_was_not() {
+        let budget = Budget {
+            total_steps: 100,
+            max_steps: 200,
+            bar: LandingBar::DEFAULT,
+        };
+        assert!(budget
+            .verdict(120, Some(110))
+            .ends_with("was met at 110 env steps; trained 120"));
+        assert!(budget
+            .verdict(204, None)
+            .ends_with("was not met by 204 env steps (--max-steps)"));
+        assert!(Budget::fixed(100)
+            .verdict(104, None)
+            .ends_with("was not met in 104 env steps"));
+    }
+}
