@@ -355,15 +355,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         run: RunLog::new(Some(csv), o.display, o.total_steps),
         batches: Vec::new(),
     };
-    let budget = Budget {
-        total_steps: o.total_steps,
-        max_steps: if o.eval.every > 0 {
-            o.max_steps
-        } else {
-            o.total_steps
-        },
-        bar: LandingBar::DEFAULT,
-    };
+    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.every > 0);
     let runtime = tokio::runtime::Builder::new_current_thread()
         .build()
         .map_err(BenchError::Runtime)?;

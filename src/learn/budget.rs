@@ -51,6 +51,16 @@ pub struct Budget {
 }
 
 impl Budget {
+    /// `total_steps`, then on up to `max_steps` with the default bar when there are
+    /// validations to decide by (`validating`); without them, exactly `total_steps`.
+    pub fn new(total_steps: u64, max_steps: u64, validating: bool) -> Self {
+        Budget {
+            total_steps,
+            max_steps: if validating { max_steps } else { total_steps },
+            bar: LandingBar::DEFAULT,
+        }
+    }
+
     /// Exactly `total_steps`, whatever the validations say.
     pub fn fixed(total_steps: u64) -> Self {
         Budget {
@@ -153,6 +163,11 @@ mod tests {
         assert!(!budget.goes_on(1_600_000, None));
         // A fixed budget is the tutorial's: exactly total_steps.
         assert!(!Budget::fixed(800_000).goes_on(800_000, Some(&below)));
+        // Without validations there is nothing to decide by: exactly total_steps.
+        assert_eq!(
+            Budget::new(800_000, 1_500_000, false),
+            Budget::fixed(800_000)
+        );
         assert_eq!(default_max_steps(800_000), 1_500_000);
     }
 

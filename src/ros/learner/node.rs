@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use crate::learn::budget::{Budget, LandingBar};
+use crate::learn::budget::Budget;
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::policy::{Actor, ActorKind};
@@ -85,15 +85,7 @@ pub struct LearnOptions {
 impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Budget {
-        Budget {
-            total_steps: self.total_steps,
-            max_steps: if self.eval.every > 0 {
-                self.max_steps
-            } else {
-                self.total_steps
-            },
-            bar: LandingBar::DEFAULT,
-        }
+        Budget::new(self.total_steps, self.max_steps, self.eval.every > 0)
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
