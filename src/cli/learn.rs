@@ -108,8 +108,9 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 10)]
     pub eval_every: u64,
     /// Validation episodes per evaluation, seeds --eval-seed, --eval-seed + 1, ..., spread
-    /// over the landers (50 tell a policy landing 90% from one landing 70%).
-    #[arg(long, default_value_t = 50, value_parser = count::<u64>())]
+    /// over the landers: 32 (two of each of 16 landers) tell a policy landing 90% from one
+    /// landing 70%, which 10 do not.
+    #[arg(long, default_value_t = 32, value_parser = count::<u64>())]
     pub eval_episodes: u64,
     /// First validation seed (10000.. stays for reporting).
     #[arg(long, default_value_t = 20_000)]

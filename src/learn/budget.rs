@@ -86,7 +86,7 @@ impl Budget {
             100.0 * self.bar.min_landed
         );
         match landed_at {
-            Some(at) => format!("{bar} was met at {at} env steps; trained {env_steps}"),
+            Some(at) => format!("{bar} was met at {at} env steps"),
             None if env_steps >= self.max_steps && self.max_steps > self.total_steps => {
                 format!("{bar} was not met by {env_steps} env steps (--max-steps)")
             }
@@ -197,7 +197,7 @@ mod tests {
         };
         assert!(budget
             .verdict(120, Some(110))
-            .ends_with("was met at 110 env steps; trained 120"));
+            .ends_with("was met at 110 env steps"));
         assert!(budget
             .verdict(204, None)
             .ends_with("was not met by 204 env steps (--max-steps)"));
