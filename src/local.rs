@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::learn::budget::{Budget, LandingBar};
+use crate::learn::budget::{Budget, CapBelowBudget, LandingBar};
 use crate::learn::checkpoint::{self, CheckpointError, Progress};
 use crate::learn::config::ReinforceConfig;
 use crate::learn::policy::{Actor, ActorKind};
@@ -174,8 +174,8 @@ pub enum BenchError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]
     Log(#[from] LogError),
-    #[error("max_steps ({max}) must be at least total_steps ({total})")]
-    MaxSteps { max: u64, total: u64 },
+    #[error(transparent)]
+    Budget(#[from] CapBelowBudget),
     #[error("cannot start a runtime")]
     Runtime(#[source] std::io::Error),
     #[error(transparent)]
@@ -338,12 +338,7 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
-    if o.max_steps < o.total_steps {
-        return Err(BenchError::MaxSteps {
-            max: o.max_steps,
-            total: o.total_steps,
-        });
-    }
+    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.every > 0)?;
     let kind = ActorKind::for_continuous(o.lander.continuous);
     let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();
@@ -355,7 +350,6 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
         run: RunLog::new(Some(csv), o.display, o.total_steps),
         batches: Vec::new(),
     };
-    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.every > 0);
     let runtime = tokio::runtime::Builder::new_current_thread()
         .build()
         .map_err(BenchError::Runtime)?;

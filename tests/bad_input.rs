@@ -159,9 +159,10 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
     assert_eq!(out.lines().count(), cases.len(), "{out}");
 }
 
-/// A cap below the budget names both numbers, before DDS starts or a step is trained.
+/// A cap below the budget names both numbers, and a validation of no episodes its flag,
+/// before DDS starts or a step is trained.
 #[test]
-fn a_cap_below_the_budget_is_a_clear_error() {
+fn a_cap_below_the_budget_and_a_validation_of_no_episodes_are_clear_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = common::run_isolated(
         &format!(
@@ -172,4 +173,16 @@ fn a_cap_below_the_budget_is_a_clear_error() {
     );
     let said = "max_steps (1000) must be at least total_steps (2000)";
     assert_eq!(out.matches(said).count(), 2, "{out}");
+    // A validation of no episodes is refused by name, with the range.
+    let out = common::run_isolated(
+        &format!(
+            "cd {}\ntimeout 10 \"$LANDER\" learn --eval-episodes 0 2>&1 || true",
+            dir.path().display()
+        ),
+        64,
+    );
+    assert!(
+        out.contains("--eval-episodes") && out.contains("0 is not in 1.."),
+        "{out}"
+    );
 }

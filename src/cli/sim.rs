@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
-use lander::ros::graph::context::RosEnv;
 use lander::ros::learner::fleet::lander_namespace;
 use lander::ros::sim::batch::run_process;
 use lander::ros::sim::options::{SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
@@ -15,7 +14,7 @@ use lander::sim::PhysicsProfile;
 use lander::spec::Choice;
 
 use super::args::{choice, count, float, LanderArgs};
-use super::stop_signal;
+use super::{ros_runtime, stop_signal};
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct ReplayArgs {
@@ -109,10 +108,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     };
     // Bad options are refused before DDS starts.
     options(0).validate()?;
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()?;
-    let context = RosEnv::from_env()?.context()?;
+    let (runtime, context) = ros_runtime()?;
     let options = (0..args.landers).map(options).collect();
     runtime.block_on(run_process(
         context,

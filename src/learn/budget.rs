@@ -39,6 +39,14 @@ pub fn default_max_steps(total_steps: u64) -> u64 {
     total_steps.saturating_mul(15) / 8
 }
 
+/// A cap below the budget: it could never be reached without stopping short of the budget.
+#[derive(Debug, PartialEq, Eq, thiserror::Error)]
+#[error("max_steps ({max_steps}) must be at least total_steps ({total_steps})")]
+pub struct CapBelowBudget {
+    pub total_steps: u64,
+    pub max_steps: u64,
+}
+
 /// The stopping rule of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Budget {
@@ -53,12 +61,18 @@ pub struct Budget {
 impl Budget {
     /// `total_steps`, then on up to `max_steps` with the default bar when there are
     /// validations to decide by (`validating`); without them, exactly `total_steps`.
-    pub fn new(total_steps: u64, max_steps: u64, validating: bool) -> Self {
-        Budget {
+    pub fn new(total_steps: u64, max_steps: u64, validating: bool) -> Result<Self, CapBelowBudget> {
+        if max_steps < total_steps {
+            return Err(CapBelowBudget {
+                total_steps,
+                max_steps,
+            });
+        }
+        Ok(Budget {
             total_steps,
             max_steps: if validating { max_steps } else { total_steps },
             bar: LandingBar::DEFAULT,
-        }
+        })
     }
 
     /// Exactly `total_steps`, whatever the validations say.
@@ -166,7 +180,14 @@ mod tests {
         // Without validations there is nothing to decide by: exactly total_steps.
         assert_eq!(
             Budget::new(800_000, 1_500_000, false),
-            Budget::fixed(800_000)
+            Ok(Budget::fixed(800_000))
+        );
+        assert_eq!(
+            Budget::new(800_000, 700_000, true),
+            Err(CapBelowBudget {
+                total_steps: 800_000,
+                max_steps: 700_000
+            })
         );
         assert_eq!(default_max_steps(800_000), 1_500_000);
     }

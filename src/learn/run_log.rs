@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
+use super::report::EvalReport;
 use super::update_record::{TrainingLog, UpdateRecord};
 
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +59,7 @@ pub struct ProgressRow {
 
 impl ProgressRow {
     pub fn new(r: &UpdateRecord) -> Self {
+        let interval = r.eval.as_ref().map(EvalReport::landed_interval);
         ProgressRow {
             env_steps: r.progress.env_steps,
             wall_seconds: r.progress.wall_seconds,
@@ -74,8 +76,8 @@ impl ProgressRow {
             eval_mean_return: r.eval.as_ref().map(|e| e.mean_return),
             eval_landed: r.eval.as_ref().map(|e| e.landed),
             eval_episodes: r.eval.as_ref().map(|e| e.episodes),
-            eval_landed_low: r.eval.as_ref().map(|e| e.landed_interval().0),
-            eval_landed_high: r.eval.as_ref().map(|e| e.landed_interval().1),
+            eval_landed_low: interval.map(|i| i.0),
+            eval_landed_high: interval.map(|i| i.1),
             episodes_dropped: r.episodes_dropped,
             landed_at_steps: r.landed_at,
         }

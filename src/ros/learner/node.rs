@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use ros2_client::Context;
 
-use crate::learn::budget::Budget;
+use crate::learn::budget::{Budget, CapBelowBudget};
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::policy::{Actor, ActorKind};
@@ -38,6 +38,8 @@ pub enum LearnerError {
     Log(#[from] LogError),
     #[error(transparent)]
     Train(#[from] TrainError<CollectError>),
+    #[error(transparent)]
+    Budget(#[from] CapBelowBudget),
     #[error("{0}")]
     Options(String),
 }
@@ -84,7 +86,7 @@ pub struct LearnOptions {
 
 impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
-    pub fn budget(&self) -> Budget {
+    pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
         Budget::new(self.total_steps, self.max_steps, self.eval.every > 0)
     }
 
@@ -106,12 +108,7 @@ impl LearnOptions {
                 return Err(LearnerError::Options(format!("{name} must be at least 1")));
             }
         }
-        if self.max_steps < self.total_steps {
-            return Err(LearnerError::Options(format!(
-                "max_steps ({}) must be at least total_steps ({})",
-                self.max_steps, self.total_steps
-            )));
-        }
+        self.budget()?;
         if self.eval.every > 0 && self.eval.seeds.is_empty() {
             return Err(LearnerError::Options(
                 "eval_episodes must be at least 1 when evaluating".into(),
@@ -180,6 +177,7 @@ pub async fn learn(
     stop: impl std::future::Future<Output = ()>,
 ) -> Result<Option<LearnReport>, LearnerError> {
     o.validate()?;
+    let budget = o.budget()?;
     let (learner, mut progress, best) = start_or_resume(o)?;
     let csv = o
         .csv
@@ -198,7 +196,7 @@ pub async fn learn(
         &mut collector,
         &mut log,
         &RunOptions {
-            budget: o.budget(),
+            budget,
             seed: o.seed,
             policy: o.policy.clone(),
             checkpoint_every: o.checkpoint_every,
@@ -222,7 +220,7 @@ pub async fn learn(
     let mut report = LearnReport {
         env_steps: progress.env_steps,
         landed_at: result.landed_at,
-        verdict: o.budget().verdict(progress.env_steps, result.landed_at),
+        verdict: budget.verdict(progress.env_steps, result.landed_at),
         best_validation: result.best.clone(),
         served: None,
     };

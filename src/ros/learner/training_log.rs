@@ -79,6 +79,10 @@ impl TrainingLog for StatsLog {
     fn update(&mut self, r: &UpdateRecord, total_steps: u64) {
         self.run.update(r, total_steps);
         let p = &r.progress;
+        let interval = r
+            .eval
+            .as_ref()
+            .map_or((f64::NAN, f64::NAN), EvalReport::landed_interval);
         self.publish(LearnerStats {
             stamp: wall_time(),
             phase: "training".into(),
@@ -99,8 +103,8 @@ impl TrainingLog for StatsLog {
             eval_episodes: r.eval.as_ref().map_or(0, |e| e.episodes as u32),
             eval_mean_return: r.eval.as_ref().map_or(f64::NAN, |e| e.mean_return),
             eval_landed_fraction: r.eval.as_ref().map_or(f64::NAN, |e| e.landed),
-            eval_landed_low: r.eval.as_ref().map_or(f64::NAN, |e| e.landed_interval().0),
-            eval_landed_high: r.eval.as_ref().map_or(f64::NAN, |e| e.landed_interval().1),
+            eval_landed_low: interval.0,
+            eval_landed_high: interval.1,
             best_eval_mean_return: r.best.as_ref().map_or(f64::NAN, |b| b.mean_return),
             best_eval_landed_fraction: r.best.as_ref().map_or(f64::NAN, |b| b.landed),
             landed_at_steps: r.landed_at.unwrap_or(0),
