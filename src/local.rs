@@ -69,12 +69,14 @@ fn step_all(
         building[i].act(*o, decision);
         building[i].reward(step.reward);
         if envs[i].is_done() {
+            let ending = ending(step.outcome);
+            let cut_at = (ending == Ending::Truncated).then(|| envs[i].observation());
             let episode = std::mem::take(&mut building[i])
-                .finish()
+                .finish(cut_at)
                 .expect("every action has its reward");
             done.push(Finished {
                 episode,
-                ending: ending(step.outcome),
+                ending,
                 lander: i,
             });
         }

@@ -117,6 +117,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --gae-lambda 2",
         "learn --max-weight 2",
         "learn --baseline mean --gae-lambda 0.95",
+        "learn --baseline mean --bootstrap-truncated true",
+        "learn --bootstrap-truncated maybe",
         "learn --baseline critic",
         "learn --clip-around sideways",
         "learn --overlap-updates maybe",

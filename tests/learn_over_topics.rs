@@ -323,6 +323,45 @@ fn learner_survives_a_sim_restart() {
     assert!(dropped.windows(2).all(|w| w[0] <= w[1]), "{csv}");
 }
 
+/// Same seed, same run: a second run of one seed, against the sim the first one flew (its
+/// landers mid-episode, their random streams moved on), logs the same CSV but for the wall
+/// times: the learner starts lander i over from seed i, and the landers' groups take
+/// turns, so neither the batches nor the policy that flew each step depend on timing.
+#[test]
+fn two_runs_of_one_seed_log_the_same_csv() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let d = dir.display();
+    // Four landers in two pipeline groups; six validation episodes every second update
+    // (four, then two while the others train).
+    let learn = "\"$LANDER\" learn --landers 4 --steps-per-batch 1000 --total-steps 8000 \
+                 --max-steps 8000 --eval-every 2 --eval-episodes 6 --seed 3 --quiet --serve-episodes 1";
+    run_isolated(
+        &format!(
+            "\"$LANDER\" sim --landers 4 & sim=$!\n\
+             trap 'kill $sim 2>/dev/null || true' EXIT\n\
+             timeout 120 {learn} --policy {d}/a --csv {d}/a.csv > {d}/a.txt\n\
+             timeout 120 {learn} --policy {d}/b --csv {d}/b.csv > {d}/b.txt"
+        ),
+        86,
+    );
+    let rows = |f: &str| -> Vec<ProgressRow> {
+        let csv = std::fs::read_to_string(dir.join(f)).unwrap();
+        csv::Reader::from_reader(csv.as_bytes())
+            .deserialize::<ProgressRow>()
+            .map(|r| ProgressRow {
+                wall_seconds: 0.0,
+                ..r.unwrap()
+            })
+            .collect()
+    };
+    let (a, b) = (rows("a.csv"), rows("b.csv"));
+    assert_eq!(a.len(), 8);
+    assert!(a.iter().filter(|r| r.eval_mean_return.is_some()).count() >= 4);
+    assert_eq!(a, b, "two runs of seed 3");
+    assert!(a.iter().all(|r| r.episodes_dropped == 0));
+}
+
 /// Several sim processes, one learner: `--namespace /a --namespace /b` drives both sims'
 /// landers through their batch endpoints, one forward pass for all four.
 #[test]

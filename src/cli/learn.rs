@@ -103,6 +103,11 @@ pub struct TrainArgs {
     #[arg(long, value_parser = choice::<Baseline>(),
           default_value = ReinforceConfig::default().baseline.flag_name())]
     pub baseline: Baseline,
+    /// An episode the time limit (1000 steps) cut off is worth, past its last step, the
+    /// learned value of where it was cut, as if the lander flew on (needs --baseline value);
+    /// false: nothing, as if the episode had ended there.
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().bootstrap_truncated)]
+    pub bootstrap_truncated: bool,
     /// Greedy evaluation on the validation seeds every this many updates, and after the
     /// last (0: none); the best one is kept as POLICY-best.
     #[arg(long, default_value_t = 10)]
@@ -157,6 +162,7 @@ impl TrainArgs {
                 None if self.baseline == Baseline::Value => defaults.gae_lambda,
                 None => None,
             },
+            bootstrap_truncated: self.bootstrap_truncated,
         }
     }
 

@@ -340,6 +340,7 @@ mod tests {
             },
             log_probs: vec![-1.0; 3],
             rewards: vec![1.0, -2.0, 3.0],
+            cut_at: None,
         };
         for _ in 0..updates {
             learner.update(std::slice::from_ref(&ep)).unwrap();

@@ -15,6 +15,8 @@ pub enum ConfigError {
     MaxWeightWithClip,
     #[error("gae_lambda estimates advantages against the learned value; it needs baseline value")]
     GaeWithoutValue,
+    #[error("bootstrap_truncated takes the learned value of where the time limit cut an episode off; it needs baseline value")]
+    BootstrapWithoutValue,
 }
 
 /// The discrete lander's default; the continuous one's is 0.002 ([`ReinforceConfig::defaults_for`]).
@@ -130,6 +132,10 @@ pub struct ReinforceConfig {
     /// GAE's λ for the value baseline's advantages (None: reward-to-go minus V).
     #[serde(default)]
     pub gae_lambda: Option<f64>,
+    /// An episode the time limit cut off is worth, past its last step, the learned value
+    /// of where it was cut (false: nothing, as if it had ended there).
+    #[serde(default)]
+    pub bootstrap_truncated: bool,
 }
 
 /// The policy whose probabilities PPO's clipped ratio is taken against.
@@ -224,6 +230,7 @@ impl Default for ReinforceConfig {
             clip_ratio: Some(0.2),
             clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
+            bootstrap_truncated: false,
         }
     }
 }
@@ -305,6 +312,9 @@ impl ReinforceConfig {
             if self.baseline != Baseline::Value {
                 return Err(ConfigError::GaeWithoutValue);
             }
+        }
+        if self.bootstrap_truncated && self.baseline != Baseline::Value {
+            return Err(ConfigError::BootstrapWithoutValue);
         }
         ENTROPY_COEF.check(self.entropy_coef)?;
         ENTROPY_UNTIL.check(self.entropy_until)?;
@@ -421,6 +431,12 @@ mod tests {
             // GAE needs V(s); with the mean baseline it would be silently ignored.
             ReinforceConfig {
                 gae_lambda: Some(0.95),
+                baseline: Baseline::Mean,
+                ..Default::default()
+            },
+            // Bootstrapping needs V(s) too.
+            ReinforceConfig {
+                bootstrap_truncated: true,
                 baseline: Baseline::Mean,
                 ..Default::default()
             },

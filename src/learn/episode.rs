@@ -29,6 +29,10 @@ pub struct Episode {
     pub actions: Actions,
     pub log_probs: Vec<f32>,
     pub rewards: Vec<f32>,
+    /// The observation the time limit cut the episode off at (None: it ended, landed or
+    /// crashed). The lander could have flown on from there: its value stands in for the
+    /// rewards the limit cut off, where the learner bootstraps truncated episodes.
+    pub cut_at: Option<[f32; 8]>,
 }
 
 impl Episode {

@@ -3,10 +3,12 @@
 //! the update stops on.
 use tch::{Kind, Tensor};
 
-/// Discounted reward-to-go: out[t] = Σ_{t' ≥ t} γ^(t'−t) r[t'].
-pub fn reward_to_go(rewards: &[f32], gamma: f32) -> Vec<f32> {
+/// Discounted reward-to-go: out[t] = Σ_{t' ≥ t} γ^(t'−t) r[t'] + γ^(T−t) tail, with `tail`
+/// what the episode was worth past its last step (0 when it ended; the value of where a
+/// time limit cut it off, bootstrapping).
+pub fn reward_to_go(rewards: &[f32], gamma: f32, tail: f32) -> Vec<f32> {
     let mut out = vec![0.0; rewards.len()];
-    let mut running = 0.0f32;
+    let mut running = tail;
     for t in (0..rewards.len()).rev() {
         running = rewards[t] + gamma * running;
         out[t] = running;
@@ -35,20 +37,22 @@ pub fn clipped_surrogate(
 }
 
 /// Generalised advantage estimates per episode (Schulman et al.): δ_t = r_t + γ V(s_{t+1}) −
-/// V(s_t), with V = 0 after an episode's last step, and A_t = Σ_k (γλ)^k δ_{t+k}.
+/// V(s_t), with V after an episode's last step its `tails` entry (0 when it ended, as in
+/// [`reward_to_go`]), and A_t = Σ_k (γλ)^k δ_{t+k}.
 pub fn gae_advantages(
     rewards: &[f32],
     values: &[f32],
     lengths: &[usize],
+    tails: &[f32],
     gamma: f32,
     lambda: f32,
 ) -> Vec<f32> {
     let mut out = vec![0.0; rewards.len()];
     let mut end = 0;
-    for &len in lengths {
+    for (&len, &tail) in lengths.iter().zip(tails) {
         let (start, stop) = (end, end + len);
         end = stop;
-        let (mut running, mut next_value) = (0.0f32, 0.0f32);
+        let (mut running, mut next_value) = (0.0f32, tail);
         for t in (start..stop).rev() {
             let delta = rewards[t] + gamma * next_value - values[t];
             running = delta + gamma * lambda * running;
@@ -80,9 +84,20 @@ mod tests {
     #[test]
     fn reward_to_go_by_hand() {
         // γ = 0.5: [1, 2, 4] → [1 + 0.5·(2 + 0.5·4), 2 + 0.5·4, 4] = [3, 4, 4].
-        assert_eq!(reward_to_go(&[1.0, 2.0, 4.0], 0.5), vec![3.0, 4.0, 4.0]);
-        assert_eq!(reward_to_go(&[1.0, 1.0, 1.0], 1.0), vec![3.0, 2.0, 1.0]);
-        assert!(reward_to_go(&[], 0.9).is_empty());
+        assert_eq!(
+            reward_to_go(&[1.0, 2.0, 4.0], 0.5, 0.0),
+            vec![3.0, 4.0, 4.0]
+        );
+        assert_eq!(
+            reward_to_go(&[1.0, 1.0, 1.0], 1.0, 0.0),
+            vec![3.0, 2.0, 1.0]
+        );
+        assert!(reward_to_go(&[], 0.9, 5.0).is_empty());
+        // Cut off by the time limit where the lander was worth 8: 4 + 0.5·8 at the end.
+        assert_eq!(
+            reward_to_go(&[1.0, 2.0, 4.0], 0.5, 8.0),
+            vec![4.0, 6.0, 8.0]
+        );
     }
 
     #[test]
@@ -101,16 +116,19 @@ mod tests {
         // δ = [1 + 0.5·1 − 0.5, 2 − 1] = [1, 1] → A = [1 + 0.25·1, 1] = [1.25, 1]; [4 − 2].
         let (rewards, values, lengths) = ([1.0, 2.0, 4.0], [0.5, 1.0, 2.0], [2, 1]);
         assert_eq!(
-            gae_advantages(&rewards, &values, &lengths, 0.5, 0.5),
+            gae_advantages(&rewards, &values, &lengths, &[0.0, 0.0], 0.5, 0.5),
             vec![1.25, 1.0, 2.0]
         );
         // λ = 1: Σ γ^k r minus V(s_t), episode by episode.
-        let one = gae_advantages(&rewards, &values, &lengths, 0.5, 1.0);
-        let mut rtg = reward_to_go(&rewards[..2], 0.5);
-        rtg.extend(reward_to_go(&rewards[2..], 0.5));
+        let one = gae_advantages(&rewards, &values, &lengths, &[0.0, 0.0], 0.5, 1.0);
+        let mut rtg = reward_to_go(&rewards[..2], 0.5, 0.0);
+        rtg.extend(reward_to_go(&rewards[2..], 0.5, 0.0));
         for ((a, r), v) in one.iter().zip(&rtg).zip(values) {
             assert!((a - (r - v)).abs() < 1e-6, "{one:?} vs {rtg:?}");
         }
+        // The second episode cut off where V is 6: δ = 4 + 0.5·6 − 2 = 5.
+        let cut = gae_advantages(&rewards, &values, &lengths, &[0.0, 6.0], 0.5, 0.5);
+        assert_eq!(cut, vec![1.25, 1.0, 5.0]);
     }
 
     #[test]

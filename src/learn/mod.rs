@@ -14,6 +14,7 @@ pub mod reinforce;
 pub mod report;
 pub mod rollout;
 pub mod run_log;
+pub mod samples;
 pub mod serve;
 pub mod trainer;
 pub mod update_record;

@@ -30,11 +30,10 @@ use tch::{Device, Kind, Tensor};
 
 use super::adam::Adam;
 use super::config::{Baseline, ClipAround, ConfigError, ReinforceConfig};
-use super::episode::{Actions, Episode};
-use super::estimators::{
-    approx_kl, clipped_surrogate, gae_advantages, normalized_advantages, reward_to_go,
-};
-use super::policy::{Actor, ActorKind, Critic, OBS_DIM, VALUE_SCALE};
+use super::episode::Episode;
+use super::estimators::{approx_kl, clipped_surrogate, gae_advantages, normalized_advantages};
+use super::policy::{Actor, ActorKind, Critic, VALUE_SCALE};
+use super::samples::{stack, tails, BatchError, Samples};
 
 /// What one update did.
 #[derive(Clone, Copy, Debug, Serialize)]
@@ -74,35 +73,10 @@ pub struct Reinforce {
     seed: i64,
 }
 
-/// A set of episodes as tensors.
-struct Samples {
-    obs: Tensor,
-    actions: Tensor,
-    returns: Tensor,
-    /// log π_b(a|s) of the policy that acted.
-    behaviour: Tensor,
-    /// Each step's reward, episode after episode.
-    rewards: Vec<f32>,
-    /// Each episode's length, in order.
-    lengths: Vec<usize>,
-}
-
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
-    #[error("a batch needs at least one non-empty episode")]
-    EmptyBatch,
-    #[error(
-        "episode {index} has {obs} observations, {actions} actions, {log_probs} log-probs and {rewards} rewards"
-    )]
-    RaggedEpisode {
-        index: usize,
-        obs: usize,
-        actions: usize,
-        log_probs: usize,
-        rewards: usize,
-    },
-    #[error("episode {0} has {1} actions, but the actor is {2:?}")]
-    WrongActions(usize, &'static str, ActorKind),
+    #[error(transparent)]
+    Batch(#[from] BatchError),
     #[error("the loss is not finite ({0}); the update was not applied")]
     NonFiniteLoss(f64),
     #[error(transparent)]
@@ -182,64 +156,19 @@ impl Reinforce {
         self.optimizer.learning_rate
     }
 
-    /// Checks the episodes and stacks them into tensors.
+    /// Checks the episodes and stacks them into tensors, each bootstrapped past its end
+    /// as `bootstrap_truncated` says.
     fn samples<'a>(
         &self,
         episodes: impl Iterator<Item = &'a Episode>,
-    ) -> Result<Samples, LearnError> {
-        let mut obs = Vec::new();
-        let mut returns = Vec::new();
-        let mut discrete = Vec::new();
-        let mut continuous = Vec::new();
-        let mut behaviour = Vec::new();
-        let mut rewards = Vec::new();
-        let mut lengths = Vec::new();
-        for (index, ep) in episodes.enumerate() {
-            if ep.observations.len() != ep.len()
-                || ep.actions.len() != ep.len()
-                || ep.log_probs.len() != ep.len()
-            {
-                return Err(LearnError::RaggedEpisode {
-                    index,
-                    obs: ep.observations.len(),
-                    actions: ep.actions.len(),
-                    log_probs: ep.log_probs.len(),
-                    rewards: ep.len(),
-                });
-            }
-            behaviour.extend_from_slice(&ep.log_probs);
-            match (&ep.actions, self.actor.kind) {
-                (Actions::Discrete(a), ActorKind::Categorical) => discrete.extend_from_slice(a),
-                (Actions::Continuous(a), ActorKind::Gaussian) => {
-                    continuous.extend(a.iter().flatten().copied())
-                }
-                (Actions::Discrete(_), kind) => {
-                    return Err(LearnError::WrongActions(index, "discrete", kind))
-                }
-                (Actions::Continuous(_), kind) => {
-                    return Err(LearnError::WrongActions(index, "continuous", kind))
-                }
-            }
-            obs.extend(ep.observations.iter().flatten().copied());
-            returns.extend(reward_to_go(&ep.rewards, self.config.gamma as f32));
-            rewards.extend_from_slice(&ep.rewards);
-            lengths.push(ep.len());
-        }
-        let steps = returns.len() as i64;
-        if steps == 0 {
-            return Err(LearnError::EmptyBatch);
-        }
-        Ok(Samples {
-            obs: Tensor::from_slice(&obs).view([steps, OBS_DIM]),
-            actions: match self.actor.kind {
-                ActorKind::Categorical => Tensor::from_slice(&discrete),
-                ActorKind::Gaussian => Tensor::from_slice(&continuous).view([steps, 2]),
-            },
-            returns: Tensor::from_slice(&returns),
-            behaviour: Tensor::from_slice(&behaviour),
-            rewards,
-            lengths,
-        })
+    ) -> Result<Samples, BatchError> {
+        let episodes: Vec<&Episode> = episodes.collect();
+        let critic = self
+            .critic
+            .as_ref()
+            .filter(|_| self.config.bootstrap_truncated);
+        let tails = tails(&episodes, critic);
+        stack(&episodes, self.actor.kind, self.config.gamma as f32, tails)
     }
 
     /// One update on a batch of complete episodes (and the batches kept for reuse):
@@ -247,7 +176,7 @@ impl Reinforce {
     pub fn update(&mut self, episodes: &[Episode]) -> Result<UpdateStats, LearnError> {
         let steps: usize = episodes.iter().map(Episode::len).sum();
         if steps == 0 {
-            return Err(LearnError::EmptyBatch);
+            return Err(BatchError::EmptyBatch.into());
         }
         let all = self.samples(self.history.iter().flatten().chain(episodes))?;
         let start = tch::no_grad(|| self.actor.log_prob(&all.obs, &all.actions));
@@ -278,6 +207,7 @@ impl Reinforce {
                             &all.rewards,
                             &values,
                             &all.lengths,
+                            &all.tails,
                             self.config.gamma as f32,
                             lambda as f32,
                         );
@@ -388,6 +318,8 @@ impl Reinforce {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::learn::episode::Actions;
+    use crate::learn::estimators::reward_to_go;
 
     /// One gradient step against the batch's mean return, no entropy bonus (the defaults
     /// before reuse, the value baseline and the bonus): the loss these tests know by hand.
@@ -413,6 +345,7 @@ mod tests {
             },
             log_probs: vec![0.0; n],
             rewards,
+            cut_at: None,
         }
     }
 
@@ -482,7 +415,7 @@ mod tests {
             unreachable!()
         };
         let lp = base.actor.log_prob(&obs, &Tensor::from_slice(a));
-        let ret = Tensor::from_slice(&reward_to_go(&ep.rewards, 0.99));
+        let ret = Tensor::from_slice(&reward_to_go(&ep.rewards, 0.99, 0.0));
         let by_hand = -(lp * normalized_advantages(&ret))
             .mean(Kind::Float)
             .double_value(&[]);
@@ -708,17 +641,20 @@ mod tests {
     #[test]
     fn malformed_batches_are_errors() {
         let mut learner = Reinforce::new(ActorKind::Categorical, one_step(), 0);
-        assert!(matches!(learner.update(&[]), Err(LearnError::EmptyBatch)));
+        assert!(matches!(
+            learner.update(&[]),
+            Err(LearnError::Batch(BatchError::EmptyBatch))
+        ));
         let mut ragged = episode(ActorKind::Categorical, vec![1.0, 2.0]);
         ragged.observations.pop();
         assert!(matches!(
             learner.update(&[ragged]),
-            Err(LearnError::RaggedEpisode { .. })
+            Err(LearnError::Batch(BatchError::RaggedEpisode { .. }))
         ));
         let wrong = episode(ActorKind::Gaussian, vec![1.0]);
         assert!(matches!(
             learner.update(&[wrong]),
-            Err(LearnError::WrongActions(..))
+            Err(LearnError::Batch(BatchError::WrongActions(..)))
         ));
     }
 

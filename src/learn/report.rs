@@ -162,6 +162,7 @@ mod tests {
                 actions: Actions::Discrete(vec![0; n]),
                 log_probs: vec![0.0; n],
                 rewards,
+                cut_at: None,
             },
             ending,
             lander: 0,

@@ -143,8 +143,9 @@ impl EpisodeBuilder {
         self.rewards.len()
     }
 
-    /// The finished episode; None unless every action has its reward.
-    pub fn finish(self) -> Option<Episode> {
+    /// The finished episode; None unless every action has its reward. `cut_at`: the
+    /// observation the time limit cut it off at ([`Episode::cut_at`]).
+    pub fn finish(self, cut_at: Option<[f32; 8]>) -> Option<Episode> {
         let n = self.observations.len();
         if n == 0
             || self.rewards.len() != n
@@ -162,6 +163,7 @@ impl EpisodeBuilder {
             actions,
             log_probs: self.log_probs,
             rewards: self.rewards,
+            cut_at,
         })
     }
 }
@@ -182,12 +184,12 @@ mod tests {
         b.reward(1.5);
         b.act([1.0; 8], decision(0, -0.5));
         assert_eq!(
-            b.clone().finish(),
+            b.clone().finish(None),
             None,
             "the last action has no reward yet"
         );
         b.reward(-100.0);
-        let ep = b.finish().unwrap();
+        let ep = b.finish(None).unwrap();
         assert_eq!(ep.rewards, vec![1.5, -100.0]);
         assert_eq!(ep.actions, Actions::Discrete(vec![2, 0]));
         assert_eq!(ep.log_probs, vec![-1.0, -0.5]);

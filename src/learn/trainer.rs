@@ -380,6 +380,7 @@ mod tests {
                 actions: Actions::Discrete(vec![2; 10]),
                 log_probs: vec![-1.4; 10],
                 rewards: (0..10).map(|i| reward + i as f32).collect(),
+                cut_at: None,
             },
             ending,
             lander: 0,

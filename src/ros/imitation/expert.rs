@@ -17,8 +17,9 @@ use crate::ros::graph::msgs::{label_service_type, LabelRequest, LabelResponse, L
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::ros::learner::client::ClientError;
-use crate::ros::learner::collector::{CollectError, Collector, Flying, Pilot};
+use crate::ros::learner::collector::{CollectError, Collector, Flying};
 use crate::ros::learner::fleet::{Fleet, Interface};
+use crate::ros::learner::pilot::Pilot;
 use crate::sim::action::Action;
 use crate::sim::heuristic::heuristic;
 

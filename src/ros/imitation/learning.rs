@@ -31,8 +31,9 @@ use crate::ros::graph::msgs::{
 use crate::ros::graph::qos::lock_step_qos;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::ros::learner::client::LanderTopics;
-use crate::ros::learner::collector::{CollectError, Collector, Flying, Pilot};
+use crate::ros::learner::collector::{CollectError, Collector, Flying};
 use crate::ros::learner::fleet::{Fleet, Interface};
+use crate::ros::learner::pilot::Pilot;
 use crate::spec::OutOfRange;
 
 #[derive(Debug, thiserror::Error)]

@@ -11,40 +11,18 @@ use ros2_client::{Context, Node, NodeOptions};
 
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::report::{Ending, Finished};
-use crate::learn::rollout::{act, ActorAction, Decision};
+use crate::learn::rollout::ActorAction;
 use crate::learn::trainer::Landers;
 use crate::ros::graph::msgs::{
     LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
 };
-use crate::ros::graph::setup::{new_node, SetupError};
+use crate::ros::graph::setup::new_node;
 use crate::ros::learner::client::{BatchClient, ClientError, LanderClient, LanderTopics};
+pub use crate::ros::learner::collect_error::CollectError;
 use crate::ros::learner::episode_stream::{EpisodeStream, Next};
 use crate::ros::learner::fleet::{Interface, BATCH_DISCOVERY};
-
-#[derive(Debug, thiserror::Error)]
-pub enum CollectError {
-    #[error(transparent)]
-    Client(#[from] ClientError),
-    #[error(transparent)]
-    Setup(#[from] SetupError),
-    /// DAgger's labeller failed in a way waiting does not mend.
-    #[error("{0}")]
-    Expert(String),
-    #[error(
-        "{status_topic} says the lander is {}, but the policy is {actor:?}: {}",
-        if *continuous { "continuous" } else { "discrete" },
-        if *continuous {
-            "learn with --continuous, or serve a policy trained on continuous landers"
-        } else {
-            "learn without --continuous, or serve a policy trained on discrete landers"
-        }
-    )]
-    ActionSpace {
-        status_topic: String,
-        continuous: bool,
-        actor: ActorKind,
-    },
-}
+use crate::ros::learner::pilot::{Evaluating, Pilot, Policy};
+use crate::ros::learner::turns::{Turns, PATIENCE};
 
 /// A round's commands for one sim go out in this many messages (its landers split by
 /// index), each answered by a message of states: the sim steps one group while the
@@ -52,85 +30,6 @@ pub enum CollectError {
 /// other. Two groups took 18.8–19.6 s for 400k training steps against 22.5–26.6 s for one;
 /// four were no faster than two (docs/benchmarks.md).
 pub const PIPELINE_GROUPS: usize = 2;
-
-/// What chooses the actions for the states waiting on the landers: a policy, the expert's
-/// heuristic (`lander expert`), or DAgger's mix of the two.
-#[allow(async_fn_in_trait)] // used by generics in this crate, never as `dyn` or across threads
-pub trait Pilot {
-    /// The action space it flies, checked against each sim's status.
-    fn kind(&self) -> ActorKind;
-
-    /// One decision per state, in order; `landers[i]` is the lander `states[i]` waits on.
-    async fn decide(
-        &mut self,
-        landers: &[usize],
-        states: &[&LanderState],
-    ) -> Result<Vec<Decision>, CollectError>;
-}
-
-/// An actor's actions, greedy or sampled, in one forward pass.
-pub struct Policy<'a> {
-    pub actor: &'a Actor,
-    pub sample: bool,
-}
-
-impl Pilot for Policy<'_> {
-    fn kind(&self) -> ActorKind {
-        self.actor.kind
-    }
-
-    async fn decide(
-        &mut self,
-        _: &[usize],
-        states: &[&LanderState],
-    ) -> Result<Vec<Decision>, CollectError> {
-        let obs: Vec<[f32; 8]> = states.iter().map(|s| s.observation()).collect();
-        Ok(act(self.actor, &obs, self.sample))
-    }
-}
-
-/// An evaluation's pilot: greedy on the landers flying validation episodes, sampling on
-/// the others (they go on training).
-struct Evaluating<'a> {
-    actor: &'a Actor,
-    /// By lander index.
-    validating: &'a [bool],
-}
-
-impl Pilot for Evaluating<'_> {
-    fn kind(&self) -> ActorKind {
-        self.actor.kind
-    }
-
-    async fn decide(
-        &mut self,
-        landers: &[usize],
-        states: &[&LanderState],
-    ) -> Result<Vec<Decision>, CollectError> {
-        let observations = |validating: bool| -> Vec<[f32; 8]> {
-            landers
-                .iter()
-                .zip(states)
-                .filter(|(&l, _)| self.validating[l] == validating)
-                .map(|(_, s)| s.observation())
-                .collect()
-        };
-        let (greedy, sampled) = (observations(true), observations(false));
-        let mut greedy = act(self.actor, &greedy, false).into_iter();
-        let mut sampled = act(self.actor, &sampled, true).into_iter();
-        Ok(landers
-            .iter()
-            .map(|&l| {
-                let next = if self.validating[l] {
-                    greedy.next()
-                } else {
-                    sampled.next()
-                };
-                next.expect("one decision per state")
-            })
-            .collect())
-    }
-}
 
 /// The command answering `state` with `action`.
 fn command(state: &LanderState, action: ActorAction) -> ThrustCommand {
@@ -216,6 +115,24 @@ fn pipeline_group(lander: u32, landers: usize) -> usize {
     (lander as usize * PIPELINE_GROUPS / landers).min(PIPELINE_GROUPS - 1)
 }
 
+/// The groups that take turns: each batch endpoint's pipeline groups, then the landers on
+/// their own topics (of `n` in all) as one.
+/// `batched`: each endpoint's landers, `(first, len)`.
+fn turn_groups(batched: &[(usize, usize)], n: usize) -> Vec<Vec<usize>> {
+    let mut groups = Vec::new();
+    let mut own: Vec<usize> = (0..n).collect();
+    for &(first, len) in batched {
+        let mut pipelined = vec![Vec::new(); PIPELINE_GROUPS];
+        for local in 0..len {
+            pipelined[pipeline_group(local as u32, len)].push(first + local);
+        }
+        own.retain(|i| !(first..first + len).contains(i));
+        groups.extend(pipelined);
+    }
+    groups.push(own);
+    groups
+}
+
 /// What the wait for the next state brought.
 enum Received {
     /// A state of lander i on its own topic.
@@ -273,6 +190,8 @@ pub struct Collector {
     /// The batch endpoints some of the landers are driven through (the others: their own
     /// topics).
     batches: Vec<BatchGroup>,
+    /// The order in which the landers' states are taken in and answered.
+    turns: Turns,
     /// Commands to send at the end of the round, by lander.
     outbox: Vec<(usize, ThrustCommand)>,
     /// The next of [`FRESH_SEEDS`].
@@ -343,9 +262,12 @@ impl Collector {
                 });
             }
         }
+        let batched: Vec<(usize, usize)> = batches.iter().map(|b| (b.first, b.len)).collect();
+        let turns = Turns::new(turn_groups(&batched, slots.len()));
         Ok(Collector {
             slots,
             batches,
+            turns,
             outbox: Vec::new(),
             fresh_seed: FRESH_SEEDS,
             carried: Vec::new(),
@@ -377,15 +299,9 @@ impl Collector {
         self.batches.len()
     }
 
-    /// Takes in a message of states from batch endpoint `k` (landers it names that this
-    /// collector does not drive are ignored).
-    fn deliver(
-        &mut self,
-        k: usize,
-        msg: LanderStates,
-        flying: &mut [Flying],
-        finished: &mut Vec<Finished>,
-    ) {
+    /// Holds a message of states from batch endpoint `k` for their groups' turns (landers it
+    /// names that this collector does not drive are ignored).
+    fn deliver(&mut self, k: usize, msg: LanderStates) {
         let (first, len) = (self.batches[k].first, self.batches[k].len);
         // A message of stepped states answers the last command message of its group.
         if let (Some(trips), Some(&lander)) = (&mut self.round_trips, msg.landers.first()) {
@@ -396,10 +312,7 @@ impl Collector {
         for (&local, state) in msg.landers.iter().zip(msg.states) {
             let local = local as usize;
             if local < len {
-                let i = first + local;
-                if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
-                    take(done, flying, finished);
-                }
+                self.turns.hold(first + local, state);
             }
         }
     }
@@ -455,6 +368,23 @@ impl Collector {
             self.slots[i].stream.restart_with(first);
         }
         Ok(())
+    }
+
+    /// Waits until every lander has sent a state (as long as that takes, reporting
+    /// silences), then starts lander i over from seed i, as `lander sim` seeds its landers
+    /// and `lander bench learn` its in-process ones: a run then begins the same however
+    /// the sims were flown before.
+    pub async fn start_from_seeds(&mut self) -> Result<(), CollectError> {
+        let n = self.slots.len();
+        let mut heard = vec![false; n];
+        while !heard.iter().all(|&h| h) {
+            self.wait_for_a_message().await?;
+            for (i, _) in self.turns.release(|_| true) {
+                heard[i] = true;
+            }
+        }
+        let seeds: Vec<u64> = (0..n as u64).collect();
+        self.reset_many(&seeded_resets(&seeds)).await
     }
 
     /// One episode from each of `seeds` (reset calls), in the order of `seeds`, on as many
@@ -529,6 +459,24 @@ impl Collector {
         Ok(done)
     }
 
+    /// Reports, the first time, that a group's turn was answered without all of its states.
+    fn note_irregular_turn(&mut self) {
+        if self.turns.irregular == 0 {
+            self.progress.suspend(|| {
+                eprintln!(
+                    "warning: some landers did not answer within {:.2} s; the others fly on without them, and from here this run no longer repeats from its seed",
+                    PATIENCE.as_secs_f64()
+                )
+            });
+        }
+    }
+
+    /// How many turns were answered without all of their group's states (0: the run
+    /// repeats from its seed).
+    pub fn irregular_turns(&self) -> u64 {
+        self.turns.irregular
+    }
+
     /// Reports, once per silence, that no lander has sent a state for [`SILENCE`].
     fn note_silence(&mut self) {
         if self.silent_since.is_none() {
@@ -545,9 +493,12 @@ impl Collector {
     }
 
     /// Flies the landers as `flying` says until `enough` says the finished episodes
-    /// (after those `finished` already holds) suffice; one call of the pilot answers every
-    /// flying lander with a state waiting. An episode that ends on a lander no longer
-    /// flying (its last answer was already on its way) is not returned.
+    /// (after those `finished` already holds) suffice. The landers' groups take turns
+    /// ([`Turns`]): a turn takes in its group's states, and once every flying lander of
+    /// the group has one waiting, `enough` is asked, then one call of the pilot answers
+    /// them all. So which episodes a batch holds and which policy flew each step do not
+    /// depend on when messages arrive. An episode that ends on a lander no longer flying
+    /// (its last answer was already on its way) is not returned.
     pub async fn run(
         &mut self,
         pilot: &mut impl Pilot,
@@ -555,86 +506,125 @@ impl Collector {
         enough: &mut dyn FnMut(&[Finished]) -> bool,
         mut finished: Vec<Finished>,
     ) -> Result<Vec<Finished>, CollectError> {
-        while !enough(&finished) {
+        if enough(&finished) {
+            return Ok(finished);
+        }
+        loop {
             self.flush();
             // Everything already delivered, without waiting.
             for (i, slot) in self.slots.iter_mut().enumerate() {
                 slot.check_action_space(pilot.kind())?;
                 while let Some(state) = slot.client.try_next_state()? {
-                    if let Some(done) = slot.receive(state, i, &mut self.outbox) {
-                        take(done, flying, &mut finished);
-                    }
+                    self.turns.hold(i, state);
                 }
             }
             for k in 0..self.batches.len() {
                 while let Some(msg) = self.batches[k].client.try_next() {
-                    self.deliver(k, msg, flying, &mut finished);
+                    self.deliver(k, msg);
                 }
             }
-            let waiting: Vec<usize> = (0..self.slots.len())
-                .filter(|&i| flying[i] != Flying::No && self.slots[i].stream.waiting().is_some())
-                .collect();
-            if waiting.is_empty() {
-                self.flush();
-                let next = {
-                    type Wait<'a> = Pin<Box<dyn Future<Output = Received> + 'a>>;
-                    let batches = self.batches.iter().enumerate().map(|(k, b)| {
-                        Box::pin(async move { Received::Batch(b.client.next().await, k) })
-                            as Wait<'_>
-                    });
-                    // Landers on their own topics (a batched one's states come in its batch).
-                    let own = self
-                        .slots
-                        .iter()
-                        .enumerate()
-                        .filter(|(_, s)| s.client.has_streams());
-                    let own = own.map(|(i, s)| {
-                        Box::pin(async move { Received::One(s.client.next_state().await, i) })
-                            as Wait<'_>
-                    });
-                    tokio::time::timeout(SILENCE, select_all(batches.chain(own)))
-                        .await
-                        .map(|(next, _, _)| next)
-                };
-                let Ok(next) = next else {
-                    self.note_silence();
-                    continue;
-                };
-                if let Some(since) = self.silent_since.take() {
-                    let n = self.slots.len();
-                    self.progress.suspend(|| {
-                        eprintln!(
-                            "warning: the landers are back after {:.1} s of silence ({n} lander{})",
-                            since.elapsed().as_secs_f64(),
-                            if n == 1 { "" } else { "s" }
-                        )
-                    });
+            let stopped = self.turns.release(|l| flying[l] == Flying::No);
+            self.take_in(stopped, flying, &mut finished);
+            let Some(g) = self.turns.current(|l| flying[l] != Flying::No) else {
+                if enough(&finished) {
+                    break;
                 }
-                match next {
-                    Received::One(Ok(state), i) => {
-                        if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
-                            take(done, flying, &mut finished);
-                        }
-                    }
-                    Received::Batch(Ok(msg), k) => {
-                        self.deliver(k, msg, flying, &mut finished);
-                    }
-                    Received::One(Err(e), _) | Received::Batch(Err(e), _) => return Err(e.into()),
-                }
+                self.wait_for_a_message().await?;
                 continue;
+            };
+            let held = self.turns.take(g);
+            self.take_in(held, flying, &mut finished);
+            let members: Vec<usize> = self.turns.members(g).to_vec();
+            let flies = |l: &usize| flying[*l] != Flying::No;
+            let waiting: Vec<usize> = members
+                .iter()
+                .copied()
+                .filter(|l| flies(l) && self.slots[*l].stream.waiting().is_some())
+                .collect();
+            let complete = waiting.len() == members.iter().filter(|l| flies(l)).count();
+            if !complete && !self.turns.out_of_patience() {
+                self.wait_for_a_message().await?;
+                continue;
+            }
+            if enough(&finished) {
+                break;
+            }
+            if !complete {
+                self.note_irregular_turn();
             }
             let states: Vec<&LanderState> = waiting
                 .iter()
                 .filter_map(|&i| self.slots[i].stream.waiting())
                 .collect();
-            let decisions = pilot.decide(&waiting, &states).await?;
-            for (&i, decision) in waiting.iter().zip(decisions) {
-                let state = self.slots[i].stream.answered(decision);
-                self.outbox.push((i, command(&state, decision.action)));
+            if !states.is_empty() {
+                let decisions = pilot.decide(&waiting, &states).await?;
+                for (&i, decision) in waiting.iter().zip(decisions) {
+                    let state = self.slots[i].stream.answered(decision);
+                    self.outbox.push((i, command(&state, decision.action)));
+                }
             }
+            self.turns.end_turn(complete);
         }
         self.flush();
         Ok(finished)
+    }
+
+    /// Takes in `states` (lander, state) in order; the episodes they finish go to `finished`.
+    fn take_in(
+        &mut self,
+        states: Vec<(usize, LanderState)>,
+        flying: &mut [Flying],
+        finished: &mut Vec<Finished>,
+    ) {
+        for (i, state) in states {
+            if let Some(done) = self.slots[i].receive(state, i, &mut self.outbox) {
+                take(done, flying, finished);
+            }
+        }
+    }
+
+    /// Waits for the next message from any lander or batch endpoint (its states are held
+    /// for their groups' turns), or [`SILENCE`], which it reports.
+    async fn wait_for_a_message(&mut self) -> Result<(), CollectError> {
+        self.flush();
+        let next = {
+            type Wait<'a> = Pin<Box<dyn Future<Output = Received> + 'a>>;
+            let batches = self.batches.iter().enumerate().map(|(k, b)| {
+                Box::pin(async move { Received::Batch(b.client.next().await, k) }) as Wait<'_>
+            });
+            // Landers on their own topics (a batched one's states come in its batch).
+            let own = self
+                .slots
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.client.has_streams());
+            let own = own.map(|(i, s)| {
+                Box::pin(async move { Received::One(s.client.next_state().await, i) }) as Wait<'_>
+            });
+            tokio::time::timeout(SILENCE, select_all(batches.chain(own)))
+                .await
+                .map(|(next, _, _)| next)
+        };
+        let Ok(next) = next else {
+            self.note_silence();
+            return Ok(());
+        };
+        if let Some(since) = self.silent_since.take() {
+            let n = self.slots.len();
+            self.progress.suspend(|| {
+                eprintln!(
+                    "warning: the landers are back after {:.1} s of silence ({n} lander{})",
+                    since.elapsed().as_secs_f64(),
+                    if n == 1 { "" } else { "s" }
+                )
+            });
+        }
+        match next {
+            Received::One(Ok(state), i) => self.turns.hold(i, state),
+            Received::Batch(Ok(msg), k) => self.deliver(k, msg),
+            Received::One(Err(e), _) | Received::Batch(Err(e), _) => return Err(e.into()),
+        }
+        Ok(())
     }
 }
 
@@ -673,48 +663,6 @@ mod tests {
     use super::*;
 
     #[test]
-    fn an_evaluation_flies_its_validation_landers_greedy_and_the_others_sampled() {
-        tch::manual_seed(0);
-        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
-        let actor = Actor::new(&(vs.root() / "actor"), ActorKind::Categorical);
-        let states: Vec<LanderState> = (0..4)
-            .map(|i| LanderState {
-                x: i as f32 * 0.3 - 0.5,
-                vy: -(i as f32) * 0.4,
-                ..Default::default()
-            })
-            .collect();
-        let refs: Vec<&LanderState> = states.iter().collect();
-        // Lander indices of the four states; landers 0 and 5 fly validation episodes.
-        let landers = [5, 1, 0, 3];
-        let validating = [true, false, false, false, false, true];
-        let mut pilot = Evaluating {
-            actor: &actor,
-            validating: &validating,
-        };
-        let mut sampled_differ = [false; 4];
-        for _ in 0..50 {
-            let decisions = futures::executor::block_on(pilot.decide(&landers, &refs)).unwrap();
-            assert_eq!(decisions.len(), 4);
-            for (k, decision) in decisions.iter().enumerate() {
-                let greedy = act(&actor, &[states[k].observation()], false)[0];
-                if validating[landers[k]] {
-                    // A forward pass of two states need not sum as one of one does.
-                    assert_eq!(decision.action, greedy.action, "state {k}");
-                    assert!((decision.log_prob - greedy.log_prob).abs() < 1e-5);
-                } else {
-                    sampled_differ[k] |= decision.action != greedy.action;
-                }
-            }
-        }
-        assert_eq!(
-            sampled_differ,
-            [false, true, false, true],
-            "only the others sample"
-        );
-    }
-
-    #[test]
     fn a_rounds_commands_split_into_pipeline_groups_by_lander_index() {
         let command = |step| ThrustCommand {
             step,
@@ -739,5 +687,21 @@ mod tests {
             1,
         );
         assert_eq!(one.iter().map(|g| g.landers.len()).sum::<usize>(), 1);
+    }
+
+    #[test]
+    fn each_sims_pipeline_groups_take_turns_then_the_landers_on_their_own_topics() {
+        // Landers 0..4 on their own topics, 4..8 and 8..11 through two batch endpoints.
+        let groups = turn_groups(&[(4, 4), (8, 3)], 11);
+        assert_eq!(
+            groups,
+            vec![
+                vec![4, 5],
+                vec![6, 7],
+                vec![8, 9],
+                vec![10],
+                vec![0, 1, 2, 3]
+            ]
+        );
     }
 }

@@ -4,8 +4,11 @@
 //! [`crate::ros::graph`] and the learning core; never the sim node's code.
 
 pub mod client;
+pub mod collect_error;
 pub mod collector;
 pub mod episode_stream;
 pub mod fleet;
 pub mod node;
+pub mod pilot;
 pub mod training_log;
+pub mod turns;

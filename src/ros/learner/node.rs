@@ -18,8 +18,9 @@ use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::serve::Serve;
 use crate::learn::trainer::{self, best_path, EvalSchedule, Landers, RunOptions, TrainError};
 use crate::ros::graph::setup::SetupError;
-use crate::ros::learner::collector::{CollectError, Collector, Policy};
+use crate::ros::learner::collector::{CollectError, Collector};
 use crate::ros::learner::fleet::{Fleet, Interface};
+use crate::ros::learner::pilot::Policy;
 use crate::ros::learner::training_log::StatsLog;
 
 #[derive(Debug, thiserror::Error)]
@@ -190,6 +191,14 @@ pub async fn learn(
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
     tokio::pin!(stop);
+    // A resumed run goes on from the landers as they are.
+    if progress.updates == 0 {
+        tokio::select! {
+            biased;
+            _ = &mut stop => return Ok(None),
+            started = collector.start_from_seeds() => started?,
+        }
+    }
     let result = trainer::train(
         learner,
         &mut progress,
