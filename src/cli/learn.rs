@@ -104,10 +104,11 @@ pub struct TrainArgs {
           default_value = ReinforceConfig::default().baseline.flag_name())]
     pub baseline: Baseline,
     /// An episode the time limit (1000 steps) cut off is worth, past its last step, the
-    /// learned value of where it was cut, as if the lander flew on (needs --baseline value);
-    /// false: nothing, as if the episode had ended there.
-    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().bootstrap_truncated)]
-    pub bootstrap_truncated: bool,
+    /// learned value of where it was cut, as if the lander flew on (with --baseline value);
+    /// false: nothing, as if the episode had ended there [default: true for the discrete
+    /// lander with the value baseline, false otherwise]
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub bootstrap_truncated: Option<bool>,
     /// Greedy evaluation on the validation seeds every this many updates, and after the
     /// last (0: none); the best one is kept as POLICY-best.
     #[arg(long, default_value_t = 10)]
@@ -162,7 +163,10 @@ impl TrainArgs {
                 None if self.baseline == Baseline::Value => defaults.gae_lambda,
                 None => None,
             },
-            bootstrap_truncated: self.bootstrap_truncated,
+            // The default goes with the value baseline it needs, as λ's does.
+            bootstrap_truncated: self
+                .bootstrap_truncated
+                .unwrap_or(defaults.bootstrap_truncated && self.baseline == Baseline::Value),
         }
     }
 

@@ -230,7 +230,7 @@ impl Default for ReinforceConfig {
             clip_ratio: Some(0.2),
             clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
-            bootstrap_truncated: false,
+            bootstrap_truncated: true,
         }
     }
 }
@@ -249,6 +249,7 @@ impl ReinforceConfig {
             c.entropy_coef = 0.0;
             c.learning_rate = 2e-3;
             c.gae_lambda = Some(0.95);
+            c.bootstrap_truncated = false;
         }
         c
     }

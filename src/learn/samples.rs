@@ -134,8 +134,6 @@ pub fn tails(episodes: &[&Episode], critic: Option<&Critic>) -> Vec<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::config::ReinforceConfig;
-    use crate::learn::reinforce::Reinforce;
 
     fn two_steps() -> Episode {
         Episode {
@@ -155,24 +153,15 @@ mod tests {
         let mut cut = two_steps();
         cut.cut_at = Some([0.3; 8]);
         let ended = two_steps();
-        let returns = |bootstrap_truncated| {
-            let config = ReinforceConfig {
-                bootstrap_truncated,
-                ..ReinforceConfig::default()
-            };
-            let learner = Reinforce::new(ActorKind::Categorical, config, 0);
-            let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, OBS_DIM]);
-            let critic = learner.critic.as_ref().unwrap();
-            let v = (critic.scaled_value(&obs) * VALUE_SCALE).double_value(&[0]) as f32;
-            let on = learner.config.bootstrap_truncated.then_some(critic);
+        let vs = tch::nn::VarStore::new(tch::Device::Cpu);
+        let critic = Critic::new(&(vs.root() / "critic"));
+        let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, OBS_DIM]);
+        let v = (critic.scaled_value(&obs) * VALUE_SCALE).double_value(&[0]) as f32;
+        let returns = |bootstrapping: bool| {
             let episodes = [&cut, &ended];
-            let s = stack(
-                &episodes,
-                ActorKind::Categorical,
-                0.99,
-                tails(&episodes, on),
-            )
-            .unwrap();
+            let on = bootstrapping.then_some(&critic);
+            let tails = tails(&episodes, on);
+            let s = stack(&episodes, ActorKind::Categorical, 0.99, tails).unwrap();
             (Vec::<f32>::try_from(s.returns).unwrap(), s.tails, v)
         };
         let (plain, tails, _) = returns(false);

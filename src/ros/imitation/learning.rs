@@ -60,6 +60,7 @@ pub enum ImitationNodeError {
 fn clone_learner(kind: ActorKind, seed: i64) -> Reinforce {
     let config = ReinforceConfig {
         baseline: Baseline::Mean,
+        bootstrap_truncated: false,
         ..ReinforceConfig::default()
     };
     Reinforce::new(kind, config, seed)

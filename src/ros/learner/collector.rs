@@ -1,6 +1,7 @@
-//! Drives several landers in lock-step from one node: one batched forward pass for every
-//! lander with a state waiting, whole episodes out. What pairs states with actions is
-//! `episode_stream.rs`; this module only moves messages.
+//! Drives several landers in lock-step from one node: one batched forward pass for each
+//! group of landers in its turn (`turns.rs`), whole episodes out. What pairs states with
+//! actions is `episode_stream.rs`, what chooses them `pilot.rs`; this module only moves
+//! messages.
 use std::future::Future;
 use std::pin::Pin;
 use std::time::{Duration, Instant};

@@ -1,6 +1,7 @@
 //! The learner's side of the topics (`lander learn`, `control`, `eval`): a lock-step client,
-//! the collector that flies a fleet of landers with one batched forward pass, the episode
-//! stream it builds from states, the learner node and its statistics topic. Uses
+//! the collector that flies a fleet of landers with batched forward passes (the pilots
+//! that choose the actions, the turns its landers' groups take), the episode stream it
+//! builds from states, the learner node and its statistics topic. Uses
 //! [`crate::ros::graph`] and the learning core; never the sim node's code.
 
 pub mod client;
