@@ -535,14 +535,20 @@ impl Collector {
             };
             let held = self.turns.take(g);
             self.take_in(held, flying, &mut finished);
-            let members: Vec<usize> = self.turns.members(g).to_vec();
-            let flies = |l: &usize| flying[*l] != Flying::No;
-            let waiting: Vec<usize> = members
+            let mut flying_members = 0;
+            let mut waiting = Vec::new();
+            for &l in self
+                .turns
+                .members(g)
                 .iter()
-                .copied()
-                .filter(|l| flies(l) && self.slots[*l].stream.waiting().is_some())
-                .collect();
-            let complete = waiting.len() == members.iter().filter(|l| flies(l)).count();
+                .filter(|&&l| flying[l] != Flying::No)
+            {
+                flying_members += 1;
+                if self.slots[l].stream.waiting().is_some() {
+                    waiting.push(l);
+                }
+            }
+            let complete = waiting.len() == flying_members;
             if !complete && !self.turns.out_of_patience() {
                 self.wait_for_a_message().await?;
                 continue;

@@ -88,7 +88,10 @@ impl Turns {
     /// their groups may never have a turn again).
     pub fn release(&mut self, stopped: impl Fn(usize) -> bool) -> Vec<(usize, LanderState)> {
         let mut released = Vec::new();
-        for inbox in &mut self.inbox {
+        // Called on every pass of the collector's loop: an inbox with nothing to release
+        // is left as it is.
+        let holds = |inbox: &&mut Vec<(usize, LanderState)>| inbox.iter().any(|(l, _)| stopped(*l));
+        for inbox in self.inbox.iter_mut().filter(holds) {
             let (out, kept) = std::mem::take(inbox)
                 .into_iter()
                 .partition(|(l, _)| stopped(*l));
