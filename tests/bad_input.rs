@@ -111,6 +111,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --epochs 0",
         "learn --reuse-batches 0",
         "learn --target-kl -1",
+        "learn --max-grad-norm 0",
+        "learn --tensorboard /dev/null/tb",
         "learn --max-weight 0.5",
         "learn --clip-ratio 0",
         "learn --clip-ratio 1.5",

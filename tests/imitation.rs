@@ -205,14 +205,15 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
              \"$LANDER\" expert & expert=$!\n\
              trap 'kill $sim $expert 2>/dev/null || true' EXIT\n\
              timeout 300 \"$LANDER\" dagger --landers 4 --labels 2000,10000 --eval-episodes 4 --quiet \
-                 --policy {d}/dg --bag {d}/dg-bag --csv {d}/dg.csv > {d}/dagger.txt 2> {d}/dagger.err & dagger=$!\n\
+                 --policy {d}/dg --bag {d}/dg-bag --csv {d}/dg.csv --tensorboard {d}/dg-tb > {d}/dagger.txt 2> {d}/dagger.err & dagger=$!\n\
              for _ in $(seq 1200); do [ \"$(wc -l < {d}/dg.csv 2>/dev/null || echo 0)\" -ge 2 ] && break; sleep 0.05; done\n\
              kill -9 $expert\n\
              sleep 2\n\
              \"$LANDER\" expert & expert=$!\n\
              wait $dagger\n\
              timeout 120 \"$LANDER\" eval --policy {d}/dg --landers 4 --episodes 10 --seed 10000 > {d}/eval.txt\n\
-             timeout 120 \"$LANDER\" clone --demos {d}/dg-bag --policy {d}/again --csv {d}/again.csv --epochs 1 --quiet > {d}/again.txt\n\
+             timeout 120 \"$LANDER\" clone --demos {d}/dg-bag --policy {d}/again --csv {d}/again.csv --epochs 1 --tensorboard {d}/again-tb --quiet > {d}/again.txt\n\
+             (cd \"$INTEROP\" && \"$PY\" read_tensorboard.py {d}/dg-tb > {d}/dg-tb.txt && \"$PY\" read_tensorboard.py {d}/again-tb > {d}/again-tb.txt)\n\
              timeout 120 \"$LANDER\" learn --landers 4 --init-from {d}/dg --total-steps 1000 --steps-per-batch 1000 \
                  --eval-every 0 --policy {d}/ft --csv {d}/ft.csv --serve-episodes 1 --quiet > /dev/null\n\
              echo RESULT '{{}}'"
@@ -245,6 +246,39 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
         ("0.5", "10000"),
         "{csv}"
     );
+    // TensorBoard, read by its own reader: each iteration's numbers at its iteration, each
+    // clone epoch's at its epoch.
+    let tb = |f: &str, tag: &str| -> Vec<(u64, f64)> {
+        let all = result_json(&read(f));
+        all[tag]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {tag} in {all}"))
+            .iter()
+            .map(|p| (p[0].as_u64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let column = |r: &[String], i: usize| r[i].parse::<f64>().unwrap() as f32 as f64;
+    assert_eq!(
+        tb("dg-tb.txt", "charts/labels"),
+        rows.iter()
+            .map(|r| (r[0].parse().unwrap(), column(r, 2)))
+            .collect::<Vec<_>>()
+    );
+    let train_nll = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "train_nll")
+        .unwrap();
+    assert_eq!(
+        tb("dg-tb.txt", "losses/train_nll"),
+        rows.iter()
+            .map(|r| (r[0].parse().unwrap(), column(r, train_nll)))
+            .collect::<Vec<_>>()
+    );
+    assert_eq!(tb("again-tb.txt", "losses/train_nll").len(), 1);
+    assert_eq!(tb("again-tb.txt", "losses/train_nll")[0].0, 1);
     assert!(dir.join("dg-2000.safetensors").exists() && dir.join("dg-10000.safetensors").exists());
     // The greedy policy lands in a clear majority of seeded episodes.
     let eval = result_json(&format!(

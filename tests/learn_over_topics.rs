@@ -21,12 +21,13 @@ fn short_training_run_checkpoints_resumes_and_serves() {
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
              (cd \"$INTEROP\" && timeout 120 \"$PY\" echo_stats.py 4 {d}/echo.ready > {d}/stats.txt) & echo_pid=$!\n\
              for _ in $(seq 600); do [ -e {d}/echo.ready ] && break; sleep 0.1; done\n\
-             timeout 120 {learn} --total-steps 3000 --max-steps 5000 --policy {d}/p --csv {d}/p.csv --serve-episodes 2 > {d}/first.txt\n\
+             timeout 120 {learn} --total-steps 3000 --max-steps 5000 --policy {d}/p --csv {d}/p.csv --tensorboard {d}/tb --serve-episodes 2 > {d}/first.txt\n\
              cp {d}/p.safetensors {d}/first.safetensors\n\
              cp {d}/p-best.safetensors {d}/first-best.safetensors\n\
              timeout 120 \"$LANDER\" eval --policy {d}/first-best --landers 3 --episodes 5 --seed 20000 \
                  --episodes-csv {d}/best.csv > {d}/best.txt\n\
-             timeout 120 {learn} --total-steps 6000 --max-steps 6000 --policy {d}/p --csv {d}/p.csv --resume --serve-episodes 1 > {d}/resumed.txt\n\
+             timeout 120 {learn} --total-steps 6000 --max-steps 6000 --policy {d}/p --csv {d}/p.csv --tensorboard {d}/tb --resume --serve-episodes 1 > {d}/resumed.txt\n\
+             (cd \"$INTEROP\" && \"$PY\" read_tensorboard.py {d}/tb > {d}/tb.txt)\n\
              wait $echo_pid\n\
              timeout 120 \"$LANDER\" control --policy {d}/p --namespace /lander_0 --episodes 2 > {d}/control.txt\n\
              timeout 120 \"$LANDER\" eval --policy {d}/p --namespace /lander_1 --episodes 3 --seed 10000 > {d}/eval.txt\n\
@@ -84,6 +85,37 @@ fn short_training_run_checkpoints_resumes_and_serves() {
             "{csv}"
         );
     }
+    // TensorBoard, read by its own reader: every CSV number at the row's env steps, under
+    // CleanRL's tags, the resumed run's events after the first run's (two event files).
+    let tb = result_json(&read("tb.txt"));
+    let scalars = |tag: &str| -> Vec<(f64, f64)> {
+        tb[tag]
+            .as_array()
+            .unwrap_or_else(|| panic!("no {tag} in {tb}"))
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    for (tag, name) in [
+        ("charts/episodic_return", "mean_return"),
+        ("charts/landed_fraction", "landed"),
+        ("charts/learning_rate", "learning_rate"),
+        ("losses/policy_loss", "loss"),
+        ("losses/approx_kl", "kl"),
+        ("eval/episodic_return", "eval_mean_return"),
+        ("eval/episodes", "eval_episodes"),
+    ] {
+        let c = column(name);
+        let logged: Vec<(f64, f64)> = rows
+            .iter()
+            .filter_map(|r| Some((r[0].unwrap(), r[c]? as f32 as f64)))
+            .collect();
+        assert_eq!(scalars(tag), logged, "{tag}");
+    }
+    let sps = scalars("charts/SPS");
+    assert_eq!(sps.len(), rows.len());
+    assert!(sps.iter().all(|&(_, v)| v > 0.0), "{sps:?}");
+    assert_eq!(std::fs::read_dir(dir.join("tb")).unwrap().count(), 2);
     // Train until it lands: an untrained policy is below the bar at 3000 steps, so the
     // first run went on to its cap (5000), said so, and landed_at_steps stayed empty.
     let landed_at = column("landed_at_steps");

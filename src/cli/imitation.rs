@@ -120,6 +120,9 @@ pub struct CloneArgs {
     /// CSV log, one row per epoch.
     #[arg(long, default_value = "runs/clone.csv")]
     pub csv: PathBuf,
+    /// Also write every epoch's numbers as TensorBoard scalars (x = epoch) into this folder.
+    #[arg(long)]
+    pub tensorboard: Option<PathBuf>,
     #[command(flatten)]
     pub train: CloneTrainArgs,
 }
@@ -166,6 +169,10 @@ pub struct DaggerArgs {
     /// CSV log, one row per iteration.
     #[arg(long, default_value = "runs/dagger.csv")]
     pub csv: PathBuf,
+    /// Also write every iteration's numbers as TensorBoard scalars (x = iteration) into this
+    /// folder.
+    #[arg(long)]
+    pub tensorboard: Option<PathBuf>,
     #[command(flatten)]
     pub train: CloneTrainArgs,
 }
@@ -221,6 +228,7 @@ pub fn clone(a: CloneArgs) -> Result<()> {
         clone: a.train.config(),
         seed: a.train.seed,
         csv: Some(a.csv),
+        tensorboard: a.tensorboard,
         display: a.train.display(),
     })?;
     let last = report.epochs.last().expect("at least one epoch");
@@ -252,6 +260,7 @@ pub fn dagger(a: DaggerArgs) -> Result<()> {
         eval_seeds: (a.eval_seed..a.eval_seed + a.eval_episodes).collect(),
         demos: a.demos,
         csv: Some(a.csv),
+        tensorboard: a.tensorboard,
         display: a.train.display(),
     };
     // Bad options are refused before DDS starts.

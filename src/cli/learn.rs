@@ -8,7 +8,7 @@ use lander::learn::budget::default_max_steps;
 use lander::learn::checkpoint;
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
-    GAE_LAMBDA, GAMMA, INIT_TEMPERATURE, LEARNING_RATE, MAX_WEIGHT, TARGET_KL,
+    GAE_LAMBDA, GAMMA, INIT_TEMPERATURE, LEARNING_RATE, MAX_GRAD_NORM, MAX_WEIGHT, TARGET_KL,
 };
 use lander::learn::policy::ActorKind;
 use lander::learn::report::{EpisodeRow, EvalReport};
@@ -76,6 +76,11 @@ pub struct TrainArgs {
     #[arg(long, value_parser = limit(&TARGET_KL),
           default_value_t = Limit(ReinforceConfig::default().target_kl))]
     pub target_kl: Limit,
+    /// Scale each gradient step down to this joint L2 norm of the actor's and critic's
+    /// gradients, > 0, as PPO implementations do (none: never).
+    #[arg(long, value_parser = limit(&MAX_GRAD_NORM),
+          default_value_t = Limit(ReinforceConfig::default().max_grad_norm))]
+    pub max_grad_norm: Limit,
     #[arg(long, value_parser = float(&ENTROPY_COEF), help = ENTROPY_COEF.to_string())]
     pub entropy_coef: Option<f64>,
     /// PPO's clipped surrogate: the importance ratio's gain is cut at 1 ± this, in (0, 1)
@@ -152,6 +157,7 @@ impl TrainArgs {
             reuse_batches: self.reuse_batches,
             max_weight: self.max_weight.0,
             target_kl: self.target_kl.0,
+            max_grad_norm: self.max_grad_norm.0,
             baseline: self.baseline,
             entropy_coef: self.entropy_coef.unwrap_or(defaults.entropy_coef),
             entropy_until: self.entropy_until,
@@ -212,6 +218,10 @@ pub struct LearnArgs {
     /// CSV log, one row per update (the README lists the columns).
     #[arg(long, default_value = "runs/progress.csv")]
     pub csv: PathBuf,
+    /// Also write every update's numbers as TensorBoard scalars (CleanRL's tags:
+    /// charts/episodic_return, losses/approx_kl, ...; x = env steps) into this folder.
+    #[arg(long)]
+    pub tensorboard: Option<PathBuf>,
     #[arg(long, default_value = "/lander/learner/stats")]
     pub stats_topic: String,
     /// After training, serve the greedy policy for this many episodes, print the result
@@ -280,6 +290,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         overlap: t.overlap_updates,
         eval: t.eval(),
         csv: Some(a.csv),
+        tensorboard: a.tensorboard,
         stats_topic: a.stats_topic,
         serve_episodes: a.serve_episodes,
         serve: a.serve,

@@ -1,6 +1,7 @@
 //! Adam as libtorch computes it (β1 0.9, β2 0.999, ε 1e-8, no weight decay), written out
 //! because tch keeps libtorch's optimizer state out of reach: its moments must go into
-//! checkpoints for `--resume` to continue a run rather than restart the optimizer.
+//! checkpoints for `--resume` to continue a run rather than restart the optimizer. The
+//! gradients may be clipped to a global norm first, as `clip_grad_norm_` does.
 use tch::{nn, Tensor};
 
 pub const BETA1: f64 = 0.9;
@@ -24,6 +25,8 @@ pub struct Adam {
     /// Steps taken (the bias corrections depend on it).
     pub steps: u64,
     pub learning_rate: f64,
+    /// The gradients' joint L2 norm is scaled down to this before each step (None: never).
+    pub max_grad_norm: Option<f64>,
 }
 
 impl Adam {
@@ -44,6 +47,7 @@ impl Adam {
             slots,
             steps: 0,
             learning_rate,
+            max_grad_norm: None,
         }
     }
 
@@ -53,6 +57,9 @@ impl Adam {
             s.param.zero_grad();
         }
         loss.backward();
+        if let Some(max) = self.max_grad_norm {
+            self.clip_grad_norm(max);
+        }
         self.steps += 1;
         let t = self.steps as i32;
         let bias1 = 1.0 - BETA1.powi(t);
@@ -68,6 +75,27 @@ impl Adam {
                 s.v = &s.v * BETA2 + g.square() * (1.0 - BETA2);
                 let denom = s.v.sqrt() / bias2_sqrt + EPS;
                 let _ = s.param.g_sub_(&(&s.m / denom * step_size));
+            }
+        });
+    }
+
+    /// Scales the gradients so that their joint norm is at most `max` (libtorch's
+    /// `clip_grad_norm_`: by max / (norm + 1e-6) when that is below 1).
+    fn clip_grad_norm(&mut self, max: f64) {
+        tch::no_grad(|| {
+            let grads: Vec<Tensor> = self
+                .slots
+                .iter()
+                .map(|s| s.param.grad())
+                .filter(Tensor::defined)
+                .collect();
+            let norms: Vec<Tensor> = grads.iter().map(Tensor::norm).collect();
+            let total = Tensor::stack(&norms, 0).norm().double_value(&[]);
+            let coef = max / (total + 1e-6);
+            if coef < 1.0 {
+                for mut g in grads {
+                    let _ = g.g_mul_scalar_(coef);
+                }
             }
         });
     }
@@ -135,6 +163,38 @@ mod tests {
             let diff = (&t - &theirs_vars[&name]).abs().max().double_value(&[]);
             assert!(diff < 1e-6, "{name}: {diff}");
         }
+    }
+
+    #[test]
+    fn clipped_gradients_match_libtorchs_clip_grad_norm() {
+        tch::manual_seed(4);
+        let ours_vs = nn::VarStore::new(Device::Cpu);
+        let ours_net = net(&ours_vs);
+        let (mut theirs_vs, mut plain_vs) = (
+            nn::VarStore::new(Device::Cpu),
+            nn::VarStore::new(Device::Cpu),
+        );
+        let (theirs_net, plain_net) = (net(&theirs_vs), net(&plain_vs));
+        theirs_vs.copy(&ours_vs).unwrap();
+        plain_vs.copy(&ours_vs).unwrap();
+        let mut ours = Adam::new(&ours_vs, 0.01);
+        ours.max_grad_norm = Some(0.05);
+        let mut plain = Adam::new(&plain_vs, 0.01);
+        let mut theirs = nn::Adam::default().build(&theirs_vs, 0.01).unwrap();
+        for step in 0..20 {
+            ours.backward_step(&loss(&ours_net, step));
+            plain.backward_step(&loss(&plain_net, step));
+            theirs.backward_step_clip_norm(&loss(&theirs_net, step), 0.05);
+        }
+        let (theirs_vars, plain_vars) = (theirs_vs.variables(), plain_vs.variables());
+        let mut moved_by_the_clip = 0.0f64;
+        for (name, t) in ours_vs.variables() {
+            let diff = (&t - &theirs_vars[&name]).abs().max().double_value(&[]);
+            assert!(diff < 1e-6, "{name}: {diff}");
+            moved_by_the_clip =
+                moved_by_the_clip.max((&t - &plain_vars[&name]).abs().max().double_value(&[]));
+        }
+        assert!(moved_by_the_clip > 1e-4, "the clip never bound");
     }
 
     #[test]

@@ -71,6 +71,12 @@ pub const TARGET_KL: FloatSpec = FloatSpec {
     default: f64::INFINITY,
     range: Range::Above(0.0),
 };
+pub const MAX_GRAD_NORM: FloatSpec = FloatSpec {
+    name: "max_grad_norm",
+    description: "Scale each gradient step down to this joint L2 norm of the actor's and critic's gradients, as PPO implementations do (default: none)",
+    default: f64::INFINITY,
+    range: Range::Above(0.0),
+};
 
 pub const CLIP_RATIO: FloatSpec = FloatSpec {
     name: "clip_ratio",
@@ -115,6 +121,9 @@ pub struct ReinforceConfig {
     /// KL divergence that ends a batch's epochs (None: all epochs run).
     #[serde(default)]
     pub target_kl: Option<f64>,
+    /// Each gradient step's joint norm is scaled down to this (None: never).
+    #[serde(default)]
+    pub max_grad_norm: Option<f64>,
     #[serde(default = "before_options::baseline")]
     pub baseline: Baseline,
     /// Weight of an entropy bonus in the loss (0: none).
@@ -224,6 +233,7 @@ impl Default for ReinforceConfig {
             reuse_batches: 1,
             max_weight: None,
             target_kl: None,
+            max_grad_norm: None,
             baseline: Baseline::Value,
             entropy_coef: ENTROPY_COEF.default,
             entropy_until: ENTROPY_UNTIL.default,
@@ -301,6 +311,9 @@ impl ReinforceConfig {
         }
         if let Some(kl) = self.target_kl {
             TARGET_KL.check(kl)?;
+        }
+        if let Some(norm) = self.max_grad_norm {
+            MAX_GRAD_NORM.check(norm)?;
         }
         if let Some(eps) = self.clip_ratio {
             CLIP_RATIO.check(eps)?;

@@ -16,5 +16,6 @@ pub mod rollout;
 pub mod run_log;
 pub mod samples;
 pub mod serve;
+pub mod tensorboard;
 pub mod trainer;
 pub mod update_record;

@@ -90,7 +90,8 @@ impl Reinforce {
         let actor = Actor::new(&(vs.root() / "actor"), kind);
         let critic =
             (config.baseline == Baseline::Value).then(|| Critic::new(&(vs.root() / "critic")));
-        let optimizer = Adam::new(&vs, config.learning_rate);
+        let mut optimizer = Adam::new(&vs, config.learning_rate);
+        optimizer.max_grad_norm = config.max_grad_norm;
         Reinforce {
             vs,
             actor,

@@ -1,6 +1,7 @@
-//! What a training run reports on the console and in its CSV, by name, after every update:
-//! a CSV row and the progress bar (or a plain line every ten updates off a terminal). A
-//! write that fails is reported once, on stderr, and training goes on.
+//! What a training run reports on the console, in its CSV and in TensorBoard, by name, after
+//! every update: a CSV row (its numbers as TensorBoard scalars too) and the progress bar (or
+//! a plain line every ten updates off a terminal). A write that fails is reported once, on
+//! stderr, and training goes on.
 use std::fs::File;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -9,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 use super::report::EvalReport;
+use super::tensorboard::TensorBoardLog;
 use super::update_record::{TrainingLog, UpdateRecord};
 
 #[derive(Debug, thiserror::Error)]
@@ -187,6 +189,10 @@ fn header_of<R: Serialize>(row: &R) -> Result<String, csv::Error> {
     Ok(text.lines().next().unwrap_or_default().to_string())
 }
 
+fn cause(e: &dyn std::error::Error) -> String {
+    e.source().map_or(String::new(), |s| s.to_string())
+}
+
 /// How a run shows its progress on the terminal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Display {
@@ -195,9 +201,10 @@ pub enum Display {
     Quiet,
 }
 
-/// The console and the CSV of a run.
+/// The console, the CSV and the TensorBoard events of a run.
 pub struct RunLog {
     csv: Option<CsvLog>,
+    tensorboard: Option<TensorBoardLog>,
     bar: ProgressBar,
     display: Display,
 }
@@ -213,7 +220,18 @@ impl RunLog {
             ),
             Display::Quiet => ProgressBar::hidden(),
         };
-        RunLog { csv, bar, display }
+        RunLog {
+            csv,
+            tensorboard: None,
+            bar,
+            display,
+        }
+    }
+
+    /// Writes every row's numbers into TensorBoard events too.
+    pub fn with_tensorboard(mut self, tensorboard: Option<TensorBoardLog>) -> Self {
+        self.tensorboard = tensorboard;
+        self
     }
 
     /// The bar, for others that print while it shows (warnings go above it).
@@ -233,12 +251,20 @@ impl RunLog {
         }
     }
 
-    /// Writes a CSV row; the first failure is reported, and the run goes on without the log.
+    /// Writes a CSV row and its TensorBoard scalars; the first failure of either is
+    /// reported, and the run goes on without that log.
     pub fn row<R: Serialize>(&mut self, row: &R) {
         if let Some(Err(e)) = self.csv.as_mut().map(|csv| csv.write(row)) {
-            let cause = std::error::Error::source(&e).map_or(String::new(), |s| s.to_string());
             self.warn(&format!(
-                "cannot write the CSV log {e} ({cause}); the run goes on without it"
+                "cannot write the CSV log {e} ({}); the run goes on without it",
+                cause(&e)
+            ));
+        }
+        if let Some(Err(e)) = self.tensorboard.as_mut().map(|tb| tb.write(row)) {
+            self.tensorboard = None;
+            self.warn(&format!(
+                "{e} ({}); the run goes on without them",
+                cause(&e)
             ));
         }
     }

@@ -22,6 +22,7 @@ use crate::learn::reinforce::Reinforce;
 use crate::learn::report::EvalReport;
 use crate::learn::rollout::{act, ActorAction, Decision};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
+use crate::learn::tensorboard::{TensorBoardError, TensorBoardLog};
 use crate::ros::bags::format::{BagError, BagType};
 use crate::ros::bags::reader::read_all;
 use crate::ros::bags::writer::BagWriter;
@@ -46,6 +47,8 @@ pub enum ImitationNodeError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]
     Log(#[from] LogError),
+    #[error(transparent)]
+    TensorBoard(#[from] TensorBoardError),
     #[error(transparent)]
     Setup(#[from] SetupError),
     #[error(transparent)]
@@ -76,6 +79,8 @@ pub struct CloneOptions {
     pub clone: CloneConfig,
     pub seed: i64,
     pub csv: Option<PathBuf>,
+    /// TensorBoard event files go into this folder.
+    pub tensorboard: Option<PathBuf>,
     pub display: Display,
 }
 
@@ -105,7 +110,12 @@ pub fn clone(o: &CloneOptions) -> Result<CloneReport, ImitationNodeError> {
         .as_deref()
         .map(|p| CsvLog::open(p, false))
         .transpose()?;
-    let mut log = RunLog::new(csv, o.display, o.clone.epochs as u64);
+    let tensorboard = o
+        .tensorboard
+        .as_deref()
+        .map(TensorBoardLog::create)
+        .transpose()?;
+    let mut log = RunLog::new(csv, o.display, o.clone.epochs as u64).with_tensorboard(tensorboard);
     let bar = log.bar();
     let on_epoch = |e: &CloneEpoch| {
         bar.set_position(e.epoch as u64);
@@ -148,6 +158,8 @@ pub struct DaggerOptions {
     /// Bags whose pairs start the aggregate (a previous run's, to resume it).
     pub demos: Vec<PathBuf>,
     pub csv: Option<PathBuf>,
+    /// TensorBoard event files go into this folder.
+    pub tensorboard: Option<PathBuf>,
     pub display: Display,
 }
 
@@ -371,7 +383,12 @@ pub async fn dagger(
         .map(|p| CsvLog::open(p, false))
         .transpose()?;
     let total = *o.label_totals.last().expect("validated");
-    let mut log = RunLog::new(csv, o.display, total as u64);
+    let tensorboard = o
+        .tensorboard
+        .as_deref()
+        .map(TensorBoardLog::create)
+        .transpose()?;
+    let mut log = RunLog::new(csv, o.display, total as u64).with_tensorboard(tensorboard);
     let groups = o.fleet.groups();
     let topics: Vec<LanderTopics> = groups.iter().flat_map(|(_, t)| t.clone()).collect();
     let node = (o.fleet.home(), o.node_name.as_str());
@@ -521,6 +538,7 @@ mod tests {
             eval_seeds: vec![20_000],
             demos: Vec::new(),
             csv: None,
+            tensorboard: None,
             display: Display::Quiet,
         }
     }
@@ -551,6 +569,7 @@ mod tests {
             clone: CloneConfig::default(),
             seed: 0,
             csv: None,
+            tensorboard: None,
             display: Display::Quiet,
         };
         let e = clone(&o).unwrap_err().to_string();

@@ -16,6 +16,7 @@ use crate::learn::reinforce::{LearnError, Reinforce};
 use crate::learn::report::{EvalReport, EvalTally, Finished};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::serve::Serve;
+use crate::learn::tensorboard::{TensorBoardError, TensorBoardLog};
 use crate::learn::trainer::{self, best_path, EvalSchedule, Landers, RunOptions, TrainError};
 use crate::ros::graph::setup::SetupError;
 use crate::ros::learner::collector::{CollectError, Collector};
@@ -37,6 +38,8 @@ pub enum LearnerError {
     Checkpoint(#[from] CheckpointError),
     #[error("cannot open the CSV log {0}")]
     Log(#[from] LogError),
+    #[error(transparent)]
+    TensorBoard(#[from] TensorBoardError),
     #[error(transparent)]
     Train(#[from] TrainError<CollectError>),
     #[error(transparent)]
@@ -78,6 +81,8 @@ pub struct LearnOptions {
     pub overlap: bool,
     pub eval: EvalSchedule,
     pub csv: Option<PathBuf>,
+    /// TensorBoard event files go into this folder.
+    pub tensorboard: Option<PathBuf>,
     pub stats_topic: String,
     /// After training: serve the greedy policy for this many episodes (None: until Ctrl-C).
     pub serve_episodes: Option<u64>,
@@ -187,7 +192,12 @@ pub async fn learn(
         .transpose()?;
     let node = (o.fleet.home(), o.node_name.as_str());
     let mut collector = Collector::new(context, node, o.fleet.groups(), o.interface)?;
-    let run = RunLog::new(csv, o.display, o.total_steps);
+    let tensorboard = o
+        .tensorboard
+        .as_deref()
+        .map(TensorBoardLog::create)
+        .transpose()?;
+    let run = RunLog::new(csv, o.display, o.total_steps).with_tensorboard(tensorboard);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
     tokio::pin!(stop);
@@ -335,6 +345,7 @@ mod tests {
             overlap: true,
             eval: EvalSchedule::off(),
             csv: None,
+            tensorboard: None,
             stats_topic: "/lander/learner/stats".into(),
             serve_episodes: None,
             serve: Serve::Best,
