@@ -148,7 +148,11 @@ fn c_graph_parameters_and_types() {
 
 #[test]
 fn d_reset_with_seed_matches_the_core() {
-    let states = with_sim("", "reset_seed.py", "42,7,42", 44);
+    let r = with_sim("", "reset_seed.py", "42,7,42", 44);
+    // A seed sent without use_seed (the CLI's "{seed: 3}") is named in a warning.
+    let warning = r["unseeded_warning"].as_str().unwrap();
+    assert!(warning.contains("use_seed is false"), "{warning}");
+    let states = &r["states"];
     for s in states.as_array().unwrap() {
         let seed = s["seed"].as_u64().unwrap();
         let env = LunarLander::new(LanderConfig::default(), seed).unwrap();

@@ -498,6 +498,13 @@ pub async fn run_linked(
                     }
                 }
                 while let Ok(Some((id, req))) = reset.receive_request() {
+                    // `ros2 service call .../reset lander_msgs/srv/Reset "{seed: 3}"` leaves
+                    // use_seed false: say so rather than ignore the seed silently.
+                    if !req.use_seed && req.seed != 0 {
+                        rosout!(node, LogLevel::Warn,
+                            "reset: seed {} ignored because use_seed is false, so the episode is not seeded (call with use_seed: true to seed it)",
+                            req.seed);
+                    }
                     let state = session.reset(req.use_seed.then_some(req.seed)).clone();
                     outputs.publish(&node, std::slice::from_ref(&state), session, Via::Own);
                     let _ = reset.send_response(id, ResetResponse { state });
