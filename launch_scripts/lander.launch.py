@@ -7,6 +7,12 @@ Both run the `lander` binary that `launch_scripts/setup.sh` and `cargo build --r
 in this checkout, as launch_ros Nodes: launch_ros passes the node names, namespaces and
 parameters through `--ros-args`, which `lander` maps onto its flags (README, "ROS
 arguments"). The learner trains, then serves its best greedy policy until stopped.
+
+Secured (SROS2): each node runs in its enclave (`sim_enclave`, `learner_enclave`), which
+counts when the environment of `ros2 launch` turns security on:
+
+    ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE=$PWD/ks \
+        ros2 launch launch_scripts/lander.launch.py
 """
 import os
 
@@ -25,6 +31,8 @@ ARGUMENTS = [
     ("enable_wind", "false", "wind and turbulence, as Gymnasium's enable_wind"),
     ("seed", "0", "seed of the first episode and of the learner's weights"),
     ("total_steps", "800000", "environment steps the learner learns from"),
+    ("sim_enclave", "/lander/sim", "the sim's SROS2 enclave (with ROS_SECURITY_ENABLE=true)"),
+    ("learner_enclave", "/lander/learner", "the learner's SROS2 enclave (with ROS_SECURITY_ENABLE=true)"),
 ]
 
 
@@ -36,6 +44,7 @@ def generate_launch_description():
         namespace="lander",
         arguments=["sim", "--landers", arg("landers")],
         parameters=[{"continuous": arg("continuous"), "enable_wind": arg("enable_wind"), "seed": arg("seed")}],
+        ros_arguments=["--enclave", arg("sim_enclave")],
         output="screen",
     )
     learner = Node(
@@ -44,6 +53,7 @@ def generate_launch_description():
         namespace="lander",
         arguments=["learn", "--landers", arg("landers")],
         parameters=[{"continuous": arg("continuous"), "seed": arg("seed"), "total_steps": arg("total_steps")}],
+        ros_arguments=["--enclave", arg("learner_enclave")],
         output="screen",
     )
     declared = [DeclareLaunchArgument(name, default_value=value, description=text) for name, value, text in ARGUMENTS]

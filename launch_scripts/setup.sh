@@ -16,6 +16,9 @@ python=${PYTHON:-python3}
 need "$python" "install CPython 3.10 to 3.13 with pip and venv (Debian: apt-get install python3 python3-pip python3-venv python3-dev), or set PYTHON"
 need cc "install a C compiler (Debian: apt-get install build-essential)"
 need c++ "install a C++ compiler (Debian: apt-get install g++)"
+need openssl "install the openssl CLI, which launch_scripts/keystore.sh uses (Debian: apt-get install openssl)"
+need pkg-config "install pkg-config, which finds OpenSSL for DDS Security (Debian: apt-get install pkg-config)"
+pkg-config --exists openssl || { say "missing prerequisite: OpenSSL's headers, for DDS Security (Debian: apt-get install libssl-dev)"; exit 1; }
 need cargo "install the Rust toolchain with rustup"
 py_version=$("$python" -c 'import sys; print("%d.%d" % sys.version_info[:2]) if sys.implementation.name == "cpython" else print("not CPython")')
 case "$py_version" in

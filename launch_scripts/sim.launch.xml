@@ -2,7 +2,9 @@
        ros2 launch launch_scripts/sim.launch.xml landers:=1 mode:=real_time gravity:=-5.0
      It runs the `lander` binary built in this checkout (launch_scripts/setup.sh, then a
      release build with cargo); launch_ros passes the name, namespace and parameters as ROS
-     arguments, which `lander sim` maps onto its flags (README, "ROS arguments"). -->
+     arguments, which `lander sim` maps onto its flags (README, "ROS arguments"). Secured
+     (SROS2), in the enclave `enclave`, when the environment turns security on:
+       ROS_SECURITY_ENABLE=true ROS_SECURITY_KEYSTORE=$PWD/ks ros2 launch launch_scripts/sim.launch.xml -->
 <launch>
   <arg name="landers" default="1" description="landers in this sim process"/>
   <arg name="mode" default="lock_step" description="lock_step or real_time"/>
@@ -12,8 +14,9 @@
   <arg name="wind_power" default="15.0" description="wind strength, at least 0"/>
   <arg name="turbulence_power" default="1.5" description="turbulence strength, at least 0"/>
   <arg name="seed" default="0" description="seed of the first episode"/>
+  <arg name="enclave" default="/lander/sim" description="the SROS2 enclave (with ROS_SECURITY_ENABLE=true)"/>
   <node exec="$(dirname)/../target/release/lander" name="sim" namespace="lander"
-        args="sim --landers $(var landers)" output="screen">
+        args="sim --landers $(var landers)" ros_args="--enclave $(var enclave)" output="screen">
     <param name="mode" value="$(var mode)"/>
     <param name="continuous" value="$(var continuous)"/>
     <param name="gravity" value="$(var gravity)"/>

@@ -65,6 +65,17 @@ fn every_node_of_the_launch_files_is_accepted_by_the_binary() {
         let (ok, stderr) = accepted(line);
         assert!(ok, "{line:?}: {stderr}");
     }
+    // Each node names its SROS2 enclave.
+    for (line, enclave) in lines
+        .iter()
+        .zip(["/lander/sim", "/lander/learner", "/lander/sim"])
+    {
+        let at = line
+            .iter()
+            .position(|a| a == "--enclave")
+            .expect("an enclave");
+        assert_eq!(line[at + 1], enclave, "{line:?}");
+    }
     // The check can fail: a parameter the node does not have is refused.
     let mut bad = lines[1].clone();
     bad.extend(["-p".into(), "gravity:=-5.0".into()]);

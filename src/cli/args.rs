@@ -107,6 +107,17 @@ pub struct LandersArgs {
     /// learner).
     #[arg(long)]
     pub node_name: Option<String>,
+    #[command(flatten)]
+    pub enclave: EnclaveArg,
+}
+
+/// The SROS2 enclave of the process (what `--ros-args --enclave` sets).
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct EnclaveArg {
+    /// With ROS_SECURITY_ENABLE=true: secure the participant with the enclave of this name
+    /// in ROS_SECURITY_KEYSTORE (ROS_SECURITY_ENCLAVE_OVERRIDE wins over it; default /).
+    #[arg(long)]
+    pub enclave: Option<String>,
 }
 
 /// How a learner or controller exchanges states and commands with the sims.

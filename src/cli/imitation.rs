@@ -189,7 +189,7 @@ pub fn expert(a: ExpertArgs) -> Result<()> {
         episodes: a.episodes,
         episodes_csv: a.episodes_csv,
     };
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(a.landers.enclave.enclave.as_deref())?;
     let report = runtime.block_on(expert::run(&context, &options, stop_signal()))?;
     if options.pilot {
         print_report("expert pilot", &report)?;
@@ -206,7 +206,7 @@ pub fn record(a: RecordArgs) -> Result<()> {
         stats_topic: a.stats_topic,
         patience: std::time::Duration::from_secs(10),
     };
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(a.landers.enclave.enclave.as_deref())?;
     let report = runtime.block_on(recorder::record(&context, &options, stop_signal()))?;
     out!(
         "recorded {} messages, {} episodes ended, into {}",
@@ -266,7 +266,7 @@ pub fn dagger(a: DaggerArgs) -> Result<()> {
     // Bad options are refused before DDS starts.
     options.validate()?;
     tch::set_num_threads(1);
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(a.landers.enclave.enclave.as_deref())?;
     let report = runtime.block_on(learning::dagger(&context, &options, stop_signal()))?;
     if report.stopped {
         eprintln!("stopped; the bag holds every label so far");

@@ -298,7 +298,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
     };
     // Bad options are refused before DDS starts.
     options.validate()?;
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(a.landers.enclave.enclave.as_deref())?;
     let report = runtime.block_on(async {
         tch::set_num_threads(a.train.torch_threads);
         node::learn(&context, &options, stop_signal()).await
@@ -329,7 +329,7 @@ pub fn control(
 ) -> Result<()> {
     tch::set_num_threads(1);
     let loaded = checkpoint::load(&policy)?;
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(landers.enclave.enclave.as_deref())?;
     let report = runtime.block_on(node::control(
         &context,
         &loaded,
@@ -361,7 +361,7 @@ pub fn eval(
         .as_deref()
         .map(|p| CsvLog::open(p, false))
         .transpose()?;
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(landers.enclave.enclave.as_deref())?;
     let done = runtime.block_on(node::eval(
         &context,
         &learner,

@@ -60,9 +60,13 @@ pub fn print_report(what: &str, r: &EvalReport) -> Result<()> {
     Ok(())
 }
 
-pub fn ros_runtime() -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
+/// A runtime and a context on the ROS environment, secured with `enclave` (`--enclave`)
+/// when the environment turns security on.
+pub fn ros_runtime(
+    enclave: Option<&str>,
+) -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()?;
-    Ok((runtime, RosEnv::from_env()?.context()?))
+    Ok((runtime, RosEnv::from_env_in(enclave)?.context()?))
 }

@@ -13,7 +13,7 @@ use lander::sim::scenario::RecordedEpisode;
 use lander::sim::PhysicsProfile;
 use lander::spec::Choice;
 
-use super::args::{choice, count, float, LanderArgs};
+use super::args::{choice, count, float, EnclaveArg, LanderArgs};
 use super::{ros_runtime, stop_signal};
 
 #[derive(clap::Args, Clone, Debug)]
@@ -84,6 +84,8 @@ pub struct SimArgs {
     /// episode owns the lander until it is silent for --command-timeout).
     #[arg(long)]
     pub any_commander: bool,
+    #[command(flatten)]
+    pub enclave: EnclaveArg,
 }
 
 pub fn run(args: SimArgs) -> Result<()> {
@@ -108,7 +110,7 @@ pub fn run(args: SimArgs) -> Result<()> {
     };
     // Bad options are refused before DDS starts.
     options(0).validate()?;
-    let (runtime, context) = ros_runtime()?;
+    let (runtime, context) = ros_runtime(args.enclave.enclave.as_deref())?;
     let options = (0..args.landers).map(options).collect();
     runtime.block_on(run_process(
         context,

@@ -1,6 +1,7 @@
 """The command lines `ros2 launch` would run for launch_scripts/lander.launch.py and
 sim.launch.xml, with each launch argument at its default (PyPI has no `launch`, so this
-plays launch_ros's part): the executable, the node's arguments, then `--ros-args -r
+plays launch_ros's part): the executable, the node's arguments, then `--ros-args` with the node's own ROS arguments
+(its enclave), `-r
 __node:=NAME -r __ns:=/NAMESPACE --params-file FILE`, the file holding the node's parameters
 under `/**`, as launch_ros writes it. Prints one JSON list per node; argv[1] is a folder for
 the parameter files."""
@@ -18,12 +19,12 @@ ROOT = os.path.realpath(os.path.join(os.path.dirname(__file__), os.pardir, os.pa
 OUT = sys.argv[1]
 
 
-def command_line(executable, name, namespace, arguments, parameters):
+def command_line(executable, name, namespace, arguments, parameters, ros_arguments):
     path = os.path.join(OUT, f"{len(nodes)}-{namespace}-{name}.yaml")
     with open(path, "w") as f:
         yaml.safe_dump({"/**": {"ros__parameters": parameters}}, f)
-    return [executable, *arguments, "--ros-args", "-r", f"__node:={name}", "-r", f"__ns:=/{namespace}",
-            "--params-file", path]
+    return [executable, *arguments, "--ros-args", *ros_arguments, "-r", f"__node:={name}",
+            "-r", f"__ns:=/{namespace}", "--params-file", path]
 
 
 # lander.launch.py, against stand-ins for the launch_ros API it uses.
@@ -71,7 +72,8 @@ module.generate_launch_description()
 for n in pending:
     params = {k: resolve(v) for d in n["parameters"] for k, v in d.items()}
     arguments = [text(a) for a in n["arguments"]]
-    nodes.append(command_line(n["executable"], n["name"], n["namespace"], arguments, params))
+    ros_arguments = [text(a) for a in n.get("ros_arguments", [])]
+    nodes.append(command_line(n["executable"], n["name"], n["namespace"], arguments, params, ros_arguments))
 
 # sim.launch.xml: $(var NAME) at the argument defaults, $(dirname) the file's folder.
 xml_path = os.path.join(ROOT, "launch_scripts/sim.launch.xml")
@@ -87,7 +89,7 @@ def substitute(s):
 for n in tree.findall("node"):
     params = {p.get("name"): yaml.safe_load(substitute(p.get("value"))) for p in n.findall("param")}
     nodes.append(command_line(substitute(n.get("exec")), n.get("name"), n.get("namespace"),
-                              substitute(n.get("args")).split(), params))
+                              substitute(n.get("args")).split(), params, substitute(n.get("ros_args", "")).split()))
 
 for line in nodes:
     print(json.dumps(line))

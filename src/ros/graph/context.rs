@@ -1,9 +1,13 @@
 //! A ros2-client `Context` that honours the ROS 2 environment, which ros2-client does not
-//! read itself: `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE` and `ROS_LOCALHOST_ONLY`.
+//! read itself: `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`, and
+//! the `ROS_SECURITY_*` variables with the enclave (security.rs).
 use std::net::{IpAddr, Ipv4Addr};
+use std::path::PathBuf;
 
 use ros2_client::Context;
-use rustdds::DomainParticipantBuilder;
+use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
+
+use super::security::{Security, SecurityError};
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum EnvError {
@@ -13,6 +17,8 @@ pub enum EnvError {
         "ROS_AUTOMATIC_DISCOVERY_RANGE must be SUBNET, LOCALHOST, OFF or SYSTEM_DEFAULT, got {0:?}"
     )]
     DiscoveryRange(String),
+    #[error(transparent)]
+    Security(#[from] SecurityError),
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -20,6 +26,14 @@ pub enum DdsError {
     #[error("cannot start a DDS participant on domain {domain}")]
     Participant {
         domain: u16,
+        #[source]
+        source: rustdds::dds::CreateError,
+    },
+    #[error("cannot start a secured DDS participant on domain {domain} with the enclave {enclave} (the files in {}): are they a keystore's, signed by its CA and valid today?", dir.display())]
+    SecuredParticipant {
+        domain: u16,
+        enclave: String,
+        dir: PathBuf,
         #[source]
         source: rustdds::dds::CreateError,
     },
@@ -39,19 +53,28 @@ pub enum DiscoveryRange {
     Off,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RosEnv {
     pub domain_id: u16,
     pub range: DiscoveryRange,
+    pub security: Security,
 }
 
 impl RosEnv {
-    /// Reads the environment the way rcl does.
+    /// Reads the environment the way rcl does, for a process given no `--enclave`.
     pub fn from_env() -> Result<Self, EnvError> {
-        Self::parse(|k| std::env::var(k).ok())
+        Self::from_env_in(None)
     }
 
-    pub fn parse(var: impl Fn(&str) -> Option<String>) -> Result<Self, EnvError> {
+    /// Reads the environment the way rcl does; `enclave` is the `--enclave` argument.
+    pub fn from_env_in(enclave: Option<&str>) -> Result<Self, EnvError> {
+        Self::parse(|k| std::env::var(k).ok(), enclave)
+    }
+
+    pub fn parse(
+        var: impl Fn(&str) -> Option<String>,
+        enclave: Option<&str>,
+    ) -> Result<Self, EnvError> {
         let domain_id = match var("ROS_DOMAIN_ID").filter(|s| !s.trim().is_empty()) {
             None => 0,
             Some(s) => s
@@ -75,18 +98,48 @@ impl RosEnv {
             }
             None => DiscoveryRange::Subnet,
         };
-        Ok(RosEnv { domain_id, range })
+        let security = Security::parse(&var, enclave)?;
+        Ok(RosEnv {
+            domain_id,
+            range,
+            security,
+        })
     }
 
+    /// A participant and its ROS 2 context; a Permissive fall-back warns on stderr, as rcl
+    /// does.
     pub fn context(&self) -> Result<Context, DdsError> {
         let mut builder = DomainParticipantBuilder::new(self.domain_id);
         if self.range != DiscoveryRange::Subnet {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
-        let participant = builder.build().map_err(|source| DdsError::Participant {
-            domain: self.domain_id,
-            source,
-        })?;
+        let domain = self.domain_id;
+        let participant = match &self.security {
+            Security::Off => builder
+                .build()
+                .map_err(|source| DdsError::Participant { domain, source }),
+            Security::Unsecured { warning } => {
+                eprintln!("warning: {warning}");
+                builder
+                    .build()
+                    .map_err(|source| DdsError::Participant { domain, source })
+            }
+            Security::Enclave { name, dir } => builder
+                .builtin_security(
+                    DomainParticipantSecurityConfigFiles::with_ros_default_names(
+                        dir,
+                        // sros2's keys are not encrypted.
+                        String::new(),
+                    ),
+                )
+                .build()
+                .map_err(|source| DdsError::SecuredParticipant {
+                    domain,
+                    enclave: name.clone(),
+                    dir: dir.clone(),
+                    source,
+                }),
+        }?;
         Context::from_domain_participant(participant).map_err(DdsError::Context)
     }
 }
@@ -96,12 +149,15 @@ mod tests {
     use super::*;
 
     fn env(pairs: &[(&str, &str)]) -> Result<RosEnv, EnvError> {
-        RosEnv::parse(|k| {
-            pairs
-                .iter()
-                .find(|(n, _)| *n == k)
-                .map(|(_, v)| v.to_string())
-        })
+        RosEnv::parse(
+            |k| {
+                pairs
+                    .iter()
+                    .find(|(n, _)| *n == k)
+                    .map(|(_, v)| v.to_string())
+            },
+            None,
+        )
     }
 
     #[test]
@@ -110,7 +166,8 @@ mod tests {
             env(&[]),
             Ok(RosEnv {
                 domain_id: 0,
-                range: DiscoveryRange::Subnet
+                range: DiscoveryRange::Subnet,
+                security: Security::Off,
             })
         );
     }

@@ -1,4 +1,5 @@
-//! The plumbing every node shares: the ROS 2 environment and its context, QoS profiles,
+//! The plumbing every node shares: the ROS 2 environment and its context (with SROS2
+//! security), QoS profiles,
 //! `--ros-args`, the message types, and creating nodes and endpoints. Uses no other room of
 //! `ros`, and of the cores only their plain types.
 
@@ -6,4 +7,5 @@ pub mod context;
 pub mod msgs;
 pub mod qos;
 pub mod ros_args;
+pub mod security;
 pub mod setup;

@@ -104,6 +104,8 @@ pub struct RosArgs {
     pub params: Vec<(String, Value)>,
     pub params_files: Vec<PathBuf>,
     pub log_level: Option<LogLevel>,
+    /// The SROS2 enclave (`--enclave`, `-e`).
+    pub enclave: Option<String>,
 }
 
 fn assignment(flag: &str, value: &str) -> Result<(String, String), RosArgsError> {
@@ -140,6 +142,7 @@ pub fn split(argv: Vec<String>) -> Result<(Vec<String>, RosArgs), RosArgsError> 
                     ros.params.push((name, Value::parse(&value)));
                 }
                 "--params-file" => ros.params_files.push(operand(&arg)?.into()),
+                "-e" | "--enclave" => ros.enclave = Some(operand(&arg)?),
                 "--log-level" => {
                     let level = operand(&arg)?;
                     // `--log-level LOGGER:=LEVEL` sets one logger's: the node's, here.
@@ -316,6 +319,9 @@ pub fn to_flags(
             (Some(false), v) => out.extend([format!("--{long}"), flags.spelling(&long, v.text())]),
         }
     }
+    if let Some(enclave) = &ros.enclave {
+        out.extend(["--enclave".into(), enclave.clone()]);
+    }
     if ros.log_level >= Some(LogLevel::Warn) && flags.kind("quiet") == Some(true) {
         out.push("--quiet".into());
     }
@@ -396,6 +402,12 @@ mod tests {
             flags,
             argv("--namespace /moon --node-name sim2 --state-topic obs --enable-wind --seed 7 --gravity -9.0 --mode real-time")
         );
+        // `ros2 launch ... enclave` and `ros2 run ... --ros-args --enclave` name the enclave.
+        let (_, secured) = split(argv("lander sim --ros-args -e /lander/sim")).unwrap();
+        assert_eq!(
+            to_flags(&secured, &SIM, &SimFlags).unwrap(),
+            argv("--enclave /lander/sim")
+        );
         let (_, quiet) = split(argv("lander sim --ros-args --log-level lander:=WARN")).unwrap();
         assert_eq!(to_flags(&quiet, &SIM, &SimFlags).unwrap(), argv("--quiet"));
     }
@@ -405,7 +417,8 @@ mod tests {
         let err = |line: &str| split(argv(line)).unwrap_err().to_string();
         assert!(err("lander sim --ros-args -r").contains("-r needs an argument"));
         assert!(err("lander sim --ros-args -p gravity=1").contains("NAME:=VALUE"));
-        assert!(err("lander sim --ros-args --enclave /x").contains("\"--enclave\""));
+        assert!(err("lander sim --ros-args --enclave").contains("--enclave needs an argument"));
+        assert!(err("lander sim --ros-args --security /x").contains("\"--security\""));
         assert!(err("lander sim --ros-args --log-level loud").contains("\"loud\""));
         let flags = |line: &str| {
             let (_, ros) = split(argv(line)).unwrap();
