@@ -111,7 +111,7 @@ EOF
 }
 
 # The wildcard policy sros2's create_enclave grants: every topic, service and action.
-all_publish='rt/* rq/*Request rr/*Reply rq/*/_action/cancel_goalRequest rq/*/_action/get_resultRequest rq/*/_action/send_goalRequest rr/*/_action/cancel_goalReply rr/*/_action/get_resultReply rr/*/_action/send_goalReply rt/*/_action/feedback rt/*/_action/status'
+all_publish='rq/*/_action/cancel_goalRequest rq/*/_action/get_resultRequest rq/*/_action/send_goalRequest rq/*Request rr/*/_action/cancel_goalReply rr/*/_action/get_resultReply rr/*/_action/send_goalReply rt/*/_action/feedback rt/*/_action/status rr/*Reply rt/*'
 all_subscribe=$all_publish
 
 case $verb in
@@ -128,32 +128,32 @@ create)
             ln -sf ca.key.pem "$keystore/private/$role.key.pem"
         done
     fi
+    # sros2's default governance, as lxml writes it.
     cat >"$keystore/enclaves/governance.xml" <<EOF
-<?xml version="1.0" encoding="UTF-8"?>
 <dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-SECURITY/20170901/omg_shared_ca_governance.xsd">
-  <domain_access_rules>
-    <domain_rule>
-      <domains>
-        <id>$domain</id>
-      </domains>
-      <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
-      <enable_join_access_control>true</enable_join_access_control>
-      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
-      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
-      <rtps_protection_kind>SIGN</rtps_protection_kind>
-      <topic_access_rules>
-        <topic_rule>
-          <topic_expression>*</topic_expression>
-          <enable_discovery_protection>true</enable_discovery_protection>
-          <enable_liveliness_protection>true</enable_liveliness_protection>
-          <enable_read_access_control>true</enable_read_access_control>
-          <enable_write_access_control>true</enable_write_access_control>
-          <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
-          <data_protection_kind>ENCRYPT</data_protection_kind>
-        </topic_rule>
-      </topic_access_rules>
-    </domain_rule>
-  </domain_access_rules>
+    <domain_access_rules>
+        <domain_rule>
+            <domains>
+              <id>$domain</id>
+            </domains>
+            <allow_unauthenticated_participants>false</allow_unauthenticated_participants>
+            <enable_join_access_control>true</enable_join_access_control>
+            <discovery_protection_kind>ENCRYPT</discovery_protection_kind>
+            <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>
+            <rtps_protection_kind>SIGN</rtps_protection_kind>
+            <topic_access_rules>
+                <topic_rule>
+                    <topic_expression>*</topic_expression>
+                    <enable_discovery_protection>true</enable_discovery_protection>
+                    <enable_liveliness_protection>true</enable_liveliness_protection>
+                    <enable_read_access_control>true</enable_read_access_control>
+                    <enable_write_access_control>true</enable_write_access_control>
+                    <metadata_protection_kind>ENCRYPT</metadata_protection_kind>
+                    <data_protection_kind>ENCRYPT</data_protection_kind>
+                </topic_rule>
+            </topic_access_rules>
+        </domain_rule>
+    </domain_access_rules>
 </dds>
 EOF
     sign "$keystore/enclaves/governance.xml" "$keystore/enclaves/governance.p7s"

@@ -248,20 +248,12 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
     );
     // TensorBoard, read by its own reader: each iteration's numbers at its iteration, each
     // clone epoch's at its epoch.
-    let tb = |f: &str, tag: &str| -> Vec<(u64, f64)> {
-        let all = result_json(&read(f));
-        all[tag]
-            .as_array()
-            .unwrap_or_else(|| panic!("no {tag} in {all}"))
-            .iter()
-            .map(|p| (p[0].as_u64().unwrap(), p[1].as_f64().unwrap()))
-            .collect()
-    };
+    let tb = |f: &str, tag: &str| common::tensorboard_scalars(&result_json(&read(f)), tag);
     let column = |r: &[String], i: usize| r[i].parse::<f64>().unwrap() as f32 as f64;
     assert_eq!(
         tb("dg-tb.txt", "charts/labels"),
         rows.iter()
-            .map(|r| (r[0].parse().unwrap(), column(r, 2)))
+            .map(|r| (r[0].parse::<f64>().unwrap(), column(r, 2)))
             .collect::<Vec<_>>()
     );
     let train_nll = csv
@@ -274,11 +266,11 @@ fn dagger_over_topics_lands_and_waits_for_an_expert_that_died() {
     assert_eq!(
         tb("dg-tb.txt", "losses/train_nll"),
         rows.iter()
-            .map(|r| (r[0].parse().unwrap(), column(r, train_nll)))
+            .map(|r| (r[0].parse::<f64>().unwrap(), column(r, train_nll)))
             .collect::<Vec<_>>()
     );
     assert_eq!(tb("again-tb.txt", "losses/train_nll").len(), 1);
-    assert_eq!(tb("again-tb.txt", "losses/train_nll")[0].0, 1);
+    assert_eq!(tb("again-tb.txt", "losses/train_nll")[0].0, 1.0);
     assert!(dir.join("dg-2000.safetensors").exists() && dir.join("dg-10000.safetensors").exists());
     // The greedy policy lands in a clear majority of seeded episodes.
     let eval = result_json(&format!(

@@ -88,14 +88,7 @@ fn short_training_run_checkpoints_resumes_and_serves() {
     // TensorBoard, read by its own reader: every CSV number at the row's env steps, under
     // CleanRL's tags, the resumed run's events after the first run's (two event files).
     let tb = result_json(&read("tb.txt"));
-    let scalars = |tag: &str| -> Vec<(f64, f64)> {
-        tb[tag]
-            .as_array()
-            .unwrap_or_else(|| panic!("no {tag} in {tb}"))
-            .iter()
-            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
-            .collect()
-    };
+    let scalars = |tag: &str| common::tensorboard_scalars(&tb, tag);
     for (tag, name) in [
         ("charts/episodic_return", "mean_return"),
         ("charts/landed_fraction", "landed"),

@@ -101,6 +101,18 @@ pub fn result_json(stdout: &str) -> serde_json::Value {
     serde_json::from_str(line).expect("RESULT is JSON")
 }
 
+/// The (step, value) points of one tag in the RESULT of tests/interop/read_tensorboard.py
+/// (what TensorBoard would plot).
+#[allow(dead_code)]
+pub fn tensorboard_scalars(tensorboard: &serde_json::Value, tag: &str) -> Vec<(f64, f64)> {
+    tensorboard[tag]
+        .as_array()
+        .unwrap_or_else(|| panic!("no {tag} in {tensorboard}"))
+        .iter()
+        .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect()
+}
+
 /// Starts `lander sim SIM_ARGS`, runs the python `tests/interop/SCRIPT SCRIPT_ARGS` (with the
 /// venv's `lander_gym` importable), stops the sim; the script's RESULT JSON.
 #[allow(dead_code)]
