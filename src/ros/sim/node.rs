@@ -531,7 +531,23 @@ pub async fn run_linked(
             }
         }
     }
-    rosout!(node, LogLevel::Info, "sim node shutting down");
+    // What the lander went through, for whoever reads the log of a run.
+    let st = session.borrow().status(shared.mode.get());
+    let refused = st.rejected_stale
+        + st.rejected_future
+        + st.rejected_other_episode
+        + st.rejected_invalid_action
+        + st.rejected_malformed
+        + st.rejected_not_owner;
+    rosout!(
+        node,
+        LogLevel::Info,
+        "sim node shutting down after {} steps: {} commands applied, {} answered again (sent twice), {} refused",
+        st.steps_total,
+        st.commands_applied,
+        st.commands_repeated,
+        refused
+    );
     Ok(())
 }
 
