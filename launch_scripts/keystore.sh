@@ -21,7 +21,7 @@ set -euo pipefail
 set -f
 
 die() { printf 'keystore.sh: %s\n' "$*" >&2; exit 2; }
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+usage() { awk 'NR > 1 && !/^#/ { exit } NR > 1 { sub(/^# ?/, ""); print }' "$0" >&2; exit 2; }
 command -v openssl >/dev/null || die "needs the openssl CLI (Debian: apt-get install openssl)"
 [ $# -ge 2 ] || usage
 verb=$1 keystore=$2
