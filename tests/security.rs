@@ -9,32 +9,39 @@ use common::{result_json, run_isolated};
 
 const KEYSTORE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/launch_scripts/keystore.sh");
 
-#[test]
-fn a_secured_graph_trains_and_no_one_else_steers_or_listens() {
+/// Runs `script` isolated on `domain` in a fresh folder (`$d`, the working directory), with
+/// `$ks` the keystore script; the folder and what the script printed.
+fn in_a_folder(script: &str, domain: u16) -> (tempfile::TempDir, String) {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().display();
     let out = run_isolated(
-        &format!(
-            "cd {d}\n\
-             ks=\"{KEYSTORE}\"\n\
+        &format!("d={d}; cd $d; ks=\"{KEYSTORE}\"\n{script}"),
+        domain,
+    );
+    (tmp, out)
+}
+
+#[test]
+fn a_secured_graph_trains_and_no_one_else_steers_or_listens() {
+    let (tmp, out) = in_a_folder(
+        "\
              bash $ks create ks && bash $ks enclave ks /lander/sim /lander/learner /lander/watcher\n\
              bash $ks permissions ks /lander/watcher --subscribe 'rt/lander_*/state' --subscribe 'rt/lander_*/sim_status'\n\
              bash $ks create other && bash $ks enclave other /lander/learner\n\
-             export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE={d}/ks\n\
+             export ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE=$d/ks\n\
              \"$LANDER\" sim --landers 2 --enclave /lander/sim 2> sim.err & sim=$!\n\
              trap 'kill $sim 2>/dev/null || true' EXIT\n\
-             (cd \"$INTEROP\" && env -u ROS_SECURITY_ENABLE timeout 120 \"$PY\" unsecured_listener.py {d}/ready {d}/stop > {d}/listener.txt) & listener=$!\n\
+             (cd \"$INTEROP\" && env -u ROS_SECURITY_ENABLE timeout 120 \"$PY\" unsecured_listener.py $d/ready $d/stop > $d/listener.txt) & listener=$!\n\
              for _ in $(seq 300); do [ -e ready ] && break; sleep 0.1; done\n\
              timeout 120 \"$LANDER\" learn --landers 2 --enclave /lander/learner --total-steps 2000 --max-steps 2000 \
                  --steps-per-batch 1000 --eval-every 0 --policy p --csv p.csv --serve-episodes 1 --quiet > learn.txt\n\
-             s=0; ROS_SECURITY_KEYSTORE={d}/other timeout 5 \"$LANDER\" eval --policy p --landers 2 --episodes 2 \
+             s=0; ROS_SECURITY_KEYSTORE=$d/other timeout 5 \"$LANDER\" eval --policy p --landers 2 --episodes 2 \
                  --enclave /lander/learner > foreign.txt 2> foreign.err || s=$?; echo $s > foreign.status\n\
              s=0; timeout 5 \"$LANDER\" eval --policy p --landers 2 --episodes 2 --enclave /lander/watcher \
                  --interface per-lander > watcher.txt 2> watcher.err || s=$?; echo $s > watcher.status\n\
              timeout 30 \"$LANDER\" eval --policy p --landers 2 --episodes 2 --enclave /lander/learner > allowed.txt\n\
              touch stop; wait $listener\n\
-             echo RESULT '{{}}'"
-        ),
+             echo RESULT '{}'",
         94,
     );
     result_json(&out);
@@ -82,12 +89,8 @@ fn a_secured_graph_trains_and_no_one_else_steers_or_listens() {
 
 #[test]
 fn security_mistakes_are_clear_errors_or_warnings() {
-    let tmp = tempfile::tempdir().unwrap();
-    let d = tmp.path().display();
-    let out = run_isolated(
-        &format!(
-            "cd {d}\n\
-             ks=\"{KEYSTORE}\"\n\
+    let (tmp, out) = in_a_folder(
+        "\
              bash $ks create ks && bash $ks enclave ks /good /corrupt\n\
              echo garbage > ks/enclaves/corrupt/permissions.p7s\n\
              # An expired identity, signed by the keystore's CA.\n\
@@ -100,16 +103,15 @@ fn security_mistakes_are_clear_errors_or_warnings() {
              openssl ca -batch -config ca.cnf -cert ks/public/ca.cert.pem -keyfile ks/private/ca.key.pem \
                  -startdate 20200101000000Z -enddate 20200201000000Z -in expired.csr -out ks/enclaves/expired/cert.pem 2>/dev/null\n\
              cp ks/enclaves/good/permissions.p7s ks/enclaves/expired/\n\
-             export ROS_SECURITY_ENABLE=true ROS_SECURITY_KEYSTORE={d}/ks\n\
-             run() {{ name=$1; shift; s=0; timeout ${{T:-10}} \"$@\" > $name.out 2> $name.err || s=$?; echo $s > $name.status; }}\n\
+             export ROS_SECURITY_ENABLE=true ROS_SECURITY_KEYSTORE=$d/ks\n\
+             run() { name=$1; shift; s=0; timeout ${T:-10} \"$@\" > $name.out 2> $name.err || s=$?; echo $s > $name.status; }\n\
              ROS_SECURITY_STRATEGY=Enforce run missing \"$LANDER\" sim --enclave /nobody\n\
              ROS_SECURITY_STRATEGY=Enforce run nokeystore env -u ROS_SECURITY_KEYSTORE \"$LANDER\" sim\n\
              T=3 ROS_SECURITY_STRATEGY=Permissive run permissive \"$LANDER\" sim --enclave /nobody\n\
              ROS_SECURITY_STRATEGY=Enforce run corrupt \"$LANDER\" sim --enclave /corrupt\n\
              ROS_SECURITY_STRATEGY=Enforce run expired \"$LANDER\" sim --enclave /expired\n\
              ROS_SECURITY_STRATEGY=Enforce run override env ROS_SECURITY_ENCLAVE_OVERRIDE=/nobody \"$LANDER\" sim --enclave /good\n\
-             echo RESULT '{{}}'"
-        ),
+             echo RESULT '{}'",
         95,
     );
     result_json(&out);
