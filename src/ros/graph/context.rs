@@ -114,16 +114,13 @@ impl RosEnv {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
         }
         let domain = self.domain_id;
+        if let Security::Unsecured { warning } = &self.security {
+            eprintln!("warning: {warning}");
+        }
         let participant = match &self.security {
-            Security::Off => builder
+            Security::Off | Security::Unsecured { .. } => builder
                 .build()
                 .map_err(|source| DdsError::Participant { domain, source }),
-            Security::Unsecured { warning } => {
-                eprintln!("warning: {warning}");
-                builder
-                    .build()
-                    .map_err(|source| DdsError::Participant { domain, source })
-            }
             Security::Enclave { name, dir } => builder
                 .builtin_security(
                     DomainParticipantSecurityConfigFiles::with_ros_default_names(
