@@ -62,8 +62,8 @@ venv=${LANDER_VENV:-"$root/.venv"}
 venv_wheels=('ros-kilted-rclpy[fastrtps]' ros-kilted-std-msgs ros-kilted-rosgraph-msgs
     ros-kilted-rosidl-default-generators ros-kilted-rosidl-core-generators ros-kilted-ament-cmake
     ros-kilted-ament-cmake-include-directories ros-kilted-ament-cmake-ros-core
-    ros-kilted-ament-package ros-kilted-visualization-msgs catkin_pkg cmake rosbags safetensors
-    gymnasium==1.4.0 tensorboard)
+    ros-kilted-ament-package ros-kilted-visualization-msgs ros-kilted-sensor-msgs catkin_pkg cmake rosbags safetensors
+    gymnasium==1.4.0 tensorboard pillow)
 # The interpreter's exact version is part of the stamp: another interpreter rebuilds the venv.
 py_full=$("$python" -c 'import sys; print(sys.version.split()[0])')
 venv_stamp="$venv/.lander-ros-$( (printf '%s\n' "${venv_wheels[@]}"; echo "$py_full") | sha256sum | cut -c1-16)"

@@ -4,6 +4,7 @@ project(lander_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
+find_package(sensor_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LanderState.msg"
@@ -13,8 +14,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ThrustCommand.msg"
   "msg/ThrustCommands.msg"
   "srv/Label.srv"
+  "srv/Render.srv"
   "srv/Reset.srv"
-  DEPENDENCIES builtin_interfaces
+  DEPENDENCIES builtin_interfaces sensor_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

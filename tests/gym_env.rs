@@ -269,7 +269,8 @@ fn bad_cases_are_clear_errors() {
     error("other_action_space", "ActionSpaceMismatch", "continuous");
     error("real_time", "NotLockStep", "real_time");
     error("gravity", "ValueError", "gravity");
-    error("render_mode", "ValueError", "render_mode");
+    error("render_mode", "ValueError", "'ansi' is not offered");
+    error("render_before_reset", "ResetNeeded", "reset()");
     error("vector_missing_lander", "SimNotFound", "/d_0");
     error("step_before_reset", "ResetNeeded", "reset()");
     error("action_7", "ValueError", "not 7");
@@ -282,4 +283,62 @@ fn bad_cases_are_clear_errors() {
     // From sim_status ("runs in real_time mode"), or sooner from the steps it skipped.
     error("switched_to_real_time", "NotLockStep", "mode");
     assert_eq!(r["clipped"], 1.0, "{r}");
+}
+
+/// `render_mode="rgb_array"`: every frame the env returns is the core's picture of that state
+/// (what `lander render` draws), the episode's last frame included after the sim has already
+/// started the next episode, and so are the vector env's.
+#[test]
+fn rgb_array_frames_are_the_cores_pictures() {
+    use lander::render::draw;
+    let dir = tempfile::tempdir().unwrap();
+    let raw = dir.path().join("frames.raw");
+    let out = run_isolated(
+        &format!(
+            "\"$LANDER\" sim --namespace /r & r=$!\n\
+             \"$LANDER\" sim --namespace /v --landers 2 & v=$!\n\
+             trap 'kill $r $v 2>/dev/null || true' EXIT\n\
+             cd \"$INTEROP\" && timeout 120 \"$PY\" gym_render.py {}",
+            raw.display()
+        ),
+        87,
+    );
+    let r = result_json(&out);
+    assert_eq!(r["shapes"], json!([[[400, 600, 3], "uint8"]]), "{r}");
+    assert!(r["max_lander_offset_px"].as_f64().unwrap() < 12.0, "{r}");
+    let bytes = std::fs::read(&raw).unwrap();
+    let frames: Vec<&[u8]> = bytes.chunks_exact(400 * 600 * 3).collect();
+    assert_eq!(frames.len() as u64, r["frames"].as_u64().unwrap());
+
+    let rgb = |pixmap: tiny_skia::Pixmap| -> Vec<u8> {
+        pixmap
+            .data()
+            .chunks_exact(4)
+            .flat_map(|px| [px[0], px[1], px[2]])
+            .collect()
+    };
+    let mut core = LunarLander::new(LanderConfig::default(), 3).unwrap();
+    let mut expected = vec![rgb(draw(&core.scene(), &[]))];
+    for a in r["actions"].as_array().unwrap() {
+        let step = core.step(Action::Discrete(a.as_i64().unwrap())).unwrap();
+        let scene = core.scene();
+        expected.push(rgb(draw(&scene, &scene.flames(&step.thrust))));
+    }
+    assert!(core.is_done());
+    core.reset(None);
+    expected.push(rgb(draw(&core.scene(), &[])));
+    for seed in [10, 11] {
+        let lander = LunarLander::new(LanderConfig::default(), seed).unwrap();
+        expected.push(rgb(draw(&lander.scene(), &[])));
+    }
+    assert_eq!(frames.len(), expected.len());
+    for (k, (got, want)) in frames.iter().zip(&expected).enumerate() {
+        let differ = got.iter().zip(want).filter(|(a, b)| a != b).count();
+        assert_eq!(
+            differ,
+            0,
+            "frame {k} of {}: {differ} bytes differ",
+            frames.len()
+        );
+    }
 }

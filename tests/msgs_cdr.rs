@@ -7,10 +7,12 @@ use std::process::{Command, Stdio};
 
 use byteorder::LittleEndian;
 use lander::ros::graph::msgs::{
-    LabelRequest, LabelResponse, LanderState, LanderStates, LearnerStats, ResetRequest,
-    ResetResponse, SimStatus, ThrustCommand, ThrustCommands, Time, OUTCOME_CRASHED,
+    LabelRequest, LabelResponse, LanderState, LanderStates, LearnerStats, RenderRequest,
+    ResetRequest, ResetResponse, SimStatus, ThrustCommand, ThrustCommands, Time, OUTCOME_CRASHED,
 };
+use lander::ros::sim::camera::render_response;
 use lander::ros::sim::markers::markers;
+use lander::ros::sim::session::SimSession;
 use serde::Serialize;
 
 fn rust_cdr<T: Serialize>(value: &T) -> String {
@@ -189,6 +191,27 @@ fn messages_match_an_independent_cdr_encoder() {
             };
             (
                 "lander_msgs/srv/Reset_Response",
+                serde_json::to_value(&r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+        {
+            let r = RenderRequest {
+                episode: 1 << 35 | 9,
+                step: 77,
+            };
+            (
+                "lander_msgs/srv/Render_Request",
+                serde_json::to_value(r).unwrap(),
+                rust_cdr(&r),
+            )
+        },
+        {
+            // A real picture: the sim's PNG of a scene.
+            let session = SimSession::new(Default::default(), 6).unwrap();
+            let r = render_response(&session.picture((0, 0)), Time { sec: 5, nanosec: 7 });
+            (
+                "lander_msgs/srv/Render_Response",
                 serde_json::to_value(&r).unwrap(),
                 rust_cdr(&r),
             )

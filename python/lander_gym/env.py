@@ -35,11 +35,17 @@ def physics_options(options: dict | None) -> dict:
     return options
 
 
+RENDER_MODES = ["rgb_array"]
+
+
 def check_render_mode(render_mode):
-    if render_mode is not None:
+    """Gymnasium's render convention: None or "rgb_array" (gym.make turns "human" into
+    "rgb_array" under its HumanRendering wrapper, and "rgb_array_list" into RenderCollection)."""
+    if render_mode is not None and render_mode not in RENDER_MODES:
         raise ValueError(
-            f"render_mode {render_mode!r} is not offered: watch the sim's markers in RViz or "
-            f"Foxglove, or draw episodes with `lander render`"
+            f"render_mode {render_mode!r} is not offered: use None or 'rgb_array' (Gymnasium's "
+            f"600 x 400 picture, from the sim's render service); the sim's markers show in RViz "
+            f"or Foxglove, its <ns>/image topic in rqt_image_view"
         )
 
 
@@ -51,9 +57,10 @@ class LanderEnv(gym.Env):
     started itself (Gymnasium's next unseeded episode). `step()` publishes the command
     answering the last state and waits for the next, resending a lost command. The sim
     truncates episodes at 1000 steps. `gravity`, `enable_wind`, `wind_power` and
-    `turbulence_power` set the node's parameters; `continuous` must match the node's."""
+    `turbulence_power` set the node's parameters; `continuous` must match the node's.
+    `render_mode="rgb_array"`: `render()` returns the sim's picture of the current state."""
 
-    metadata = {"render_modes": [], "render_fps": 50}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 50}
 
     def __init__(
         self,
@@ -71,7 +78,7 @@ class LanderEnv(gym.Env):
         domain_id: int | None = None,
     ):
         check_render_mode(render_mode)
-        self.render_mode = None
+        self.render_mode = render_mode
         self.continuous = bool(continuous)
         self.observation_space = observation_space()
         self.action_space = action_space(self.continuous)
@@ -109,6 +116,19 @@ class LanderEnv(gym.Env):
         terminated, truncated = bool(s.terminated), bool(s.truncated)
         self._ended = terminated or truncated
         return observation(s), float(s.reward), terminated, truncated, info(s)
+
+    def render(self):
+        """The picture of the current state, as Gymnasium's LunarLander-v3 draws it with
+        render_mode="rgb_array": (400, 600, 3) uint8 (the frame `lander render` draws)."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. You can specify "
+                'the render_mode at initialization, e.g. gym.make("lander/LunarLander-v3", render_mode="rgb_array")'
+            )
+            return None
+        if not self._started:
+            raise gym.error.ResetNeeded("call reset() before render()")
+        return self._session.render([0])[0]
 
     def close(self):
         self._session.close()

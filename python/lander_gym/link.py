@@ -2,11 +2,13 @@
 resend, and clear errors. `env.py` and `vector.py` are Gymnasium's API over this."""
 from __future__ import annotations
 
+import io
 import os
 import time
 from dataclasses import dataclass
 
 import numpy as np
+import PIL.Image
 import rclpy
 from rclpy.context import Context
 from rclpy.experimental import EventsExecutor
@@ -17,7 +19,7 @@ from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.srv import SetParameters
 
 from lander_msgs.msg import LanderState, SimStatus, ThrustCommand
-from lander_msgs.srv import Reset
+from lander_msgs.srv import Render, Reset
 
 OUTCOMES = ("none", "landed", "crashed", "truncated")
 
@@ -104,6 +106,8 @@ class Lander:
         # Checked before every step: the mode and the action space can change under the env.
         node.create_subscription(SimStatus, f"{namespace}/sim_status", self._on_status, 10)
         self._reset = node.create_client(Reset, f"{namespace}/reset")
+        # Made at the first render(): most environments never draw.
+        self._render = None
         self.sim_node = f"{namespace.rstrip('/')}/{sim_node}"
         self.status: SimStatus | None = None
         # The state the next command answers, and the one it waits for.
@@ -167,6 +171,27 @@ class Lander:
         """The sim's own next episode, if its first state has arrived."""
         s, self._auto_reset = self._auto_reset, None
         return s
+
+    # --- render ----------------------------------------------------------------------
+    def render_client(self):
+        if self._render is None:
+            self._render = self._node.create_client(Render, f"{self.namespace}/render")
+        return self._render
+
+    def frame(self, response) -> np.ndarray:
+        """The picture a render answer holds, as Gymnasium's rgb_array: (400, 600, 3) uint8."""
+        c = self.current
+        if (response.episode, response.step) != (c.episode, c.step):
+            raise LanderGymError(
+                f"the sim at {self.namespace} drew episode {response.episode} step "
+                f"{response.step}, not the env's episode {c.episode} step {c.step}: another "
+                f"node commands this lander"
+            )
+        m = response.image
+        if m.format != "png":
+            raise LanderGymError(f"the sim at {self.namespace} sent a {m.format!r} image, not a png")
+        with PIL.Image.open(io.BytesIO(bytes(m.data))) as picture:
+            return np.asarray(picture.convert("RGB"))
 
     # --- step ------------------------------------------------------------------------
     def send(self, action):
@@ -315,6 +340,18 @@ class Session:
         self.spin_until(arrived, "first state of the next episode")
         for i, s in pending.items():
             self.landers[i].begin(s)
+
+    def render(self, which: list[int]) -> list[np.ndarray]:
+        """The pictures of the landers `which` in their current states (Gymnasium's
+        rgb_array), from the sims' render services."""
+        landers = [self.landers[i] for i in which]
+        clients = [l.render_client() for l in landers]
+        self.spin_until(lambda: all(c.service_is_ready() for c in clients),
+                        "render service (is the sim older than render_mode support?)", error=SimNotFound)
+        futures = [c.call_async(Render.Request(episode=l.current.episode, step=l.current.step))
+                   for l, c in zip(landers, clients)]
+        self.spin_until(lambda: all(f.done() for f in futures), "render service answer")
+        return [l.frame(f.result()) for l, f in zip(landers, futures)]
 
     def step(self, which: list[int], actions) -> dict[int, LanderState]:
         """Commands the landers `which` and waits for every answer, resending lost ones."""

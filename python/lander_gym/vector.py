@@ -6,7 +6,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from .env import action_space, check_render_mode, observation_space, physics_options
+from .env import RENDER_MODES, action_space, check_render_mode, observation_space, physics_options
 from .link import Options, Session, continuous_action, discrete_action, info, lander_namespaces, observation
 
 
@@ -19,7 +19,7 @@ class LanderVectorEnv(VectorEnv):
     ended returns the first observation of its next episode with reward 0, and its action is
     not flown; that episode is the one the sim started itself (the unseeded next episode)."""
 
-    metadata = {"render_modes": [], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    metadata = {"render_modes": RENDER_MODES, "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
     def __init__(
         self,
@@ -40,7 +40,7 @@ class LanderVectorEnv(VectorEnv):
         check_render_mode(render_mode)
         namespaces = lander_namespaces(namespace, num_envs)
         self.num_envs = num_envs
-        self.render_mode = None
+        self.render_mode = render_mode
         self.continuous = bool(continuous)
         self.single_observation_space = observation_space()
         self.single_action_space = action_space(self.continuous)
@@ -103,6 +103,14 @@ class LanderVectorEnv(VectorEnv):
             rewards[i], terminations[i], truncations[i] = s.reward, s.terminated, s.truncated
         self._autoreset = terminations | truncations
         return observations, rewards, terminations, truncations, infos
+
+    def render(self):
+        """Every sub-env's picture of its current state (as SyncVectorEnv's render gives)."""
+        if self.render_mode is None:
+            return None
+        if not self._started:
+            raise RuntimeError("call reset() before render()")
+        return tuple(self._session.render(list(range(self.num_envs))))
 
     def _gather(self, which):
         landers = self._session.landers

@@ -16,6 +16,8 @@ pub fn ros_mapping(command: &str) -> Option<Mapping<'_>> {
                 ("sim_status", "--status-topic"),
                 ("reset", "--reset-service"),
                 ("markers", "--markers-topic"),
+                ("image/compressed", "--image-topic"),
+                ("render", "--render-service"),
             ],
         ),
         "learn" => ("learner", &[("lander/learner/stats", "--stats-topic")]),

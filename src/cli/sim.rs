@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use lander::ros::learner::fleet::lander_namespace;
 use lander::ros::sim::batch::run_process;
-use lander::ros::sim::options::{SimNodeOptions, COMMAND_TIMEOUT, MARKERS_HZ, RATE};
+use lander::ros::sim::options::{SimNodeOptions, COMMAND_TIMEOUT, IMAGE_HZ, MARKERS_HZ, RATE};
 use lander::ros::sim::session::Mode;
 use lander::sim::fidelity::{self, VARIANTS};
 use lander::sim::scenario::RecordedEpisode;
@@ -66,6 +66,20 @@ pub struct SimArgs {
     /// No markers.
     #[arg(long)]
     pub no_markers: bool,
+    /// sensor_msgs/CompressedImage (PNG, 600 x 400: Gymnasium's rgb_array picture) for
+    /// rqt_image_view and Foxglove, drawn only while someone subscribes.
+    #[arg(long, default_value = "image/compressed")]
+    pub image_topic: String,
+    /// No images (the render service still answers).
+    #[arg(long)]
+    pub no_image: bool,
+    #[arg(long, default_value_t = IMAGE_HZ.default, value_parser = float(&IMAGE_HZ),
+          help = IMAGE_HZ.to_string())]
+    pub image_hz: f64,
+    /// lander_msgs/srv/Render: the picture of the current state (or of the episode's last,
+    /// just after it ended); what lander_gym's render() returns.
+    #[arg(long, default_value = "render")]
+    pub render_service: String,
     /// No /clock: another sim process on the graph publishes it (one clock per graph).
     #[arg(long)]
     pub no_clock: bool,
@@ -104,6 +118,9 @@ pub fn run(args: SimArgs) -> Result<()> {
         publish_clock: i == 0 && !args.no_clock,
         markers_topic: (!args.no_markers).then(|| args.markers_topic.clone()),
         markers_hz: args.markers_hz,
+        image_topic: (!args.no_image).then(|| args.image_topic.clone()),
+        image_hz: args.image_hz,
+        render_service: args.render_service.clone(),
         index: i,
         any_commander: args.any_commander,
         ..Default::default()

@@ -273,6 +273,27 @@ pub fn reset_service_type() -> ServiceTypeName {
     ServiceTypeName::new("lander_msgs", "Reset")
 }
 
+/// `lander_msgs/srv/Render` request: the state to draw, by (episode, step).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RenderRequest {
+    pub episode: u64,
+    pub step: u32,
+}
+impl Message for RenderRequest {}
+
+/// `lander_msgs/srv/Render` response: the picture of the state (episode, step).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RenderResponse {
+    pub episode: u64,
+    pub step: u32,
+    pub image: CompressedImage,
+}
+impl Message for RenderResponse {}
+
+pub fn render_service_type() -> ServiceTypeName {
+    ServiceTypeName::new("lander_msgs", "Render")
+}
+
 /// `lander_msgs/srv/Label` request: states keyed by (lander, episode, step).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct LabelRequest {
@@ -366,6 +387,13 @@ pub struct CompressedImage {
     pub header: Header,
     pub format: String,
     pub data: Vec<u8>,
+}
+impl Message for CompressedImage {}
+
+impl CompressedImage {
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new("sensor_msgs", "CompressedImage")
+    }
 }
 
 /// `visualization_msgs/UVCoordinate`.

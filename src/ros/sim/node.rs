@@ -2,8 +2,9 @@
 //!
 //! Publishes `<ns>/state` (`lander_msgs/LanderState`) after every step, `/clock`
 //! (`rosgraph_msgs/Clock`, sim time) and `<ns>/sim_status` (2 Hz); subscribes
-//! `<ns>/thrust` (`lander_msgs/ThrustCommand`); serves `<ns>/reset` (`lander_msgs/Reset`) and
-//! the ROS 2 parameter services. No ros2-client spinner runs (see `parameters.rs`). Of a
+//! `<ns>/thrust` (`lander_msgs/ThrustCommand`); serves `<ns>/reset` (`lander_msgs/Reset`),
+//! `<ns>/render` (`lander_msgs/Render`, the camera's picture) and the ROS 2 parameter
+//! services; `<ns>/markers` and `<ns>/image/compressed` go out while someone subscribes. No ros2-client spinner runs (see `parameters.rs`). Of a
 //! process with several landers, each is one such node, and all of them also take commands
 //! and give states through the process's batch endpoint (`batch.rs`).
 use std::time::{Duration, Instant};
@@ -17,16 +18,17 @@ use ros2_client::{
 
 use crate::ros::graph::context::RosEnv;
 use crate::ros::graph::msgs::{
-    reset_service_type, Clock, LanderState, MarkerArray, ResetRequest, ResetResponse, SimStatus,
-    ThrustCommand,
+    render_service_type, reset_service_type, Clock, CompressedImage, LanderState, MarkerArray,
+    RenderRequest, RenderResponse, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
 };
 use crate::ros::graph::qos::{clock_qos, default_qos, lock_step_qos};
 use crate::ros::graph::setup::{endpoint, name, new_node};
 use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
-use crate::ros::sim::markers;
 use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
 use crate::ros::sim::parameters::{self, ParamKind, ParamSpec, ParameterServices};
 use crate::ros::sim::session::{Mode, Rejection, SimSession};
+use crate::ros::sim::throttled::ThrottledWriter;
+use crate::ros::sim::{camera, markers};
 
 use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
@@ -146,13 +148,9 @@ impl RateLimited {
     }
 }
 
-/// The markers' writer and how often it may write.
+/// The markers' writer, and where the lander's markers go.
 struct MarkerOutput {
-    writer: Publisher<MarkerArray>,
-    /// The topic's full name, to ask discovery whether anyone reads it.
-    topic: String,
-    period: Duration,
-    last: std::cell::Cell<Option<Instant>>,
+    writer: ThrottledWriter<MarkerArray>,
     ns: String,
     index: usize,
 }
@@ -165,6 +163,7 @@ struct Outputs {
     state_readers: std::cell::Cell<bool>,
     clock: Option<Publisher<Clock>>,
     markers: Option<MarkerOutput>,
+    image: Option<ThrottledWriter<CompressedImage>>,
     batch: Option<BatchOutlet>,
 }
 
@@ -181,9 +180,9 @@ enum Via {
 
 impl Outputs {
     /// Publishes `states` (the last is the session's current one) and, when their period
-    /// has passed and someone subscribes to them, the markers of the current scene: in
-    /// lock-step at 10k steps a second the markers stay at `markers_hz`, one array of the
-    /// newest scene, and nothing while no one watches. Through the batch endpoint too
+    /// has passed and someone subscribes to them, the markers and the image of the current
+    /// scene: in lock-step at 10k steps a second they stay at `markers_hz` and `image_hz`,
+    /// one picture of the newest scene, and nothing while no one watches. Through the batch endpoint too
     /// (`via`); while the batch is in use, on the state topic only while someone reads it.
     fn publish(&self, node: &Node, states: &[LanderState], session: &SimSession, via: Via) {
         let own_topic = match &self.batch {
@@ -213,16 +212,16 @@ impl Outputs {
             let _ = clock.publish(Clock { clock: last.stamp });
         }
         if let Some(m) = &self.markers {
-            let now = Instant::now();
-            if m.last.get().is_none_or(|t| now - t >= m.period) {
-                m.last.set(Some(now));
-                if node.subscription_count(&m.topic) == 0 {
-                    return;
-                }
+            m.writer.offer(node, || {
                 let state = session.current();
-                let array = markers::markers(&session.scene(), state, state.stamp, &m.ns, m.index);
-                let _ = m.writer.publish(array);
-            }
+                markers::markers(&session.scene(), state, state.stamp, &m.ns, m.index)
+            });
+        }
+        if let Some(image) = &self.image {
+            image.offer(node, || {
+                let state = session.current();
+                camera::image(&session.picture((state.episode, state.step)), state.stamp)
+            });
         }
     }
 }
@@ -314,18 +313,34 @@ pub async fn run_linked(
         None => None,
         Some(t) => {
             let markers_topic = topic(&node, t, MarkerArray::type_name(), &qos)?;
-            let full = full_name(&options.namespace, t);
+            let writer = endpoint(
+                || format!("a writer of {t}"),
+                node.create_publisher::<MarkerArray>(&markers_topic, None),
+            )?;
             Some(MarkerOutput {
-                writer: endpoint(
-                    || format!("a writer of {t}"),
-                    node.create_publisher::<MarkerArray>(&markers_topic, None),
-                )?,
-                topic: full,
-                period: Duration::from_secs_f64(1.0 / options.markers_hz),
-                last: std::cell::Cell::new(None),
+                writer: ThrottledWriter::new(
+                    writer,
+                    full_name(&options.namespace, t),
+                    options.markers_hz,
+                ),
                 ns: options.namespace.clone(),
                 index: options.index,
             })
+        }
+    };
+    let image = match &options.image_topic {
+        None => None,
+        Some(t) => {
+            let image_topic = topic(&node, t, CompressedImage::type_name(), &qos)?;
+            let writer = endpoint(
+                || format!("a writer of {t}"),
+                node.create_publisher::<CompressedImage>(&image_topic, None),
+            )?;
+            Some(ThrottledWriter::new(
+                writer,
+                full_name(&options.namespace, t),
+                options.image_hz,
+            ))
         }
     };
     let outputs = Outputs {
@@ -337,6 +352,7 @@ pub async fn run_linked(
         state_readers: std::cell::Cell::new(true),
         clock,
         markers,
+        image,
         batch,
     };
     let status = endpoint(
@@ -353,6 +369,16 @@ pub async fn run_linked(
             ServiceMapping::Enhanced,
             &name(&options.reset_service)?,
             &reset_service_type(),
+            qos.clone(),
+            qos.clone(),
+        ),
+    )?;
+    let render = endpoint(
+        || format!("the service {}", options.render_service),
+        node.create_server::<RenderRequest, RenderResponse>(
+            ServiceMapping::Enhanced,
+            &name(&options.render_service)?,
+            &render_service_type(),
             qos.clone(),
             qos.clone(),
         ),
@@ -383,6 +409,7 @@ pub async fn run_linked(
     }
 
     let mut command_stream = Box::pin(commands.async_stream());
+    let mut render_requests = Box::pin(render.receive_request_stream());
     let mut housekeeping = tokio::time::interval(Duration::from_millis(10));
     let mut real_time = tokio::time::interval(Duration::from_secs_f64(1.0 / options.rate_hz));
     real_time.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
@@ -469,6 +496,19 @@ pub async fn run_linked(
                 };
                 apply!(cmd, info.publisher_gid().to_bytes16(), Via::Own);
             }
+            Some(request) = render_requests.next() => match request {
+                Ok((id, req)) => {
+                    let answer = {
+                        let session = session.borrow();
+                        let picture = session.picture((req.episode, req.step));
+                        camera::render_response(&picture, session.sim_time())
+                    };
+                    if let Err(e) = render.send_response(id, answer) {
+                        rosout!(node, LogLevel::Warn, "answering a render request failed: {e:?}");
+                    }
+                }
+                Err(e) => rosout!(node, LogLevel::Warn, "undecodable render request: {e:?}"),
+            },
             Some(element) = next_element(&mut batch_commands) => match element {
                 BatchElement::Apply { command, publisher, round } => {
                     apply!(command, publisher, Via::Batch(round));

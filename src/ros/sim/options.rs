@@ -33,6 +33,12 @@ pub struct SimNodeOptions {
     pub markers_topic: Option<String>,
     /// At most this many marker arrays a second, whatever the step rate.
     pub markers_hz: f64,
+    /// `sensor_msgs/CompressedImage` (PNG) topic of the lander's picture (None: no images).
+    pub image_topic: Option<String>,
+    /// At most this many images a second, whatever the step rate.
+    pub image_hz: f64,
+    /// The service that answers with the picture of a state (`lander_msgs/srv/Render`).
+    pub render_service: String,
     /// This lander's place among the process's landers: its markers are shifted by
     /// `index * LANDER_SPACING` metres in x.
     pub index: usize,
@@ -46,6 +52,14 @@ pub const MARKERS_HZ: FloatSpec = FloatSpec {
     name: "markers_hz",
     description: "Marker arrays a second at most, however fast the sim steps",
     default: 30.0,
+    range: Range::Above(0.0),
+};
+
+/// Images a second at most.
+pub const IMAGE_HZ: FloatSpec = FloatSpec {
+    name: "image_hz",
+    description: "Camera images (600 x 400 PNG) a second at most, however fast the sim steps",
+    default: 10.0,
     range: Range::Above(0.0),
 };
 
@@ -83,6 +97,9 @@ impl Default for SimNodeOptions {
             publish_clock: true,
             markers_topic: Some("markers".into()),
             markers_hz: MARKERS_HZ.default,
+            image_topic: Some("image/compressed".into()),
+            image_hz: IMAGE_HZ.default,
+            render_service: "render".into(),
             index: 0,
             any_commander: false,
         }
@@ -96,6 +113,7 @@ impl SimNodeOptions {
         RATE.check(self.rate_hz)?;
         COMMAND_TIMEOUT.check(self.command_timeout.as_secs_f64())?;
         MARKERS_HZ.check(self.markers_hz)?;
+        IMAGE_HZ.check(self.image_hz)?;
         if self.resend_after.is_zero() {
             return Err(SimNodeError::ResendAfter);
         }

@@ -5,6 +5,8 @@ use std::collections::BTreeSet;
 use serde::{Deserialize, Serialize};
 
 use crate::ros::graph::msgs::{LanderState, SimStatus, ThrustCommand, Time};
+use crate::sim::action::Thrust;
+use crate::sim::scene::Scene;
 use crate::sim::{Action, LanderConfig, LunarLander, SimError, Step, FPS};
 use crate::spec::Choice;
 
@@ -104,6 +106,21 @@ pub struct SimSession {
     last_answer: Option<((u64, u32), Vec<LanderState>)>,
     counters: Counters,
     publishers: BTreeSet<[u8; 16]>,
+    /// The thrust of the step that led to the current state (None at step 0): its flames.
+    thrust: Option<Thrust>,
+    /// The last state of the episode that ended last, as a picture would show it: the sim
+    /// has started the next episode by the time anyone asks to see how the last one ended.
+    ended: Option<Picture>,
+}
+
+/// What a picture of one state shows.
+#[derive(Clone, Debug)]
+pub struct Picture {
+    /// The state's (episode, step).
+    pub key: (u64, u32),
+    pub scene: Scene,
+    /// The engines' flames, as [`Scene::flames`] makes them.
+    pub flames: Vec<[glam::DVec2; 3]>,
 }
 
 impl SimSession {
@@ -122,6 +139,8 @@ impl SimSession {
             last_answer: None,
             counters: Counters::default(),
             publishers: BTreeSet::new(),
+            thrust: None,
+            ended: None,
         };
         s.current = s.state_msg(None);
         Ok(s)
@@ -130,6 +149,23 @@ impl SimSession {
     /// What a picture of the lander shows now.
     pub fn scene(&self) -> crate::sim::scene::Scene {
         self.env.scene()
+    }
+
+    /// The picture of the state `(episode, step)` if it is the current one or the last of the
+    /// episode that just ended; else of the current state. Its key says which it shows.
+    pub fn picture(&self, wanted: (u64, u32)) -> Picture {
+        match &self.ended {
+            Some(ended) if ended.key == wanted => ended.clone(),
+            _ => {
+                let scene = self.env.scene();
+                let flames = self.thrust.map(|t| scene.flames(&t)).unwrap_or_default();
+                Picture {
+                    key: (self.current.episode, self.current.step),
+                    scene,
+                    flames,
+                }
+            }
+        }
     }
 
     pub fn current(&self) -> &LanderState {
@@ -183,6 +219,7 @@ impl SimSession {
         self.episode += 1;
         self.held = None;
         self.owner = None;
+        self.thrust = None;
         self.current = self.state_msg(None);
         &self.current
     }
@@ -235,8 +272,10 @@ impl SimSession {
         let step = step?;
         self.steps_total += 1;
         self.current = self.state_msg(Some(&step));
+        self.thrust = Some(step.thrust);
         let mut out = vec![self.current.clone()];
         if self.env.is_done() {
+            self.ended = Some(self.picture((self.current.episode, self.current.step)));
             out.push(self.reset(None).clone());
         }
         Ok(out)
