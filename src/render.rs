@@ -34,7 +34,7 @@ pub const OUTLINE: [u8; 3] = [77, 77, 128];
 pub const PENNANT: [u8; 3] = [204, 204, 0];
 /// A fresh flame particle's colour in Gymnasium (ttl near 1).
 pub const FLAME: [u8; 3] = [255, 127, 127];
-const PALETTE: [[u8; 3]; 6] = [WHITE, BLACK, LANDER, OUTLINE, PENNANT, FLAME];
+pub const PALETTE: [[u8; 3]; 6] = [WHITE, BLACK, LANDER, OUTLINE, PENNANT, FLAME];
 
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
@@ -295,7 +295,7 @@ pub fn draw(scene: &Scene, flames: &[[DVec2; 3]]) -> Pixmap {
 
 /// The palette index of every pixel (each is one of the palette's colours: nothing is
 /// anti-aliased).
-fn indexed(pixmap: &Pixmap) -> Vec<u8> {
+pub fn indexed(pixmap: &Pixmap) -> Vec<u8> {
     pixmap
         .data()
         .chunks_exact(4)

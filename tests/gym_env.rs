@@ -287,7 +287,7 @@ fn bad_cases_are_clear_errors() {
 
 /// `render_mode="rgb_array"`: every frame the env returns is the core's picture of that state
 /// (what `lander render` draws), the episode's last frame included after the sim has already
-/// started the next episode, and so are the vector env's.
+/// started the next episode, and so are the vector env's; the camera topic shows the same.
 #[test]
 fn rgb_array_frames_are_the_cores_pictures() {
     use lander::render::draw;
@@ -306,6 +306,8 @@ fn rgb_array_frames_are_the_cores_pictures() {
     let r = result_json(&out);
     assert_eq!(r["shapes"], json!([[[400, 600, 3], "uint8"]]), "{r}");
     assert!(r["max_lander_offset_px"].as_f64().unwrap() < 12.0, "{r}");
+    assert_eq!(r["topic"]["format"], "png", "{r}");
+    assert_eq!(r["topic"]["equals_last_render"], true, "{r}");
     let bytes = std::fs::read(&raw).unwrap();
     let frames: Vec<&[u8]> = bytes.chunks_exact(400 * 600 * 3).collect();
     assert_eq!(frames.len() as u64, r["frames"].as_u64().unwrap());

@@ -7,7 +7,7 @@
 //! PNG, not a raw `sensor_msgs/Image`: a raw frame is 720 kB, which RustDDS splits into
 //! fragments that Fast DDS readers never reassemble (nothing above one ~64 kB datagram
 //! arrives), while the PNG of these flat colours is a few kB.
-use crate::render::draw;
+use crate::render::{draw, indexed, HEIGHT, PALETTE, WIDTH};
 use crate::ros::graph::msgs::{CompressedImage, Header, RenderResponse, Time};
 use crate::ros::sim::session::Picture;
 
@@ -16,11 +16,19 @@ pub const FORMAT: &str = "png";
 /// The images' frame id: the camera has no place in a TF tree, it sees the whole scene.
 pub const FRAME: &str = "camera";
 
-/// `picture` as a PNG image stamped `stamp`.
+/// `picture` as a PNG image stamped `stamp`: 8-bit indexed colour in Gymnasium's few
+/// colours ([`PALETTE`]), which encodes and decodes 3× faster than RGBA.
 pub fn image(picture: &Picture, stamp: Time) -> CompressedImage {
-    let data = draw(&picture.scene, &picture.flames)
-        .encode_png()
-        .expect("a 600 × 400 picture encodes");
+    let pixels = indexed(&draw(&picture.scene, &picture.flames));
+    let mut data = Vec::new();
+    let mut encoder = png::Encoder::new(&mut data, WIDTH.into(), HEIGHT.into());
+    encoder.set_color(png::ColorType::Indexed);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_palette(PALETTE.concat());
+    encoder
+        .write_header()
+        .and_then(|mut w| w.write_image_data(&pixels))
+        .expect("a 600 × 400 indexed picture encodes into memory");
     CompressedImage {
         header: Header {
             stamp,
