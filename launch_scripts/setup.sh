@@ -3,12 +3,18 @@
 # git-ignored folders of this checkout. Nothing needs to be exported by hand afterwards:
 # .cargo/config.toml points torch-sys at .libtorch, and build.rs bakes an rpath into binaries.
 # PYTHON=... picks the interpreter (CPython 3.10 to 3.13; default python3); LANDER_VENV=...
-# the venv's folder (default .venv).
+# the venv's folder (default .venv). `setup.sh rust` sets up only what the Rust build needs
+# (libtorch), `setup.sh python` only the venv; no argument: both.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 
 say() { printf 'setup: %s\n' "$*" >&2; }
+part=${1:-all}
+case "$part" in
+    all|rust|python) ;;
+    *) say "unknown part '$part': setup.sh [rust|python]"; exit 2 ;;
+esac
 need() {
     command -v "$1" >/dev/null 2>&1 || { say "missing prerequisite '$1': $2"; exit 1; }
 }
@@ -31,7 +37,7 @@ esac
 # --- libtorch 2.13.0 (what tch 0.26 expects), CPU half of PyPI's torch wheel -----------------
 # download.pytorch.org is not always reachable; the PyPI wheel carries the same libraries.
 torch_dir="$root/.libtorch/torch"
-if [ "$(cat "$torch_dir/build-version" 2>/dev/null)" != "2.13.0" ] || [ ! -e "$torch_dir/lib/libtorch_cpu.so" ]; then
+if [ "$part" != python ] && { [ "$(cat "$torch_dir/build-version" 2>/dev/null)" != "2.13.0" ] || [ ! -e "$torch_dir/lib/libtorch_cpu.so" ]; }; then
     say "installing libtorch 2.13.0 from PyPI's torch wheel into .libtorch (~540 MB download)"
     rm -rf "$root/.libtorch"
     "$python" -m pip install --quiet --no-deps --no-compile --target "$root/.libtorch" \
@@ -52,7 +58,8 @@ if [ "$(cat "$torch_dir/build-version" 2>/dev/null)" != "2.13.0" ] || [ ! -e "$t
     # Drop what the build never reads (Python sources, headers of other projects stay).
     rm -rf "$root/.libtorch/torch/_inductor" "$root/.libtorch/torch/testing" "$root/.libtorch/bin"
 fi
-say "libtorch ready in .libtorch/torch"
+[ "$part" = python ] || say "libtorch ready in .libtorch/torch"
+[ "$part" != rust ] || exit 0
 
 # --- Real ROS 2 (Kilted rclpy on Fast DDS, visualization_msgs) for the interop tests,
 # Gymnasium, and in it lander_msgs and the lander_gym package ------------------------------
