@@ -13,6 +13,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SimStatus.msg"
   "msg/ThrustCommand.msg"
   "msg/ThrustCommands.msg"
+  "srv/Claim.srv"
   "srv/Label.srv"
   "srv/Render.srv"
   "srv/Reset.srv"

@@ -16,8 +16,9 @@ fn same(core: Observation, python: &Value, what: &str) {
 #[test]
 fn check_env_passes_for_discrete_and_continuous() {
     let out = run_isolated(
-        "\"$LANDER\" sim --namespace /d & d=$!\n\
-         \"$LANDER\" sim --namespace /c --continuous & c=$!\n\
+        // check_env makes a second env beside the first: two landers each.
+        "\"$LANDER\" sim --namespace /d --landers 2 & d=$!\n\
+         \"$LANDER\" sim --namespace /c --continuous --landers 2 & c=$!\n\
          trap 'kill $d $c 2>/dev/null || true' EXIT\n\
          cd \"$INTEROP\" && timeout 120 \"$PY\" gym_check.py",
         71,
@@ -343,4 +344,41 @@ fn rgb_array_frames_are_the_cores_pictures() {
             frames.len()
         );
     }
+}
+
+/// Envs that find their own lander: 16 `gym.make` against `lander sim --landers 16` each
+/// claim a different one, a 17th is refused naming the holders, `close()` frees a lander, an
+/// explicit namespace held by another env is refused, and a SIGKILLed env's lander is freed.
+#[test]
+fn envs_claim_landers_of_their_own_and_give_them_back() {
+    let r = with_sim("--landers 16", "gym_claims.py", "16", 88);
+    let mut namespaces: Vec<String> = r["namespaces"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|n| n.as_str().unwrap().to_string())
+        .collect();
+    namespaces.sort();
+    let mut all: Vec<String> = (0..16).map(|i| format!("/lander_{i}")).collect();
+    all.sort();
+    assert_eq!(namespaces, all, "{r}");
+    assert_eq!(r["all_fly"], true, "{r}");
+    let extra = r["extra"]["message"]
+        .as_str()
+        .unwrap_or_else(|| panic!("{r}"));
+    assert!(
+        extra.contains("every lander of this sim process is taken")
+            && extra.contains("/lander_15 by /lander_gym_"),
+        "{extra}"
+    );
+    let explicit = r["explicit_taken"]
+        .as_str()
+        .unwrap_or_else(|| panic!("{r}"));
+    assert!(
+        explicit.contains("/lander_1 is claimed by /lander_gym_"),
+        "{explicit}"
+    );
+    assert_eq!(r["after_close"], "/lander_0", "{r}");
+    assert_eq!(r["crashed_claimed"], "/lander_0", "{r}");
+    assert_eq!(r["crashed_freed"]["namespace"], "/lander_0", "{r}");
 }

@@ -3,19 +3,20 @@
     import gymnasium as gym
     import lander_gym  # registers lander/LunarLander-v3
 
-    env = gym.make("lander/LunarLander-v3", namespace="/lander")          # lander sim
+    env = gym.make("lander/LunarLander-v3", namespace="/lander")          # lander sim (any free lander)
     envs = gym.make_vec("lander/LunarLander-v3", num_envs=16)             # lander sim --landers 16
 """
 import gymnasium
 
 from .env import LanderEnv
-from .link import ActionSpaceMismatch, LanderGymError, NotLockStep, SimNotFound, SimTimeout
+from .link import ActionSpaceMismatch, LanderGymError, LanderTaken, NotLockStep, SimNotFound, SimTimeout
 from .vector import LanderVectorEnv
 
 __all__ = [
     "LanderEnv",
     "LanderVectorEnv",
     "LanderGymError",
+    "LanderTaken",
     "SimNotFound",
     "ActionSpaceMismatch",
     "NotLockStep",

@@ -58,7 +58,11 @@ class LanderEnv(gym.Env):
     answering the last state and waits for the next, resending a lost command. The sim
     truncates episodes at 1000 steps. `gravity`, `enable_wind`, `wind_power` and
     `turbulence_power` set the node's parameters; `continuous` must match the node's.
-    `render_mode="rgb_array"`: `render()` returns the sim's picture of the current state."""
+    `render_mode="rgb_array"`: `render()` returns the sim's picture of the current state.
+
+    The env claims its lander from the sim process at `namespace` (any free one of
+    `lander sim --landers N`, or `namespace` itself when it names one, e.g. /lander_3) and
+    gives it back on `close()`, so several envs against one sim each fly their own."""
 
     metadata = {"render_modes": RENDER_MODES, "render_fps": 50}
 
@@ -85,7 +89,7 @@ class LanderEnv(gym.Env):
         options = Options(continuous=self.continuous, timeout=timeout, resend_after=resend_after)
         physics = {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
                    "turbulence_power": turbulence_power}
-        self._session = Session.open([namespace], sim_node, options, domain_id, physics)
+        self._session = Session.open(namespace, None, sim_node, options, domain_id, physics)
         self._lander = self._session.landers[0]
         self._started = False
         self._ended = False

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import time
 from dataclasses import dataclass
 
@@ -19,7 +20,7 @@ from rclpy.signals import SignalHandlerOptions
 from rcl_interfaces.srv import SetParameters
 
 from lander_msgs.msg import LanderState, SimStatus, ThrustCommand
-from lander_msgs.srv import Render, Reset
+from lander_msgs.srv import Claim, Render, Reset
 
 OUTCOMES = ("none", "landed", "crashed", "truncated")
 
@@ -42,6 +43,10 @@ class NotLockStep(LanderGymError):
 
 class SimTimeout(LanderGymError, TimeoutError):
     """The sim stopped answering."""
+
+
+class LanderTaken(LanderGymError):
+    """The lander wanted is flown by another commander, or the sim has no free lander."""
 
 
 @dataclass(frozen=True)
@@ -234,12 +239,13 @@ class Session:
 
     _count = 0
 
-    def __init__(self, namespaces: list[str], sim_node: str, options: Options, domain_id: int | None):
+    def __init__(self, sim_node: str, options: Options, domain_id: int | None):
         if not options.timeout > 0:
             raise ValueError(f"timeout must be above 0 s, not {options.timeout}")
         if not options.resend_after > 0:
             raise ValueError(f"resend_after must be above 0 s, not {options.resend_after}")
         self.options = options
+        self.sim_node = sim_node
         self._context = Context()
         rclpy.init(context=self._context, domain_id=domain_id, signal_handler_options=SignalHandlerOptions.NO)
         # One name per environment, so several in one graph stay apart in `ros2 node list`.
@@ -250,16 +256,20 @@ class Session:
         # (launch_scripts/bench-gym.sh), which rebuilds a wait set on every spin.
         self._executor = EventsExecutor(context=self._context)
         self._executor.add_node(self._node)
-        self.landers = [Lander(self._node, ns, sim_node, options) for ns in namespaces]
+        self.landers: list[Lander] = []
+        # The claim service the landers came from, while this session holds them.
+        self._claims = None
         self.closed = False
 
     @classmethod
-    def open(cls, namespaces: list[str], sim_node: str, options: Options, domain_id: int | None,
+    def open(cls, namespace: str, count: int | None, sim_node: str, options: Options, domain_id: int | None,
              physics: dict) -> "Session":
-        """A session whose sim nodes answered and serve the environment, with the physics
-        parameters set (a failure closes it again)."""
-        session = cls(namespaces, sim_node, options, domain_id)
+        """A session with landers claimed from the sim process (`claim`) whose sim nodes
+        answered and serve the environment, with the physics parameters set (a failure closes
+        it again, releasing the claims)."""
+        session = cls(sim_node, options, domain_id)
         try:
+            session.landers = [Lander(session._node, ns, sim_node, options) for ns in session.claim(namespace, count)]
             session.connect()
             session.set_parameters(physics)
         except BaseException:
@@ -267,10 +277,79 @@ class Session:
             raise
         return session
 
+    def claim(self, namespace: str, count: int | None) -> list[str]:
+        """Claims landers through a sim process's claim service: with `count` None, any free
+        lander of the process at `namespace` (or `namespace` itself, when it names one lander
+        of a process, e.g. /lander_3 of /lander); else the `count` landers of
+        `lander_namespaces(namespace, count)`. Returns their namespaces."""
+        if count is None:
+            candidates = [(f"{namespace.rstrip('/')}/claim", [""])]
+            process = re.fullmatch(r"(.+)_\d+", namespace)
+            if process:
+                candidates.append((f"{process.group(1)}/claim", [namespace]))
+        else:
+            candidates = [(f"{namespace.rstrip('/')}/claim", lander_namespaces(namespace, count))]
+        clients = [(self._node.create_client(Claim, service), wanted) for service, wanted in candidates]
+        ready = lambda: [c for c in clients if c[0].service_is_ready()]
+        try:
+            self.spin_until(lambda: ready(), "sim", error=SimNotFound)
+        except SimNotFound:
+            raise SimNotFound(
+                f"no lander sim answered at {namespace} within {self.options.timeout:g} s "
+                f"(no claim service {' or '.join(s for s, _ in candidates)}): start one (lander sim; with "
+                f"num_envs N, lander sim --landers N) on the same ROS_DOMAIN_ID"
+            ) from None
+        client, wanted = ready()[0]
+        for other, _ in clients:
+            if other is not client:
+                self._node.destroy_client(other)
+        self._claims = client
+        claimant = self._node.get_fully_qualified_name()
+        answers = self.call_again(client, [Claim.Request(claimant=claimant, lander=w) for w in wanted],
+                                  "claim service answer")
+        refused = [a for a in answers if a.verdict != Claim.Response.GRANTED]
+        if refused:
+            error = SimNotFound if refused[0].verdict == Claim.Response.UNKNOWN_LANDER else LanderTaken
+            raise error(f"no lander for this env from {client.srv_name}: {refused[0].reason}")
+        return [a.lander for a in answers]
+
+    def call_again(self, client, requests: list, what: str, timeout: float | None = None) -> list:
+        """The answers to `requests` (idempotent ones), each sent again while unanswered
+        every 0.1 s: a server may answer before it has matched this client's reader, and
+        the answer is lost."""
+        futures = [None] * len(requests)
+        sent = 0.0
+
+        def answered():
+            nonlocal sent
+            if all(f is not None and f.done() for f in futures):
+                return True
+            if time.monotonic() - sent >= 0.1:
+                for i, f in enumerate(futures):
+                    if f is None or not f.done():
+                        futures[i] = client.call_async(requests[i])
+                sent = time.monotonic()
+            return False
+
+        self.spin_until(answered, what, timeout)
+        return [f.result() for f in futures]
+
+    def release(self):
+        """Gives the claimed landers back (best effort: the sim may be gone)."""
+        client, self._claims = self._claims, None
+        if client is None or not client.service_is_ready():
+            return
+        request = Claim.Request(claimant=self._node.get_fully_qualified_name(), release=True)
+        try:
+            self.call_again(client, [request], "claim service answer", timeout=min(1.0, self.options.timeout))
+        except SimTimeout:
+            pass
+
     def close(self):
         if self.closed:
             return
         self.closed = True
+        self.release()
         self._executor.shutdown()
         self._node.destroy_node()
         self._context.try_shutdown()

@@ -49,7 +49,7 @@ class LanderVectorEnv(VectorEnv):
         options = Options(continuous=self.continuous, timeout=timeout, resend_after=resend_after)
         physics = {"gravity": gravity, "enable_wind": enable_wind, "wind_power": wind_power,
                    "turbulence_power": turbulence_power}
-        self._session = Session.open(namespaces, sim_node, options, domain_id, physics)
+        self._session = Session.open(namespace, len(namespaces), sim_node, options, domain_id, physics)
         self._started = False
         self._autoreset = np.zeros(num_envs, dtype=bool)
 

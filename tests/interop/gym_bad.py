@@ -27,11 +27,11 @@ attempt("gravity", lambda: gym.make("lander/LunarLander-v3", namespace="/d", gra
 attempt("render_mode", lambda: gym.make("lander/LunarLander-v3", namespace="/d", render_mode="ansi"), Exception)
 attempt("vector_missing_lander", lambda: gym.make_vec("lander/LunarLander-v3", namespace="/d", num_envs=2, timeout=2.0), lander_gym.SimNotFound)
 
-env = gym.make("lander/LunarLander-v3", namespace="/d")
-attempt("step_before_reset", lambda: env.step(0), gym.error.ResetNeeded)
 drawn = gym.make("lander/LunarLander-v3", namespace="/d", render_mode="rgb_array")
 attempt("render_before_reset", drawn.render, gym.error.ResetNeeded)
 drawn.close()
+env = gym.make("lander/LunarLander-v3", namespace="/d")
+attempt("step_before_reset", lambda: env.step(0), gym.error.ResetNeeded)
 env.reset(seed=1)
 attempt("action_7", lambda: env.step(7), ValueError)
 attempt("action_float", lambda: env.step(1.5), ValueError)

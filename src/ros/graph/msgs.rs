@@ -273,6 +273,35 @@ pub fn reset_service_type() -> ServiceTypeName {
     ServiceTypeName::new("lander_msgs", "Reset")
 }
 
+/// `lander_msgs/srv/Claim` request: a lander for `claimant`, or its landers back.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClaimRequest {
+    pub claimant: String,
+    pub release: bool,
+    pub lander: String,
+}
+impl Message for ClaimRequest {}
+
+/// `lander_msgs/srv/Claim` response: `verdict` is [`CLAIM_GRANTED`] or why not.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ClaimResponse {
+    pub verdict: u8,
+    pub lander: String,
+    pub reason: String,
+}
+
+pub const CLAIM_GRANTED: u8 = 0;
+pub const CLAIM_UNKNOWN_LANDER: u8 = 1;
+pub const CLAIM_TAKEN: u8 = 2;
+pub const CLAIM_COMMANDED: u8 = 3;
+pub const CLAIM_FULL: u8 = 4;
+pub const CLAIM_NOT_HELD: u8 = 5;
+impl Message for ClaimResponse {}
+
+pub fn claim_service_type() -> ServiceTypeName {
+    ServiceTypeName::new("lander_msgs", "Claim")
+}
+
 /// `lander_msgs/srv/Render` request: the state to draw, by (episode, step).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct RenderRequest {

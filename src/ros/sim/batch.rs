@@ -11,19 +11,24 @@
 //! logs refusals and publishes on its own topics). Elements for a lander in real-time mode
 //! go to its task, which answers with what it held; the message goes out once every one of
 //! them is answered. States a lander publishes on its own (a reset, a lock-step resend, a
-//! real-time tick) go out as they come, several at once when they queue up.
+//! real-time tick) go out as they come, several at once when they queue up. It also hands out
+//! the landers to commanders that claim one (`<namespace>/claim`, [`Claims`]).
 use std::cell::{Cell, RefMut};
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::ros2::LogLevel;
-use ros2_client::{rosout, NodeOptions};
+use ros2_client::{rosout, NodeOptions, ServiceMapping};
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
 
-use crate::ros::graph::msgs::{LanderStates, ThrustCommand, ThrustCommands};
+use crate::ros::graph::msgs::{
+    claim_service_type, ClaimRequest, ClaimResponse, LanderStates, ThrustCommand, ThrustCommands,
+    CLAIM_GRANTED,
+};
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
 use crate::ros::graph::setup::{endpoint, name, new_node, SetupError};
+use crate::ros::sim::claims::Claims;
 use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
 use crate::ros::sim::node;
 use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
@@ -84,6 +89,8 @@ pub fn links(landers: Vec<Rc<SharedLander>>) -> (BatchHub, Vec<BatchLink>) {
 /// How long the hub waits for a lander's task to answer an element (they answer at once;
 /// this only guards against a task that has ended).
 const REPLY_PATIENCE: Duration = Duration::from_secs(1);
+/// How often the endpoint looks for claims whose claimant is gone.
+const CLAIMS_CHECK: Duration = Duration::from_millis(250);
 
 impl BatchHub {
     /// Applies the elements of `msg` for landers in lock-step, each lander's in the
@@ -160,11 +167,14 @@ impl BatchHub {
         sent
     }
 
-    /// Runs the endpoint in `namespace` until `shutdown` completes.
+    /// Runs the endpoint in `namespace` until `shutdown` completes, handing out `claims` on
+    /// the landers, whose thrust topics are `thrust_topics` (in batch-index order).
     pub async fn run(
         mut self,
         context: ros2_client::Context,
         namespace: &str,
+        mut claims: Claims,
+        thrust_topics: Vec<String>,
         shutdown: impl std::future::Future<Output = ()>,
     ) -> Result<(), SetupError> {
         let mut node = new_node(
@@ -190,6 +200,18 @@ impl BatchHub {
             || "a reader of batch/thrust".into(),
             node.create_subscription::<ThrustCommands>(&commands_topic, Some(lock_step_qos())),
         )?;
+        let claim = endpoint(
+            || "the service claim".into(),
+            node.create_server::<ClaimRequest, ClaimResponse>(
+                ServiceMapping::Enhanced,
+                &name("claim")?,
+                &claim_service_type(),
+                qos.clone(),
+                qos.clone(),
+            ),
+        )?;
+        let mut claim_requests = Box::pin(claim.receive_request_stream());
+        let mut claims_check = tokio::time::interval(CLAIMS_CHECK);
         let publish = |out: &mut LanderStates| {
             if !out.states.is_empty() {
                 if let Err(e) = states.publish(std::mem::take(out)) {
@@ -237,6 +259,40 @@ impl BatchHub {
                     }
                 }
                 Some(reply) = self.replies.recv() => add(&mut out, reply),
+                Some(request) = claim_requests.next() => {
+                    let Ok((id, req)) = request else {
+                        rosout!(node, LogLevel::Warn, "undecodable claim request");
+                        continue;
+                    };
+                    let commanded = |i: usize| node.publisher_count(&thrust_topics[i]) > 0;
+                    let verdict = if req.release {
+                        claims.release(&req.claimant, &req.lander, Instant::now()).map(|l| l.join(","))
+                    } else {
+                        claims.claim(&req.claimant, &req.lander, commanded, Instant::now())
+                    };
+                    let answer = match verdict {
+                        Ok(lander) => {
+                            let what = if req.release { "released" } else { "claimed" };
+                            rosout!(node, LogLevel::Info, "{} {what} {lander}", req.claimant);
+                            ClaimResponse { verdict: CLAIM_GRANTED, lander, reason: String::new() }
+                        }
+                        Err(e) => ClaimResponse {
+                            verdict: e.verdict(),
+                            lander: String::new(),
+                            reason: e.to_string(),
+                        },
+                    };
+                    if let Err(e) = claim.send_response(id, answer) {
+                        rosout!(node, LogLevel::Warn, "answering a claim failed: {e:?}");
+                    }
+                }
+                _ = claims_check.tick() => {
+                    let commanded = |i: usize| node.publisher_count(&thrust_topics[i]) > 0;
+                    for (lander, claimant) in claims.expire(commanded, Instant::now()) {
+                        rosout!(node, LogLevel::Info,
+                            "{lander} is free again: its claimant {claimant} has no command writer left");
+                    }
+                }
             }
             // Whatever else is queued goes in the same message.
             while let Ok(reply) = self.replies.try_recv() {
@@ -273,15 +329,26 @@ pub async fn run_process(
                 .map(SharedLander::new)
                 .collect::<Result<Vec<_>, _>>()?;
             let (hub, links) = links(shared);
+            let namespaces = options.iter().map(|o| o.namespace.clone()).collect();
+            let thrust_topics = options
+                .iter()
+                .map(|o| node::full_name(&o.namespace, &o.command_topic))
+                .collect();
             for (o, link) in options.into_iter().zip(links) {
                 nodes.spawn_local(node::run_linked(context.clone(), o, Some(link), stopping()));
             }
             let (hub_context, hub_namespace, hub_stop) =
                 (context.clone(), namespace.to_string(), stopping());
             nodes.spawn_local(async move {
-                hub.run(hub_context, &hub_namespace, hub_stop)
-                    .await
-                    .map_err(SimNodeError::from)
+                hub.run(
+                    hub_context,
+                    &hub_namespace,
+                    Claims::new(namespaces),
+                    thrust_topics,
+                    hub_stop,
+                )
+                .await
+                .map_err(SimNodeError::from)
             });
             let first = tokio::select! {
                 _ = shutdown => None,

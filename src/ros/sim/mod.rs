@@ -5,6 +5,7 @@
 
 pub mod batch;
 pub mod camera;
+pub mod claims;
 pub mod link;
 pub mod markers;
 pub mod node;

@@ -241,7 +241,7 @@ async fn next_element(
 }
 
 /// `topic` resolved in `namespace`.
-fn full_name(namespace: &str, topic: &str) -> String {
+pub fn full_name(namespace: &str, topic: &str) -> String {
     if topic.starts_with('/') {
         topic.to_string()
     } else {
