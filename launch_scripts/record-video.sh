@@ -12,15 +12,11 @@ seed=${1:-3}
 out=${2:-$root/.build/video}
 bash launch_scripts/setup.sh >&2
 cargo build --release >&2
-moviepy="$root/.build/moviepy"
-if [ ! -e "$moviepy/.ready" ]; then
-    echo "installing moviepy into $moviepy" >&2
-    rm -rf "$moviepy"
-    # Without its dependencies' dependencies: a second numpy would shadow the venv's.
-    .venv/bin/pip install --quiet --no-deps --target "$moviepy" 'moviepy>=2' imageio \
-        imageio-ffmpeg proglog tqdm decorator python-dotenv pillow >&2
-    touch "$moviepy/.ready"
-fi
+# shellcheck source=launch_scripts/gymnasium_venv.sh
+source launch_scripts/gymnasium_venv.sh
+# Without its dependencies' dependencies: a second numpy would shadow the venv's.
+moviepy=$(throwaway_target "$root" moviepy --no-deps 'moviepy>=2' imageio imageio-ffmpeg proglog \
+    tqdm decorator python-dotenv pillow)
 rm -rf "$out" && mkdir -p "$out"
 target/release/lander render --heuristic --seed "$seed" --out "$out/render.gif" >/dev/null
 # shellcheck source=launch_scripts/isolate.sh

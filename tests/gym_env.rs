@@ -202,21 +202,24 @@ fn continuous_episodes_survive_lost_datagrams() {
     assert!(r["dropped"]["states"].as_u64().unwrap() > 10, "{r}");
 }
 
+/// The cores of three landers after a vector reset with seed 10 (seeds 10, 11, 12), checked
+/// against the first observations a script reported.
+fn cores_after_seeded_reset(first: &Value) -> Vec<LunarLander> {
+    let cores: Vec<LunarLander> = (0..3)
+        .map(|i| LunarLander::new(LanderConfig::default(), 10 + i).unwrap())
+        .collect();
+    for (i, core) in cores.iter().enumerate() {
+        same(core.observation(), &first[i], &format!("lander {i}"));
+    }
+    cores
+}
+
 #[test]
 fn vector_env_seeds_and_autoresets_like_gymnasium() {
     let r = with_sim("--landers 3", "gym_vector.py", "", 74);
     assert_eq!(r["autoreset_mode"], "AutoresetMode.NEXT_STEP");
     let steps = r["steps"].as_array().unwrap();
-    let mut cores: Vec<LunarLander> = (0..3)
-        .map(|i| LunarLander::new(LanderConfig::default(), 10 + i).unwrap())
-        .collect();
-    for (i, core) in cores.iter().enumerate() {
-        same(
-            core.observation(),
-            &steps[0]["obs"][i],
-            &format!("lander {i}"),
-        );
-    }
+    let mut cores = cores_after_seeded_reset(&steps[0]["obs"]);
     let mut episodes = [0u32; 3];
     let mut ended_last_step = [false; 3];
     for (t, s) in steps.iter().enumerate().skip(1) {
@@ -381,4 +384,46 @@ fn envs_claim_landers_of_their_own_and_give_them_back() {
     assert_eq!(r["after_close"], "/lander_0", "{r}");
     assert_eq!(r["crashed_claimed"], "/lander_0", "{r}");
     assert_eq!(r["crashed_freed"]["namespace"], "/lander_0", "{r}");
+}
+
+/// The SB3 vector env's core (`lander_gym.batch`): one message each way per vector step
+/// through the batch endpoint, SB3's same-step autoreset, against the core lander by lander.
+#[test]
+fn batch_landers_autoreset_the_way_sb3_does() {
+    let r = with_sim("--landers 3", "gym_batch.py", "", 89);
+    let steps = r["steps"].as_array().unwrap();
+    let mut cores = cores_after_seeded_reset(&steps[0]["obs"]);
+    let mut ends = 0;
+    for (t, s) in steps.iter().enumerate().skip(1) {
+        for (i, core) in cores.iter_mut().enumerate() {
+            let what = format!("lander {i}, vector step {t}");
+            let step = core.step(Action::Discrete(0)).unwrap();
+            assert_eq!(
+                s["rewards"][i].as_f64().unwrap(),
+                step.reward as f32 as f64,
+                "{what}"
+            );
+            let done = step.terminated || step.truncated;
+            assert_eq!(s["dones"][i], done, "{what}");
+            if done {
+                // Same-step autoreset: the last observation aside, the next episode's first.
+                same(step.observation, &s["terminal"][i], &what);
+                assert_eq!(
+                    s["truncated"][i],
+                    step.truncated && !step.terminated,
+                    "{what}"
+                );
+                same(core.reset(None), &s["obs"][i], &what);
+                ends += 1;
+            } else {
+                same(step.observation, &s["obs"][i], &what);
+                assert_eq!(s["terminal"][i], Value::Null, "{what}");
+            }
+        }
+    }
+    assert!(ends >= 6, "{ends}");
+    let frame = json!([[400, 600, 3], "uint8"]);
+    assert_eq!(r["frames"], json!([frame, frame, frame]), "{r}");
+    let bad = r["bad_action"].as_str().unwrap_or_else(|| panic!("{r}"));
+    assert!(bad.contains("env 1") && bad.contains("not 7"), "{bad}");
 }

@@ -11,14 +11,16 @@ import numpy as np
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from lander_msgs.msg import LanderState, LanderStates, SimStatus, ThrustCommand, ThrustCommands
-from lander_msgs.srv import Reset
+from lander_msgs.srv import Render, Reset
 
 from .link import (
     ActionSpaceMismatch,
     NotLockStep,
     Options,
     Session,
+    SimNotFound,
     continuous_action,
+    frame,
     discrete_action,
     info,
     observation,
@@ -35,8 +37,7 @@ class BatchLanders:
     `step(actions)` returns SB3's `(obs, rewards, dones, infos)`: a lander whose episode
     ended reports `dones[i]`, its last observation in `infos[i]["terminal_observation"]`,
     `infos[i]["TimeLimit.truncated"]`, and as `obs[i]` the first observation of the episode
-    the sim started itself (the unseeded next episode). `seed(s)` makes the next `reset()`
-    give lander i Gymnasium's episode for seed s + i."""
+    the sim started itself (the unseeded next episode)."""
 
     def __init__(self, num_envs: int, namespace: str = "/lander", continuous: bool = False, *,
                  sim_node: str = "sim", timeout: float = 10.0, resend_after: float = 0.05,
@@ -44,6 +45,11 @@ class BatchLanders:
         self.num_envs = num_envs
         self.continuous = bool(continuous)
         self.options = Options(continuous=self.continuous, timeout=timeout, resend_after=resend_after)
+        self.current: list[LanderState | None] = [None] * num_envs
+        # States that arrived, by lander, keyed by (episode, step); filled from construction
+        # on (the sim re-publishes unanswered states).
+        self._inbox: list[dict[tuple[int, int], LanderState]] = [{} for _ in range(num_envs)]
+        self._renders = None
         self.session = Session(sim_node, self.options, domain_id)
         try:
             self.namespaces = self.session.claim(namespace, num_envs)
@@ -62,10 +68,6 @@ class BatchLanders:
         except BaseException:
             self.session.close()
             raise
-        self.current: list[LanderState | None] = [None] * num_envs
-        # States that arrived, by lander, keyed by (episode, step).
-        self._inbox: list[dict[tuple[int, int], LanderState]] = [{} for _ in range(num_envs)]
-        self._seeds: list[int | None] = [None] * num_envs
 
     def _on_status(self, m: SimStatus):
         self._status = m
@@ -84,22 +86,36 @@ class BatchLanders:
                 f"the sim at {self.namespaces[0]} is {'continuous' if s.continuous else 'discrete'}: "
                 f"make the env with continuous={s.continuous}")
 
-    def seed(self, seed: int | None = None) -> list[int | None]:
-        """Seeds for the next reset: lander i gets `seed + i` (SB3's `VecEnv.seed`)."""
-        self._seeds = [None if seed is None else int(seed) + i for i in range(self.num_envs)]
-        return self._seeds
-
-    def reset(self) -> np.ndarray:
-        """New episodes on every lander through their reset services (seeded by the last
-        `seed()`, which is used up); the first observations."""
-        seeds, self._seeds = self._seeds, [None] * self.num_envs
-        futures = [c.call_async(Reset.Request(use_seed=s is not None, seed=0 if s is None else s))
+    def reset(self, seeds: list[int | None] | None = None) -> np.ndarray:
+        """New episodes on every lander through their reset services (lander i seeded by
+        `seeds[i]`, Gymnasium's episode for it; None: the sim's unseeded next); the first
+        observations."""
+        seeds = [None] * self.num_envs if seeds is None else list(seeds)
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"{len(seeds)} seeds for {self.num_envs} envs")
+        futures = [c.call_async(Reset.Request(use_seed=s is not None, seed=0 if s is None else int(s)))
                    for c, s in zip(self._resets, seeds)]
         self.session.spin_until(lambda: all(f.done() for f in futures), "reset service answer")
         for i, f in enumerate(futures):
             self.current[i] = f.result().state
             self._inbox[i].clear()
         return np.stack([observation(s) for s in self.current])
+
+    def infos(self) -> list[dict]:
+        """What Gymnasium's `info` says of each lander's current state."""
+        return [info(s) for s in self.current]
+
+    def render(self) -> list[np.ndarray]:
+        """Every lander's picture of its current state (Gymnasium's rgb_array), from the sim
+        nodes' render services."""
+        if self._renders is None:
+            self._renders = [self.session._node.create_client(Render, f"{ns}/render") for ns in self.namespaces]
+        self.session.spin_until(lambda: all(c.service_is_ready() for c in self._renders), "render services",
+                                error=SimNotFound)
+        futures = [c.call_async(Render.Request(episode=s.episode, step=s.step))
+                   for c, s in zip(self._renders, self.current)]
+        self.session.spin_until(lambda: all(f.done() for f in futures), "render service answer")
+        return [frame(ns, s, f.result()) for ns, s, f in zip(self.namespaces, self.current, futures)]
 
     def _command(self, i: int, action) -> ThrustCommand:
         c = self.current[i]

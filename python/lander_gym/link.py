@@ -183,21 +183,6 @@ class Lander:
             self._render = self._node.create_client(Render, f"{self.namespace}/render")
         return self._render
 
-    def frame(self, response) -> np.ndarray:
-        """The picture a render answer holds, as Gymnasium's rgb_array: (400, 600, 3) uint8."""
-        c = self.current
-        if (response.episode, response.step) != (c.episode, c.step):
-            raise LanderGymError(
-                f"the sim at {self.namespace} drew episode {response.episode} step "
-                f"{response.step}, not the env's episode {c.episode} step {c.step}: another "
-                f"node commands this lander"
-            )
-        m = response.image
-        if m.format != "png":
-            raise LanderGymError(f"the sim at {self.namespace} sent a {m.format!r} image, not a png")
-        with PIL.Image.open(io.BytesIO(bytes(m.data))) as picture:
-            return np.asarray(picture.convert("RGB"))
-
     # --- step ------------------------------------------------------------------------
     def send(self, action):
         """Publishes the command answering the current state."""
@@ -430,7 +415,7 @@ class Session:
         futures = [c.call_async(Render.Request(episode=l.current.episode, step=l.current.step))
                    for l, c in zip(landers, clients)]
         self.spin_until(lambda: all(f.done() for f in futures), "render service answer")
-        return [l.frame(f.result()) for l, f in zip(landers, futures)]
+        return [frame(l.namespace, l.current, f.result()) for l, f in zip(landers, futures)]
 
     def step(self, which: list[int], actions) -> dict[int, LanderState]:
         """Commands the landers `which` and waits for every answer, resending lost ones."""
@@ -451,6 +436,22 @@ class Session:
 
         self.spin_until(answered, "answer to a command (is the sim still running?)")
         return out
+
+
+def frame(namespace: str, current: LanderState, response) -> np.ndarray:
+    """The picture a render answer holds for the state `current` of the lander at
+    `namespace`, as Gymnasium's rgb_array: (400, 600, 3) uint8."""
+    if (response.episode, response.step) != (current.episode, current.step):
+        raise LanderGymError(
+            f"the sim at {namespace} drew episode {response.episode} step {response.step}, "
+            f"not the env's episode {current.episode} step {current.step}: another node "
+            f"commands this lander"
+        )
+    m = response.image
+    if m.format != "png":
+        raise LanderGymError(f"the sim at {namespace} sent a {m.format!r} image, not a png")
+    with PIL.Image.open(io.BytesIO(bytes(m.data))) as picture:
+        return np.asarray(picture.convert("RGB"))
 
 
 def discrete_action(a) -> int:
