@@ -112,10 +112,10 @@ class BatchLanders:
             self._renders = [self.session._node.create_client(Render, f"{ns}/render") for ns in self.namespaces]
         self.session.spin_until(lambda: all(c.service_is_ready() for c in self._renders), "render services",
                                 error=SimNotFound)
-        futures = [c.call_async(Render.Request(episode=s.episode, step=s.step))
-                   for c, s in zip(self._renders, self.current)]
-        self.session.spin_until(lambda: all(f.done() for f in futures), "render service answer")
-        return [frame(ns, s, f.result()) for ns, s, f in zip(self.namespaces, self.current, futures)]
+        answers = self.session.call_again(
+            [(c, Render.Request(episode=s.episode, step=s.step)) for c, s in zip(self._renders, self.current)],
+            "render service answer")
+        return [frame(ns, s, a) for ns, s, a in zip(self.namespaces, self.current, answers)]
 
     def _command(self, i: int, action) -> ThrustCommand:
         c = self.current[i]

@@ -290,7 +290,7 @@ class Session:
                 self._node.destroy_client(other)
         self._claims = client
         claimant = self._node.get_fully_qualified_name()
-        answers = self.call_again(client, [Claim.Request(claimant=claimant, lander=w) for w in wanted],
+        answers = self.call_again([(client, Claim.Request(claimant=claimant, lander=w)) for w in wanted],
                                   "claim service answer")
         refused = [a for a in answers if a.verdict != Claim.Response.GRANTED]
         if refused:
@@ -298,11 +298,11 @@ class Session:
             raise error(f"no lander for this env from {client.srv_name}: {refused[0].reason}")
         return [a.lander for a in answers]
 
-    def call_again(self, client, requests: list, what: str, timeout: float | None = None) -> list:
-        """The answers to `requests` (idempotent ones), each sent again while unanswered
-        every 0.1 s: a server may answer before it has matched this client's reader, and
-        the answer is lost."""
-        futures = [None] * len(requests)
+    def call_again(self, calls: list, what: str, timeout: float | None = None) -> list:
+        """The answers to `calls`, (client, request) pairs of idempotent requests, each sent
+        again while unanswered every 0.1 s: a RustDDS server may answer before it has matched
+        this client's reader, and that answer is lost (or comes ~3 s later)."""
+        futures = [None] * len(calls)
         sent = 0.0
 
         def answered():
@@ -312,7 +312,8 @@ class Session:
             if time.monotonic() - sent >= 0.1:
                 for i, f in enumerate(futures):
                     if f is None or not f.done():
-                        futures[i] = client.call_async(requests[i])
+                        client, request = calls[i]
+                        futures[i] = client.call_async(request)
                 sent = time.monotonic()
             return False
 
@@ -326,7 +327,7 @@ class Session:
             return
         request = Claim.Request(claimant=self._node.get_fully_qualified_name(), release=True)
         try:
-            self.call_again(client, [request], "claim service answer", timeout=min(1.0, self.options.timeout))
+            self.call_again([(client, request)], "claim service answer", timeout=min(1.0, self.options.timeout))
         except SimTimeout:
             pass
 
@@ -373,13 +374,12 @@ class Session:
         try:
             ready = lambda: all(c.service_is_ready() for _, c in clients)
             self.spin_until(ready, "parameter services of the sim node", error=SimNotFound)
-            futures = [(l, c.call_async(request)) for l, c in clients]
-            self.spin_until(lambda: all(f.done() for _, f in futures), "parameter service answer")
+            answers = self.call_again([(c, request) for _, c in clients], "parameter service answer")
         finally:
             for _, c in clients:
                 self._node.destroy_client(c)
-        for l, f in futures:
-            for p, r in zip(params, f.result().results):
+        for (l, _), answer in zip(clients, answers):
+            for p, r in zip(params, answer.results):
                 if not r.successful:
                     raise ValueError(f"{l.sim_node} refused {p.name}={p.value}: {r.reason}")
 
@@ -412,10 +412,10 @@ class Session:
         clients = [l.render_client() for l in landers]
         self.spin_until(lambda: all(c.service_is_ready() for c in clients),
                         "render service (is the sim older than render_mode support?)", error=SimNotFound)
-        futures = [c.call_async(Render.Request(episode=l.current.episode, step=l.current.step))
-                   for l, c in zip(landers, clients)]
-        self.spin_until(lambda: all(f.done() for f in futures), "render service answer")
-        return [frame(l.namespace, l.current, f.result()) for l, f in zip(landers, futures)]
+        answers = self.call_again(
+            [(c, Render.Request(episode=l.current.episode, step=l.current.step)) for l, c in zip(landers, clients)],
+            "render service answer")
+        return [frame(l.namespace, l.current, a) for l, a in zip(landers, answers)]
 
     def step(self, which: list[int], actions) -> dict[int, LanderState]:
         """Commands the landers `which` and waits for every answer, resending lost ones."""
