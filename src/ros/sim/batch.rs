@@ -265,15 +265,22 @@ impl BatchHub {
                         continue;
                     };
                     let commanded = |i: usize| node.publisher_count(&thrust_topics[i]) > 0;
+                    let now = Instant::now();
                     let verdict = if req.release {
-                        claims.release(&req.claimant, &req.lander, Instant::now()).map(|l| l.join(","))
+                        claims.release(&req.claimant, &req.lander, now).map(|l| {
+                            let changed = !l.is_empty();
+                            (l.join(","), changed)
+                        })
                     } else {
-                        claims.claim(&req.claimant, &req.lander, commanded, Instant::now())
+                        claims.claim(&req.claimant, &req.lander, commanded, now)
                     };
                     let answer = match verdict {
-                        Ok(lander) => {
-                            let what = if req.release { "released" } else { "claimed" };
-                            rosout!(node, LogLevel::Info, "{} {what} {lander}", req.claimant);
+                        Ok((lander, changed)) => {
+                            // A request sent again (its answer was lost) changes nothing.
+                            if changed {
+                                let what = if req.release { "released" } else { "claimed" };
+                                rosout!(node, LogLevel::Info, "{} {what} {lander}", req.claimant);
+                            }
                             ClaimResponse { verdict: CLAIM_GRANTED, lander, reason: String::new() }
                         }
                         Err(e) => ClaimResponse {

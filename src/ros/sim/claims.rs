@@ -95,14 +95,15 @@ impl Claims {
 
     /// Gives `claimant` the lander `wanted` (any free one, the first, when empty): one no one
     /// holds and no one commands (`commanded(i)`: lander i's thrust topic has a publisher).
-    /// A lander the claimant holds already is granted again. Returns its namespace.
+    /// A lander the claimant holds already is granted again. Returns its namespace, and
+    /// whether the claim is new (a claimant's repeated request is not).
     pub fn claim(
         &mut self,
         claimant: &str,
         wanted: &str,
         commanded: impl Fn(usize) -> bool,
         now: Instant,
-    ) -> Result<String, ClaimError> {
+    ) -> Result<(String, bool), ClaimError> {
         // A writer seen within GONE_AFTER of a release is taken for the releaser's.
         let commanded = |i: usize, slot: &Slot| {
             commanded(i) && slot.released.is_none_or(|t| now - t >= GONE_AFTER)
@@ -147,14 +148,15 @@ impl Claims {
             i
         };
         let slot = &mut self.landers[index];
-        if slot.holder.is_none() {
+        let new = slot.holder.is_none();
+        if new {
             slot.holder = Some(Holder {
                 claimant: claimant.into(),
                 since: now,
                 unseen_since: None,
             });
         }
-        Ok(slot.namespace.clone())
+        Ok((slot.namespace.clone(), new))
     }
 
     /// Ends `claimant`'s claim on `lander`, or on every lander it holds when empty (none held
@@ -220,11 +222,14 @@ mod tests {
         let mut c = three();
         let t = Instant::now();
         let none = |_| false;
-        assert_eq!(c.claim("/a", "", none, t).unwrap(), "/l_0");
-        assert_eq!(c.claim("/b", "", none, t).unwrap(), "/l_1");
-        // Asking again gives the same lander.
-        assert_eq!(c.claim("/a", "", none, t).unwrap(), "/l_0");
-        assert_eq!(c.claim("/c", "/l_2", none, t).unwrap(), "/l_2");
+        assert_eq!(c.claim("/a", "", none, t).unwrap().0, "/l_0");
+        assert_eq!(c.claim("/b", "", none, t).unwrap().0, "/l_1");
+        // Asking again (an answer lost) gives the same lander, and no new claim.
+        assert_eq!(
+            c.claim("/a", "", none, t).unwrap(),
+            ("/l_0".to_string(), false)
+        );
+        assert_eq!(c.claim("/c", "/l_2", none, t).unwrap().0, "/l_2");
         let full = c.claim("/d", "", none, t).unwrap_err();
         assert_eq!(
             full.to_string(),
@@ -247,7 +252,7 @@ mod tests {
             }
         );
         // Lander 0 is flown by a node that never claimed it: skipped, or refused by name.
-        assert_eq!(c.claim("/b", "", |i| i == 0, t).unwrap(), "/l_2");
+        assert_eq!(c.claim("/b", "", |i| i == 0, t).unwrap().0, "/l_2");
         assert!(matches!(
             c.claim("/c", "/l_0", |i| i == 0, t),
             Err(ClaimError::Commanded { .. })
@@ -262,7 +267,7 @@ mod tests {
         ));
         assert_eq!(c.release("/a", "", t).unwrap(), vec!["/l_1".to_string()]);
         // The releaser's writer may linger in discovery a moment: not taken for a commander.
-        assert_eq!(c.claim("/c", "/l_1", |_| true, t).unwrap(), "/l_1");
+        assert_eq!(c.claim("/c", "/l_1", |_| true, t).unwrap().0, "/l_1");
         c.release("/c", "/l_1", t).unwrap();
         assert!(matches!(
             c.claim("/c", "/l_1", |_| true, t + GONE_AFTER),
@@ -295,6 +300,6 @@ mod tests {
         let later = t + GRACE * 3;
         assert!(c.expire(|_| false, later).is_empty());
         assert_eq!(c.expire(|_| false, later + GONE_AFTER).len(), 1);
-        assert_eq!(c.claim("/c", "", |_| false, later).unwrap(), "/l_0");
+        assert_eq!(c.claim("/c", "", |_| false, later).unwrap().0, "/l_0");
     }
 }
