@@ -50,6 +50,9 @@ pub struct TrainArgs {
     /// policy's (1 when on-policy); false gives the plain REINFORCE loss.
     #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().importance_weights)]
     pub importance_weights: bool,
+    /// Continuous: the Gaussian's mean through tanh, inside the throttles' range [-1, 1].
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().bounded_mean)]
+    pub bounded_mean: bool,
     #[arg(long, default_value_t = ReinforceConfig::default().gamma,
           value_parser = float(&GAMMA), help = GAMMA.to_string())]
     pub gamma: f64,
@@ -152,6 +155,7 @@ impl TrainArgs {
             lr_schedule: self.lr_schedule,
             steps_per_batch: self.steps_per_batch,
             importance_weights: self.importance_weights,
+            bounded_mean: self.bounded_mean,
             epochs: self.epochs,
             minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,

@@ -385,6 +385,25 @@ mod tests {
         }
     }
 
+    /// A checkpoint of a bounded-mean learner loads bounded (its config says so), so the
+    /// served action is the one trained; older checkpoints, without the field, unbounded.
+    #[test]
+    fn the_bounded_mean_survives_a_round_trip() {
+        let tmp = tempfile::tempdir().unwrap();
+        let config = ReinforceConfig {
+            bounded_mean: true,
+            ..ReinforceConfig::defaults_for(ActorKind::Gaussian)
+        };
+        let learner = Reinforce::new(ActorKind::Gaussian, config, 3);
+        save(&learner, 3, &Progress::default(), &tmp.path().join("b")).unwrap();
+        let (loaded, sidecar) = load(&tmp.path().join("b.safetensors")).unwrap();
+        assert!(sidecar.config.bounded_mean && loaded.actor.bounded_mean());
+        let mut older = serde_json::to_value(&sidecar.config).unwrap();
+        older.as_object_mut().unwrap().remove("bounded_mean");
+        let older: ReinforceConfig = serde_json::from_value(older).unwrap();
+        assert!(!older.bounded_mean);
+    }
+
     /// The actor's tensors and Adam's moments, as `save` writes them.
     fn named(learner: &Reinforce) -> Vec<(String, Tensor)> {
         let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();

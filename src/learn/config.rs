@@ -145,6 +145,10 @@ pub struct ReinforceConfig {
     /// of where it was cut (false: nothing, as if it had ended there).
     #[serde(default)]
     pub bootstrap_truncated: bool,
+    /// The Gaussian actor's mean through tanh, inside the throttles' range [−1, 1] (the
+    /// categorical actor has no mean: ignored there).
+    #[serde(default)]
+    pub bounded_mean: bool,
 }
 
 /// The policy whose probabilities PPO's clipped ratio is taken against.
@@ -241,6 +245,7 @@ impl Default for ReinforceConfig {
             clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
             bootstrap_truncated: true,
+            bounded_mean: false,
         }
     }
 }

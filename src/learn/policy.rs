@@ -53,6 +53,8 @@ pub struct Actor {
     pub kind: ActorKind,
     net: nn::Sequential,
     log_std: Option<Tensor>,
+    /// The Gaussian's mean through tanh, inside the throttles' range [−1, 1].
+    bounded_mean: bool,
 }
 
 impl Actor {
@@ -66,12 +68,34 @@ impl Actor {
                 nn::Init::Const(INITIAL_LOG_STD),
             )
         });
-        Actor { kind, net, log_std }
+        Actor {
+            kind,
+            net,
+            log_std,
+            bounded_mean: false,
+        }
+    }
+
+    /// This actor with its Gaussian mean through tanh (`bounded`; the categorical actor's
+    /// logits stay as they are): an unbounded mean can leave the throttles' range and stay
+    /// there, where every sample is clipped to the same throttle.
+    pub fn with_bounded_mean(mut self, bounded: bool) -> Self {
+        self.bounded_mean = bounded && self.kind == ActorKind::Gaussian;
+        self
+    }
+
+    pub fn bounded_mean(&self) -> bool {
+        self.bounded_mean
     }
 
     /// Logits (categorical) or means (Gaussian) for a batch of observations [N, 8].
     pub fn head(&self, obs: &Tensor) -> Tensor {
-        self.net.forward(obs)
+        let out = self.net.forward(obs);
+        if self.bounded_mean {
+            out.tanh()
+        } else {
+            out
+        }
     }
 
     /// log π(a | s) per sample, [N]. Actions are int64 [N] (categorical) or float [N, 2].
@@ -236,6 +260,30 @@ mod tests {
         let ge = g.entropy(&obs);
         assert_eq!(ge.size(), vec![2]);
         assert!((ge.double_value(&[1]) - expected).abs() < 1e-5);
+    }
+
+    /// A mean far outside [−1, 1] (the unbounded head's failure: every sample clipped to
+    /// the same throttle) stays inside with the bounded mean; logits are never squashed.
+    #[test]
+    fn the_bounded_mean_stays_in_the_throttles_range() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let g = Actor::new(&(vs.root() / "g"), ActorKind::Gaussian);
+        let b = Actor::new(&(vs.root() / "b"), ActorKind::Gaussian).with_bounded_mean(true);
+        let c = Actor::new(&(vs.root() / "c"), ActorKind::Categorical).with_bounded_mean(true);
+        assert!(b.bounded_mean() && !c.bounded_mean());
+        let obs = Tensor::from_slice(&[50.0f32; 8]).view([1, 8]);
+        tch::no_grad(|| {
+            for (name, var) in vs.variables() {
+                if name.ends_with("l2.bias") {
+                    let _ = var.shallow_clone().fill_(4.0);
+                }
+            }
+        });
+        let mean = |a: &Actor| Vec::<f32>::try_from(a.greedy(&obs).0.view([-1])).unwrap();
+        assert!(mean(&g).iter().any(|m| m.abs() > 1.0), "{:?}", mean(&g));
+        assert!(mean(&b).iter().all(|m| m.abs() < 1.0), "{:?}", mean(&b));
+        let logits = Vec::<f32>::try_from(c.head(&obs).view([-1])).unwrap();
+        assert!(logits.iter().any(|l| l.abs() > 1.0), "{logits:?}");
     }
 
     #[test]

@@ -87,7 +87,7 @@ impl Reinforce {
     pub fn new(kind: ActorKind, config: ReinforceConfig, seed: i64) -> Self {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
-        let actor = Actor::new(&(vs.root() / "actor"), kind);
+        let actor = Actor::new(&(vs.root() / "actor"), kind).with_bounded_mean(config.bounded_mean);
         let critic =
             (config.baseline == Baseline::Value).then(|| Critic::new(&(vs.root() / "critic")));
         let mut optimizer = Adam::new(&vs, config.learning_rate);
