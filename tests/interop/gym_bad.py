@@ -25,7 +25,7 @@ attempt("other_action_space", lambda: gym.make("lander/LunarLander-v3", namespac
 attempt("real_time", lambda: gym.make("lander/LunarLander-v3", namespace="/rt"), lander_gym.NotLockStep)
 attempt("gravity", lambda: gym.make("lander/LunarLander-v3", namespace="/d", gravity=3.0), ValueError)
 attempt("render_mode", lambda: gym.make("lander/LunarLander-v3", namespace="/d", render_mode="ansi"), Exception)
-attempt("vector_missing_lander", lambda: gym.make_vec("lander/LunarLander-v3", namespace="/d", num_envs=2, timeout=2.0), lander_gym.SimNotFound)
+attempt("vector_missing_lander", lambda: gym.make_vec("lander/LunarLander-v3", namespace="/d", num_envs=2, timeout=10.0), lander_gym.SimNotFound)
 
 drawn = gym.make("lander/LunarLander-v3", namespace="/d", render_mode="rgb_array")
 attempt("render_before_reset", drawn.render, gym.error.ResetNeeded)

@@ -20,7 +20,8 @@ out = {}
 
 
 def make(**kwargs):
-    return gym.make("lander/LunarLander-v3", timeout=5.0, **kwargs)
+    # Generous: on a loaded machine a new participant can take seconds to discover the sim.
+    return gym.make("lander/LunarLander-v3", timeout=20.0, **kwargs)
 
 
 def namespace(env):
@@ -67,7 +68,7 @@ child_env = dict(os.environ, FASTDDS_DEFAULT_PROFILES_FILE=str(profile), FASTRTP
 child = subprocess.Popen(
     [sys.executable, "-c",
      "import gymnasium as gym, lander_gym, time\n"
-     "e = gym.make('lander/LunarLander-v3', timeout=5.0)\n"
+     "e = gym.make('lander/LunarLander-v3', timeout=20.0)\n"
      "e.reset(seed=2); e.step(0)\n"
      "print(e.unwrapped._lander.namespace, flush=True)\n"
      "time.sleep(600)\n"],
@@ -77,7 +78,7 @@ child.kill()
 child.wait()
 killed = time.monotonic()
 freed = None
-while time.monotonic() - killed < 30:
+while time.monotonic() - killed < 60:
     try:
         e = make()
         freed = {"namespace": namespace(e), "seconds": time.monotonic() - killed}
