@@ -10,7 +10,7 @@ use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
     GAE_LAMBDA, GAMMA, INIT_TEMPERATURE, LEARNING_RATE, MAX_GRAD_NORM, MAX_WEIGHT, TARGET_KL,
 };
-use lander::learn::policy::ActorKind;
+use lander::learn::policy::{ActorKind, LOG_STD_INIT};
 use lander::learn::report::{EpisodeRow, EvalReport};
 use lander::learn::run_log::{CsvLog, Display};
 use lander::learn::serve::Serve;
@@ -53,6 +53,13 @@ pub struct TrainArgs {
     /// Continuous: the Gaussian's mean through tanh, inside the throttles' range [-1, 1].
     #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().bounded_mean)]
     pub bounded_mean: bool,
+    #[arg(long, default_value_t = ReinforceConfig::default().log_std_init, allow_negative_numbers = true,
+          value_parser = float(&LOG_STD_INIT), help = LOG_STD_INIT.to_string())]
+    pub log_std_init: f64,
+    /// Continuous: the Gaussian's log standard deviation an output of the network per
+    /// state (false: one learnable number per throttle); kept in the checkpoint.
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().state_dependent_std)]
+    pub state_dependent_std: bool,
     #[arg(long, default_value_t = ReinforceConfig::default().gamma,
           value_parser = float(&GAMMA), help = GAMMA.to_string())]
     pub gamma: f64,
@@ -156,6 +163,8 @@ impl TrainArgs {
             steps_per_batch: self.steps_per_batch,
             importance_weights: self.importance_weights,
             bounded_mean: self.bounded_mean,
+            log_std_init: self.log_std_init,
+            state_dependent_std: self.state_dependent_std,
             epochs: self.epochs,
             minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,

@@ -15,8 +15,11 @@ impl ActorCopy {
     /// A copy of `learner`'s actor.
     pub fn of(learner: &Reinforce) -> Self {
         let vs = nn::VarStore::new(Device::Cpu);
-        let actor = Actor::new(&(vs.root() / "actor"), learner.actor.kind)
-            .with_bounded_mean(learner.actor.bounded_mean());
+        let actor = Actor::with_head(
+            &(vs.root() / "actor"),
+            learner.actor.kind,
+            learner.actor.gaussian_head(),
+        );
         let mut copy = ActorCopy { vs, actor };
         copy.sync(learner);
         copy

@@ -385,23 +385,40 @@ mod tests {
         }
     }
 
-    /// A checkpoint of a bounded-mean learner loads bounded (its config says so), so the
-    /// served action is the one trained; older checkpoints, without the field, unbounded.
+    /// A checkpoint loads with the Gaussian head it was trained with (its config says so),
+    /// so the served action is the one trained; older checkpoints, without the fields, with
+    /// the tutorial's: an unbounded mean and one log-std per throttle from −0.5.
     #[test]
-    fn the_bounded_mean_survives_a_round_trip() {
+    fn the_gaussian_head_survives_a_round_trip() {
         let tmp = tempfile::tempdir().unwrap();
         let config = ReinforceConfig {
             bounded_mean: true,
+            state_dependent_std: true,
+            log_std_init: -1.25,
             ..ReinforceConfig::defaults_for(ActorKind::Gaussian)
         };
         let learner = Reinforce::new(ActorKind::Gaussian, config, 3);
         save(&learner, 3, &Progress::default(), &tmp.path().join("b")).unwrap();
         let (loaded, sidecar) = load(&tmp.path().join("b.safetensors")).unwrap();
-        assert!(sidecar.config.bounded_mean && loaded.actor.bounded_mean());
+        assert_eq!(loaded.actor.gaussian_head(), sidecar.config.gaussian_head());
+        assert!(
+            loaded.actor.gaussian_head().bounded_mean && loaded.actor.gaussian_head().state_std
+        );
+        let obs = Tensor::from_slice(&[0.3f32; 16]).view([2, 8]);
+        let ((m0, s0), (m1, s1)) = (
+            learner.actor.mean_and_log_std(&obs),
+            loaded.actor.mean_and_log_std(&obs),
+        );
+        assert!(m0.allclose(&m1, 0.0, 0.0, false) && s0.allclose(&s1, 0.0, 0.0, false));
         let mut older = serde_json::to_value(&sidecar.config).unwrap();
-        older.as_object_mut().unwrap().remove("bounded_mean");
+        for field in ["bounded_mean", "state_dependent_std", "log_std_init"] {
+            older.as_object_mut().unwrap().remove(field);
+        }
         let older: ReinforceConfig = serde_json::from_value(older).unwrap();
-        assert!(!older.bounded_mean);
+        assert_eq!(
+            older.gaussian_head(),
+            crate::learn::policy::GaussianHead::default()
+        );
     }
 
     /// The actor's tensors and Adam's moments, as `save` writes them.

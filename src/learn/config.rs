@@ -2,7 +2,7 @@
 //! them), the learning-rate schedule, and what checkpoints from before an option read as.
 use serde::{Deserialize, Serialize};
 
-use super::policy::ActorKind;
+use super::policy::{ActorKind, GaussianHead, LOG_STD_INIT};
 use crate::spec::{Choice, FloatSpec, OutOfRange, Range};
 
 #[derive(Debug, thiserror::Error)]
@@ -149,6 +149,14 @@ pub struct ReinforceConfig {
     /// categorical actor has no mean: ignored there).
     #[serde(default)]
     pub bounded_mean: bool,
+    /// The Gaussian's log standard deviation at the start of a run (the categorical actor
+    /// has none: ignored there).
+    #[serde(default = "before_options::log_std_init")]
+    pub log_std_init: f64,
+    /// The Gaussian's log standard deviation an output of the network per state (false:
+    /// one learnable number per throttle).
+    #[serde(default)]
+    pub state_dependent_std: bool,
 }
 
 /// The policy whose probabilities PPO's clipped ratio is taken against.
@@ -222,6 +230,10 @@ mod before_options {
     pub fn clip_around() -> super::ClipAround {
         super::ClipAround::Acting
     }
+
+    pub fn log_std_init() -> f64 {
+        super::LOG_STD_INIT.default
+    }
 }
 
 impl Default for ReinforceConfig {
@@ -246,11 +258,22 @@ impl Default for ReinforceConfig {
             gae_lambda: None,
             bootstrap_truncated: true,
             bounded_mean: false,
+            log_std_init: LOG_STD_INIT.default,
+            state_dependent_std: false,
         }
     }
 }
 
 impl ReinforceConfig {
+    /// The Gaussian actor's head these hyperparameters make.
+    pub fn gaussian_head(&self) -> GaussianHead {
+        GaussianHead {
+            bounded_mean: self.bounded_mean,
+            state_std: self.state_dependent_std,
+            log_std_init: self.log_std_init,
+        }
+    }
+
     /// The defaults for an actor (docs/benchmarks.md has the measurements). The entropy
     /// bonus is the categorical actor's only: it keeps "no engine" likely while the policy
     /// is young, where the Gaussian actor's widens its throttle noise. The Gaussian learns
@@ -311,6 +334,7 @@ impl ReinforceConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         LEARNING_RATE.check(self.learning_rate)?;
         GAMMA.check(self.gamma)?;
+        LOG_STD_INIT.check(self.log_std_init)?;
         if let Some(c) = self.max_weight {
             MAX_WEIGHT.check(c)?;
         }

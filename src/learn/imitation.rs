@@ -461,7 +461,7 @@ mod tests {
         // The log-std is held, so a fine-tuned clone still explores.
         let entropy = l.actor.entropy(&obs.narrow(0, 0, 1)).double_value(&[0]);
         let initial = 2.0
-            * (crate::learn::policy::INITIAL_LOG_STD
+            * (crate::learn::policy::LOG_STD_INIT.default
                 + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln());
         assert!((entropy - initial).abs() < 1e-5);
     }

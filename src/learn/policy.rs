@@ -7,10 +7,16 @@ use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};
 
+use crate::spec::{FloatSpec, Range};
+
 pub const OBS_DIM: i64 = 8;
 pub const HIDDEN: i64 = 64;
-/// The Gaussian actor's initial log standard deviation (the tutorial's −0.5).
-pub const INITIAL_LOG_STD: f64 = -0.5;
+pub const LOG_STD_INIT: FloatSpec = FloatSpec {
+    name: "log_std_init",
+    description: "Continuous: the Gaussian's log standard deviation at the start of a run (the tutorial's −0.5; SB3's log_std_init)",
+    default: -0.5,
+    range: Range::Within(-5.0, 1.0),
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -49,91 +55,156 @@ fn mlp(vs: &nn::Path, out: i64) -> nn::Sequential {
         .add(nn::linear(vs / "l2", HIDDEN, out, Default::default()))
 }
 
+/// How the Gaussian actor's throttles are drawn (the categorical actor has none of these).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GaussianHead {
+    /// The mean through tanh, inside the throttles' range [−1, 1].
+    pub bounded_mean: bool,
+    /// The log standard deviation an output of the network per state, not one learnable
+    /// number per throttle: a policy can then be precise where it must be (a lander at
+    /// rest on its legs, which any engine firing wakes) and explore elsewhere.
+    pub state_std: bool,
+    /// The log standard deviation at the start, in every state.
+    pub log_std_init: f64,
+}
+
+impl Default for GaussianHead {
+    /// The tutorial's: an unbounded mean, one log-std per throttle from −0.5.
+    fn default() -> Self {
+        GaussianHead {
+            bounded_mean: false,
+            state_std: false,
+            log_std_init: LOG_STD_INIT.default,
+        }
+    }
+}
+
+/// The range a per-state log-std is clamped to (σ from 0.007 to 2.7).
+const STATE_LOG_STD: (f64, f64) = (-5.0, 1.0);
+
 pub struct Actor {
     pub kind: ActorKind,
     net: nn::Sequential,
+    /// The state-independent log-std (a Gaussian without `state_std`).
     log_std: Option<Tensor>,
-    /// The Gaussian's mean through tanh, inside the throttles' range [−1, 1].
-    bounded_mean: bool,
+    gaussian: GaussianHead,
 }
 
 impl Actor {
-    /// Creates the actor's variables under `vs` (use `vs.root() / "actor"`).
+    /// Creates the actor's variables under `vs` (use `vs.root() / "actor"`), a Gaussian's
+    /// head the tutorial's.
     pub fn new(vs: &nn::Path, kind: ActorKind) -> Self {
-        let net = mlp(vs, kind.out_dim());
-        let log_std = (kind == ActorKind::Gaussian).then(|| {
+        Self::with_head(vs, kind, GaussianHead::default())
+    }
+
+    /// Creates the actor's variables under `vs`, a Gaussian's head as `gaussian` says.
+    pub fn with_head(vs: &nn::Path, kind: ActorKind, gaussian: GaussianHead) -> Self {
+        let is_gaussian = kind == ActorKind::Gaussian;
+        let state_std = is_gaussian && gaussian.state_std;
+        let out = kind.out_dim() * if state_std { 2 } else { 1 };
+        let net = mlp(vs, out);
+        let log_std = (is_gaussian && !state_std).then(|| {
             vs.var(
                 "log_std",
                 &[kind.out_dim()],
-                nn::Init::Const(INITIAL_LOG_STD),
+                nn::Init::Const(gaussian.log_std_init),
             )
         });
+        if state_std {
+            // Every state starts at the same spread: the log-std rows' weights near zero,
+            // their biases the initial log-std.
+            let l2 = vs / "l2";
+            let (weight, bias) = (l2.get("weight").expect("l2"), l2.get("bias").expect("l2"));
+            tch::no_grad(|| {
+                let _ = weight.narrow(0, 2, 2).g_mul_scalar_(0.01);
+                let _ = bias.narrow(0, 2, 2).fill_(gaussian.log_std_init);
+            });
+        }
         Actor {
             kind,
             net,
             log_std,
-            bounded_mean: false,
+            gaussian: if is_gaussian {
+                gaussian
+            } else {
+                GaussianHead::default()
+            },
         }
     }
 
-    /// This actor with its Gaussian mean through tanh (`bounded`; the categorical actor's
-    /// logits stay as they are): an unbounded mean can leave the throttles' range and stay
-    /// there, where every sample is clipped to the same throttle.
-    pub fn with_bounded_mean(mut self, bounded: bool) -> Self {
-        self.bounded_mean = bounded && self.kind == ActorKind::Gaussian;
-        self
-    }
-
-    pub fn bounded_mean(&self) -> bool {
-        self.bounded_mean
+    /// The Gaussian's head (the default for the categorical actor).
+    pub fn gaussian_head(&self) -> GaussianHead {
+        self.gaussian
     }
 
     /// Logits (categorical) or means (Gaussian) for a batch of observations [N, 8].
     pub fn head(&self, obs: &Tensor) -> Tensor {
-        let out = self.net.forward(obs);
-        if self.bounded_mean {
-            out.tanh()
-        } else {
-            out
+        match self.kind {
+            ActorKind::Categorical => self.net.forward(obs),
+            ActorKind::Gaussian => self.gaussian(obs).0,
         }
+    }
+
+    /// The Gaussian's means and log standard deviations for a batch of observations, both
+    /// [N, 2].
+    pub fn mean_and_log_std(&self, obs: &Tensor) -> (Tensor, Tensor) {
+        let (mean, log_std) = self.gaussian(obs);
+        let log_std = log_std.expand_as(&mean);
+        (mean, log_std)
+    }
+
+    /// The means [N, 2] and the log standard deviations: [N, 2] per state, or the learnt
+    /// [2], left to broadcast (expanded, its gradient would be summed in another order, and
+    /// the tutorial's head would no longer learn bit for bit as it did).
+    fn gaussian(&self, obs: &Tensor) -> (Tensor, Tensor) {
+        let out = self.net.forward(obs);
+        let mean = out.narrow(1, 0, 2);
+        let mean = if self.gaussian.bounded_mean {
+            mean.tanh()
+        } else {
+            mean
+        };
+        let log_std = match &self.log_std {
+            Some(log_std) => log_std.shallow_clone(),
+            None => out.narrow(1, 2, 2).clamp(STATE_LOG_STD.0, STATE_LOG_STD.1),
+        };
+        (mean, log_std)
     }
 
     /// log π(a | s) per sample, [N]. Actions are int64 [N] (categorical) or float [N, 2].
     pub fn log_prob(&self, obs: &Tensor, actions: &Tensor) -> Tensor {
-        self.log_prob_of(&self.head(obs), actions)
+        self.log_prob_and_entropy(obs, actions).0
     }
 
-    /// The policy's entropy per observation, [N] (the Gaussian's is the same everywhere).
+    /// The policy's entropy per observation, [N].
     pub fn entropy(&self, obs: &Tensor) -> Tensor {
-        self.entropy_of(&self.head(obs))
+        match self.kind {
+            ActorKind::Categorical => categorical_entropy(&self.net.forward(obs)),
+            ActorKind::Gaussian => {
+                let (mean, log_std) = self.gaussian(obs);
+                gaussian_entropy(&mean, &log_std)
+            }
+        }
     }
 
     /// log π(a | s) and the entropy per observation from one forward pass (the update
     /// needs both, and the pass is most of their cost).
     pub fn log_prob_and_entropy(&self, obs: &Tensor, actions: &Tensor) -> (Tensor, Tensor) {
-        let head = self.head(obs);
-        (self.log_prob_of(&head, actions), self.entropy_of(&head))
-    }
-
-    fn entropy_of(&self, head: &Tensor) -> Tensor {
-        match &self.log_std {
-            None => {
-                let log_p = head.log_softmax(-1, Kind::Float);
-                -(log_p.exp() * &log_p).sum_dim_intlist(-1, false, Kind::Float)
+        match self.kind {
+            ActorKind::Categorical => {
+                let logits = self.net.forward(obs);
+                (
+                    categorical_log_prob(&logits, actions),
+                    categorical_entropy(&logits),
+                )
             }
-            Some(log_std) => {
-                let per_dim =
-                    log_std + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln();
-                per_dim.sum(Kind::Float) * head.ones_like().select(1, 0)
+            ActorKind::Gaussian => {
+                let (mean, log_std) = self.gaussian(obs);
+                (
+                    gaussian_log_prob(&mean, &log_std, actions),
+                    gaussian_entropy(&mean, &log_std),
+                )
             }
-        }
-    }
-
-    /// log π(a | s) from the head's output for s.
-    fn log_prob_of(&self, head: &Tensor, actions: &Tensor) -> Tensor {
-        match &self.log_std {
-            None => categorical_log_prob(head, actions),
-            Some(log_std) => gaussian_log_prob(head, log_std, actions),
         }
     }
 
@@ -141,14 +212,17 @@ impl Actor {
     /// gradient): fitted to a deterministic expert it would shrink without bound, and a
     /// clone fine-tuned by REINFORCE needs its spread to explore.
     pub fn imitation_nll(&self, obs: &Tensor, actions: &Tensor) -> Tensor {
-        let head = self.head(obs);
-        match &self.log_std {
-            None => -categorical_log_prob(&head, actions),
-            Some(log_std) => -gaussian_log_prob(&head, &log_std.detach(), actions),
+        match self.kind {
+            ActorKind::Categorical => -categorical_log_prob(&self.net.forward(obs), actions),
+            ActorKind::Gaussian => {
+                let (mean, log_std) = self.gaussian(obs);
+                -gaussian_log_prob(&mean, &log_std.detach(), actions)
+            }
         }
     }
 
-    /// The Gaussian's log standard deviation per throttle (None: categorical).
+    /// The Gaussian's state-independent log standard deviation per throttle (None:
+    /// categorical, or one per state).
     pub fn log_std(&self) -> Option<[f32; 2]> {
         self.log_std.as_ref().map(|t| {
             let v = Vec::<f32>::try_from(t.detach()).expect("a float log-std");
@@ -159,15 +233,35 @@ impl Actor {
     /// The greedy action (argmax of the logits, or the Gaussian's mean), with the
     /// log-probability the policy gives it.
     pub fn greedy(&self, obs: &Tensor) -> (Tensor, Tensor) {
-        tch::no_grad(|| {
-            let head = self.head(obs);
-            let actions = match self.log_std {
-                None => head.argmax(-1, false),
-                Some(_) => head.shallow_clone(),
-            };
-            let log_probs = self.log_prob_of(&head, &actions);
-            (actions, log_probs)
+        tch::no_grad(|| match self.kind {
+            ActorKind::Categorical => {
+                let logits = self.net.forward(obs);
+                let actions = logits.argmax(-1, false);
+                let log_probs = categorical_log_prob(&logits, &actions);
+                (actions, log_probs)
+            }
+            ActorKind::Gaussian => {
+                let (mean, log_std) = self.gaussian(obs);
+                let log_probs = gaussian_log_prob(&mean, &log_std, &mean);
+                (mean, log_probs)
+            }
         })
+    }
+}
+
+fn categorical_entropy(logits: &Tensor) -> Tensor {
+    let log_p = logits.log_softmax(-1, Kind::Float);
+    -(log_p.exp() * &log_p).sum_dim_intlist(-1, false, Kind::Float)
+}
+
+/// The entropy per row of independent normals around `mean` [N, 2] with these log
+/// standard deviations ([N, 2], or [2] for every row).
+fn gaussian_entropy(mean: &Tensor, log_std: &Tensor) -> Tensor {
+    let per_dim = log_std + 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln();
+    if log_std.dim() == 1 {
+        per_dim.sum(Kind::Float) * mean.ones_like().select(1, 0)
+    } else {
+        per_dim.sum_dim_intlist(-1, false, Kind::Float)
     }
 }
 
@@ -268,9 +362,13 @@ mod tests {
     fn the_bounded_mean_stays_in_the_throttles_range() {
         let vs = nn::VarStore::new(Device::Cpu);
         let g = Actor::new(&(vs.root() / "g"), ActorKind::Gaussian);
-        let b = Actor::new(&(vs.root() / "b"), ActorKind::Gaussian).with_bounded_mean(true);
-        let c = Actor::new(&(vs.root() / "c"), ActorKind::Categorical).with_bounded_mean(true);
-        assert!(b.bounded_mean() && !c.bounded_mean());
+        let bounded = GaussianHead {
+            bounded_mean: true,
+            ..GaussianHead::default()
+        };
+        let b = Actor::with_head(&(vs.root() / "b"), ActorKind::Gaussian, bounded);
+        let c = Actor::with_head(&(vs.root() / "c"), ActorKind::Categorical, bounded);
+        assert!(b.gaussian_head().bounded_mean && !c.gaussian_head().bounded_mean);
         let obs = Tensor::from_slice(&[50.0f32; 8]).view([1, 8]);
         tch::no_grad(|| {
             for (name, var) in vs.variables() {
@@ -284,6 +382,46 @@ mod tests {
         assert!(mean(&b).iter().all(|m| m.abs() < 1.0), "{:?}", mean(&b));
         let logits = Vec::<f32>::try_from(c.head(&obs).view([-1])).unwrap();
         assert!(logits.iter().any(|l| l.abs() > 1.0), "{logits:?}");
+    }
+
+    /// A per-state log-std starts at `log_std_init` everywhere (the log-std rows' weights
+    /// near zero), and is the network's: two states get two spreads once the weights move.
+    #[test]
+    fn a_state_dependent_log_std_starts_everywhere_at_its_initial_value() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let head = GaussianHead {
+            state_std: true,
+            log_std_init: -1.0,
+            ..GaussianHead::default()
+        };
+        let g = Actor::with_head(&(vs.root() / "g"), ActorKind::Gaussian, head);
+        assert_eq!(g.log_std(), None);
+        let names: Vec<String> = vs.variables().into_keys().collect();
+        assert!(!names.iter().any(|n| n.ends_with("log_std")), "{names:?}");
+        let obs = Tensor::from_slice(&[
+            0.9f32, 1.2, -0.5, -0.7, 0.3, 0.1, 1.0, 1.0, -0.9, 0.1, 0.6, 0.2, -0.3, -0.1, 0.0, 0.0,
+        ])
+        .view([2, 8]);
+        let (mean, log_std) = g.mean_and_log_std(&obs);
+        assert_eq!((mean.size(), log_std.size()), (vec![2, 2], vec![2, 2]));
+        assert!((log_std + 1.0).abs().max().double_value(&[]) < 0.05);
+        tch::no_grad(|| {
+            let _ = vs.variables()["g.l2.weight"].narrow(0, 2, 2).fill_(0.5);
+        });
+        let log_std: Vec<f32> = Vec::try_from(g.mean_and_log_std(&obs).1.flatten(0, -1)).unwrap();
+        assert!((log_std[0] - log_std[2]).abs() > 0.1, "{log_std:?}");
+        // The entropy follows each state's spread; the log-prob is the normal density's.
+        let entropy: Vec<f32> = Vec::try_from(g.entropy(&obs)).unwrap();
+        let by_hand = |l: &[f32]| {
+            l.iter()
+                .map(|l| l + 0.5 * (2.0 * std::f32::consts::PI * std::f32::consts::E).ln())
+                .sum::<f32>()
+        };
+        assert!((entropy[0] - by_hand(&log_std[0..2])).abs() < 1e-5);
+        assert!((entropy[1] - by_hand(&log_std[2..4])).abs() < 1e-5);
+        let (greedy, lp) = g.greedy(&obs);
+        assert!(lp.allclose(&g.log_prob(&obs, &greedy), 1e-6, 1e-6, false));
+        assert!((lp.double_value(&[0]) as f32 - (-by_hand(&log_std[0..2]) + 1.0)).abs() < 1e-4);
     }
 
     #[test]

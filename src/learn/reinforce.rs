@@ -87,7 +87,7 @@ impl Reinforce {
     pub fn new(kind: ActorKind, config: ReinforceConfig, seed: i64) -> Self {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
-        let actor = Actor::new(&(vs.root() / "actor"), kind).with_bounded_mean(config.bounded_mean);
+        let actor = Actor::with_head(&(vs.root() / "actor"), kind, config.gaussian_head());
         let critic =
             (config.baseline == Baseline::Value).then(|| Critic::new(&(vs.root() / "critic")));
         let mut optimizer = Adam::new(&vs, config.learning_rate);
@@ -127,13 +127,19 @@ impl Reinforce {
         for (name, value) in source.iter().filter(|(n, _)| n.starts_with("actor.")) {
             let var = mine
                 .get_mut(name)
-                .expect("the same actor kind has the same tensors");
+                .expect("the same actor kind and head have the same tensors");
             // The tensor names are policy.rs's: l2 is the logits' layer.
             let value = match (self.actor.kind, name.as_str()) {
                 (ActorKind::Categorical, "actor.l2.weight" | "actor.l2.bias") => {
                     value / temperature
                 }
                 (ActorKind::Gaussian, "actor.log_std") => value + temperature.ln(),
+                // A per-state log-std: the bias of its two outputs.
+                (ActorKind::Gaussian, "actor.l2.bias") if self.actor.gaussian_head().state_std => {
+                    let value = value.copy();
+                    let _ = value.narrow(0, 2, 2).g_add_scalar_(temperature.ln());
+                    value
+                }
                 _ => value.shallow_clone(),
             };
             tch::no_grad(|| var.copy_(&value));
@@ -692,6 +698,17 @@ mod tests {
             let entropy = |l: &Reinforce| l.actor.entropy(&obs).mean(Kind::Float).double_value(&[]);
             assert!(entropy(&target) > entropy(&source), "{kind:?}");
         }
+        // A per-state log-std: each state's σ times the temperature (entropy + 2 ln T).
+        let per_state = ReinforceConfig {
+            state_dependent_std: true,
+            ..one_step()
+        };
+        let source = Reinforce::new(ActorKind::Gaussian, per_state.clone(), 1);
+        let mut target = Reinforce::new(ActorKind::Gaussian, per_state, 2);
+        target.init_actor_from(&source, 4.0);
+        let gain = target.actor.entropy(&obs) - source.actor.entropy(&obs);
+        assert!((gain - 2.0 * 4f64.ln()).abs().max().double_value(&[]) < 1e-5);
+        assert_eq!(target.actor.greedy(&obs).0, source.actor.greedy(&obs).0);
     }
 
     /// `lander learn --init-from`: the clone's actor, a fresh critic.

@@ -3,7 +3,7 @@
 use tch::{Device, Kind, Tensor};
 
 use super::episode::{Actions, Episode};
-use super::policy::{Actor, OBS_DIM};
+use super::policy::{Actor, ActorKind, OBS_DIM};
 
 /// An action as the actor produced it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,34 +33,39 @@ pub fn act(actor: &Actor, observations: &[[f32; 8]], sample: bool) -> Vec<Decisi
     }
     let n = observations.len() as i64;
     let obs = Tensor::from_slice(observations.concat().as_slice()).view([n, OBS_DIM]);
-    let head = tch::no_grad(|| actor.head(&obs));
-    let head = Vec::<f32>::try_from(head.flatten(0, -1)).expect("a float head");
+    let floats = |t: Tensor| Vec::<f32>::try_from(t.flatten(0, -1)).expect("floats");
     let draws = |shape: &[i64], normal: bool| {
         let options = (Kind::Float, Device::Cpu);
-        let t = if normal {
+        floats(if normal {
             Tensor::randn(shape, options)
         } else {
             Tensor::rand(shape, options)
-        };
-        Vec::<f32>::try_from(t.flatten(0, -1)).expect("float draws")
+        })
     };
-    match actor.log_std() {
-        None => {
+    match actor.kind {
+        ActorKind::Categorical => {
+            let logits = floats(tch::no_grad(|| actor.head(&obs)));
             let uniforms = sample.then(|| draws(&[n], false));
-            head.chunks_exact(4)
+            logits
+                .chunks_exact(4)
                 .enumerate()
                 .map(|(i, logits)| categorical(logits, uniforms.as_ref().map(|u| u[i])))
                 .collect()
         }
-        Some(log_std) => {
+        ActorKind::Gaussian => {
+            let (mean, log_std) = tch::no_grad(|| actor.mean_and_log_std(&obs));
+            let (mean, log_std) = (floats(mean), floats(log_std));
             let noise = sample.then(|| draws(&[n, 2], true));
-            head.chunks_exact(2)
-                .enumerate()
-                .map(|(i, mean)| {
+            (0..n as usize)
+                .map(|i| {
                     let z = noise
                         .as_ref()
                         .map_or([0.0; 2], |z| [z[2 * i], z[2 * i + 1]]);
-                    gaussian([mean[0], mean[1]], log_std, z)
+                    gaussian(
+                        [mean[2 * i], mean[2 * i + 1]],
+                        [log_std[2 * i], log_std[2 * i + 1]],
+                        z,
+                    )
                 })
                 .collect()
         }
@@ -171,7 +176,7 @@ impl EpisodeBuilder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::learn::policy::ActorKind;
+    use crate::learn::policy::GaussianHead;
 
     #[test]
     fn builder_pairs_each_action_with_the_reward_after_it() {
@@ -240,8 +245,28 @@ mod tests {
     fn decisions_come_with_the_log_probs_the_update_computes() {
         let vs = tch::nn::VarStore::new(tch::Device::Cpu);
         let observations: Vec<[f32; 8]> = (0..5).map(|i| [0.3 - 0.2 * i as f32; 8]).collect();
-        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let actor = Actor::new(&(vs.root() / format!("{kind:?}")), kind);
+        let per_state = GaussianHead {
+            state_std: true,
+            ..GaussianHead::default()
+        };
+        for (kind, head) in [
+            (ActorKind::Categorical, GaussianHead::default()),
+            (ActorKind::Gaussian, GaussianHead::default()),
+            (ActorKind::Gaussian, per_state),
+        ] {
+            let actor = Actor::with_head(
+                &(vs.root() / format!("{kind:?}{}", head.state_std)),
+                kind,
+                head,
+            );
+            if head.state_std {
+                // Spreads that differ from state to state.
+                tch::no_grad(|| {
+                    let _ = vs.variables()["Gaussiantrue.l2.weight"]
+                        .narrow(0, 2, 2)
+                        .fill_(0.3);
+                });
+            }
             for sample in [true, false] {
                 let decisions = act(&actor, &observations, sample);
                 let (obs, actions) = as_tensors(&observations, &decisions);

@@ -150,6 +150,19 @@ fn start_or_resume(
         if let Some(init) = &o.init_from {
             let (from, _) = checkpoint::load(&init.path)?;
             check_kind(&from, &init.path)?;
+            let (theirs, ours) = (from.actor.gaussian_head(), learner.actor.gaussian_head());
+            if theirs.state_std != ours.state_std {
+                return Err(LearnerError::Options(format!(
+                    "{} holds an actor whose log-std is {}, but --state-dependent-std is {}",
+                    init.path.display(),
+                    if theirs.state_std {
+                        "per state"
+                    } else {
+                        "one per throttle"
+                    },
+                    ours.state_std
+                )));
+            }
             learner.init_actor_from(&from, init.temperature);
         }
         return Ok((learner, Progress::default(), None));
