@@ -121,6 +121,9 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --baseline mean --gae-lambda 0.95",
         "learn --baseline mean --bootstrap-truncated true",
         "learn --bootstrap-truncated maybe",
+        "learn --continuous --log-std-init 2",
+        "learn --continuous --log-std-init nan",
+        "learn --continuous --state-dependent-std maybe",
         "learn --baseline critic",
         "learn --clip-around sideways",
         "learn --overlap-updates maybe",
@@ -187,6 +190,31 @@ fn a_cap_below_the_budget_and_a_validation_of_no_episodes_are_clear_errors() {
     );
     assert!(
         out.contains("--eval-episodes") && out.contains("0 is not in 1.."),
+        "{out}"
+    );
+}
+
+/// `learn --init-from` a checkpoint whose Gaussian log-std is of the other kind (one per
+/// throttle against the continuous default's per-state one) names the file and both kinds,
+/// instead of panicking on the tensors that do not line up.
+#[test]
+fn a_warm_start_from_the_other_gaussian_head_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = common::run_isolated(
+        &format!(
+            "cd {}\n\"$LANDER\" bench learn --continuous --state-dependent-std false --seeds 0 \
+               --total-steps 2000 --max-steps 2000 --eval-every 0 --report-episodes 1 --out runs >/dev/null\n\
+             timeout 10 \"$LANDER\" learn --continuous --init-from runs/0/policy 2>&1 && echo started || echo \"exit $?\"",
+            dir.path().display()
+        ),
+        65,
+    );
+    assert!(
+        out.contains("runs/0/policy")
+            && out.contains("one per throttle")
+            && out.contains("--state-dependent-std is true")
+            && out.contains("exit 1")
+            && !out.contains("panicked"),
         "{out}"
     );
 }

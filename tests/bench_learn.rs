@@ -152,7 +152,21 @@ fn regression_the_continuous_defaults_keep_the_first_update_near_its_policy() {
         let row: lander::learn::run_log::ProgressRow = rows.deserialize().next().unwrap().unwrap();
         row.kl
     };
-    let old = first_kl("1", &["--lr", "0.005", "--gae-lambda", "none"]);
+    let old = first_kl(
+        "1",
+        &[
+            "--lr",
+            "0.005",
+            "--gae-lambda",
+            "none",
+            "--bounded-mean",
+            "false",
+            "--state-dependent-std",
+            "false",
+            "--bootstrap-truncated",
+            "false",
+        ],
+    );
     assert!(old > 1.0, "the old rate's first KL: {old}");
     for seed in ["0", "1", "3"] {
         let kl = first_kl(seed, &[]);

@@ -304,7 +304,14 @@ fn continuous_lander_learns_with_the_gaussian_actor() {
     assert_eq!(report["episodes"], 1, "{report}");
     let (learner, sidecar) = checkpoint::load(&dir.join("g")).unwrap();
     assert_eq!(sidecar.actor, lander::learn::policy::ActorKind::Gaussian);
-    assert!(learner.vs.variables().contains_key("actor.log_std"));
+    // The continuous lander's own head: the mean bounded, the log-std an output per state.
+    let head = learner.actor.gaussian_head();
+    assert!(head.bounded_mean && head.state_std, "{head:?}");
+    assert_eq!(
+        learner.vs.variables()["actor.l2.weight"].size(),
+        vec![4, 64]
+    );
+    assert!(!learner.vs.variables().contains_key("actor.log_std"));
 }
 
 /// A sim node that dies mid-training and comes back: the learner waits, drops the broken

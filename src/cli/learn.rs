@@ -50,16 +50,18 @@ pub struct TrainArgs {
     /// policy's (1 when on-policy); false gives the plain REINFORCE loss.
     #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().importance_weights)]
     pub importance_weights: bool,
-    /// Continuous: the Gaussian's mean through tanh, inside the throttles' range [-1, 1].
-    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().bounded_mean)]
-    pub bounded_mean: bool,
+    /// Continuous: the Gaussian's mean through tanh, inside the throttles' range [-1, 1]
+    /// [default: true]
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub bounded_mean: Option<bool>,
     #[arg(long, default_value_t = ReinforceConfig::default().log_std_init, allow_negative_numbers = true,
           value_parser = float(&LOG_STD_INIT), help = LOG_STD_INIT.to_string())]
     pub log_std_init: f64,
     /// Continuous: the Gaussian's log standard deviation an output of the network per
-    /// state (false: one learnable number per throttle); kept in the checkpoint.
-    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().state_dependent_std)]
-    pub state_dependent_std: bool,
+    /// state (false: one learnable number per throttle); kept in the checkpoint [default:
+    /// true]
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub state_dependent_std: Option<bool>,
     #[arg(long, default_value_t = ReinforceConfig::default().gamma,
           value_parser = float(&GAMMA), help = GAMMA.to_string())]
     pub gamma: f64,
@@ -120,8 +122,8 @@ pub struct TrainArgs {
     pub baseline: Baseline,
     /// An episode the time limit (1000 steps) cut off is worth, past its last step, the
     /// learned value of where it was cut, as if the lander flew on (with --baseline value);
-    /// false: nothing, as if the episode had ended there [default: true for the discrete
-    /// lander with the value baseline, false otherwise]
+    /// false: nothing, as if the episode had ended there [default: true with the value
+    /// baseline, false otherwise]
     #[arg(long, action = clap::ArgAction::Set)]
     pub bootstrap_truncated: Option<bool>,
     /// Greedy evaluation on the validation seeds every this many updates, and after the
@@ -162,9 +164,11 @@ impl TrainArgs {
             lr_schedule: self.lr_schedule,
             steps_per_batch: self.steps_per_batch,
             importance_weights: self.importance_weights,
-            bounded_mean: self.bounded_mean,
+            bounded_mean: self.bounded_mean.unwrap_or(defaults.bounded_mean),
             log_std_init: self.log_std_init,
-            state_dependent_std: self.state_dependent_std,
+            state_dependent_std: self
+                .state_dependent_std
+                .unwrap_or(defaults.state_dependent_std),
             epochs: self.epochs,
             minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,

@@ -280,14 +280,18 @@ impl ReinforceConfig {
     /// at 0.002, with GAE: at the categorical's 0.005 (whose first update moved it by a KL
     /// of 6–11 on 3 of 8 seeds) 4 of 8 seeds ended with the main throttle's mean far
     /// outside [−1, 1] (engine never on, or always full), crashing every episode, and 1 of 8
-    /// passed; at 0.002 with λ = 0.95, 5 of 16 passed and none saturated so.
+    /// passed; at 0.002 with λ = 0.95, 5 of 16 passed and none saturated so. Its head is
+    /// bounded, its log-std per state, and its truncated episodes bootstrapped: a sampled
+    /// lander comes to rest only if no engine fires for half a second, which one log-std
+    /// for every state rarely allows; with the three, 14 of 16 seeds passed against 5.
     pub fn defaults_for(kind: ActorKind) -> Self {
         let mut c = ReinforceConfig::default();
         if kind == ActorKind::Gaussian {
             c.entropy_coef = 0.0;
             c.learning_rate = 2e-3;
             c.gae_lambda = Some(0.95);
-            c.bootstrap_truncated = false;
+            c.bounded_mean = true;
+            c.state_dependent_std = true;
         }
         c
     }

@@ -2,7 +2,8 @@
 //!
 //! Tensor names (as saved in checkpoints): `actor.l0.weight` [64, 8], `actor.l0.bias` [64],
 //! `actor.l1.weight` [64, 64], `actor.l1.bias` [64], `actor.l2.weight` [out, 64],
-//! `actor.l2.bias` [out], and for the Gaussian actor `actor.log_std` [2].
+//! `actor.l2.bias` [out]: 4 logits; or the Gaussian's 2 means, then its 2 log-stds when
+//! they are per state, or beside them `actor.log_std` [2].
 use serde::{Deserialize, Serialize};
 use tch::nn::{self, Module};
 use tch::{Kind, Tensor};

@@ -665,6 +665,58 @@ mod tests {
         ));
     }
 
+    /// The continuous lander's sampled policy rarely came to rest: resting takes half a
+    /// second with no engine firing, and one log-std for every state could not be narrow
+    /// on the ground and wide in flight. With the log-std per state, one batch rewarding
+    /// precision on the ground and spread in flight moves the two states' spreads apart.
+    #[test]
+    fn regression_a_per_state_log_std_narrows_on_the_ground_and_widens_in_flight() {
+        let ground = [0.0f32, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0];
+        let flight = [0.0f32, 1.0, 0.0, -0.5, 0.2, 0.0, 0.0, 0.0];
+        let spreads = |state_std: bool| {
+            let config = ReinforceConfig {
+                state_dependent_std: state_std,
+                ..one_step()
+            };
+            let mut learner = Reinforce::new(ActorKind::Gaussian, config, 0);
+            let obs = Tensor::from_slice(&[ground, flight].concat()).view([2, 8]);
+            let log_std = |l: &Reinforce| -> Vec<f32> {
+                Vec::try_from(l.actor.mean_and_log_std(&obs).1.select(1, 0)).unwrap()
+            };
+            let (mean, before) = (
+                Vec::<f32>::try_from(learner.actor.head(&obs).flatten(0, -1)).unwrap(),
+                log_std(&learner),
+            );
+            // One-step episodes: near the mean is good on the ground and bad in flight.
+            let mut batch = Vec::new();
+            for (row, state) in [ground, flight].into_iter().enumerate() {
+                let sigma = before[row].exp();
+                for (offset, near) in [(0.1f32, true), (2.0, false), (-2.0, false)] {
+                    let good = near == (row == 0);
+                    let a = [mean[2 * row] + offset * sigma, mean[2 * row + 1]];
+                    let ep = Episode {
+                        observations: vec![state],
+                        actions: Actions::Continuous(vec![a]),
+                        log_probs: vec![0.0],
+                        rewards: vec![if good { 1.0 } else { -1.0 }],
+                        cut_at: None,
+                    };
+                    batch.push(acted_by(&learner, ep, 1.0));
+                }
+            }
+            learner.update(&batch).unwrap();
+            let after = log_std(&learner);
+            (after[0] - before[0], after[1] - before[1])
+        };
+        let (ground_change, flight_change) = spreads(true);
+        assert!(
+            ground_change < -0.01 && flight_change > 0.01,
+            "per state: {ground_change} {flight_change}"
+        );
+        let (ground_change, flight_change) = spreads(false);
+        assert_eq!(ground_change, flight_change, "one log-std moves as one");
+    }
+
     /// `lander learn --init-from --init-temperature`: a wider spread around the same greedy
     /// actions.
     #[test]

@@ -59,12 +59,14 @@ pub enum ImitationNodeError {
     Options(String),
 }
 
-/// A fresh learner for cloning: the actor and Adam only (no critic: nothing trains one).
+/// A fresh learner for cloning: the actor and Adam only (no critic: nothing trains one),
+/// with `lander learn`'s actor for `kind`, so `learn --init-from` can start from the clone.
 fn clone_learner(kind: ActorKind, seed: i64) -> Reinforce {
     let config = ReinforceConfig {
         baseline: Baseline::Mean,
         bootstrap_truncated: false,
-        ..ReinforceConfig::default()
+        gae_lambda: None,
+        ..ReinforceConfig::defaults_for(kind)
     };
     Reinforce::new(kind, config, seed)
 }
