@@ -62,9 +62,8 @@ pub struct TrainArgs {
     /// true]
     #[arg(long, action = clap::ArgAction::Set)]
     pub state_dependent_std: Option<bool>,
-    #[arg(long, default_value_t = ReinforceConfig::default().gamma,
-          value_parser = float(&GAMMA), help = GAMMA.to_string())]
-    pub gamma: f64,
+    #[arg(long, value_parser = float(&GAMMA), help = GAMMA.to_string())]
+    pub gamma: Option<f64>,
     /// Passes over the batch, each in --minibatches gradient steps (off-policy reuse of the
     /// batch; 1 with --minibatches 1: the tutorial's one step).
     #[arg(long, default_value_t = ReinforceConfig::default().epochs, value_parser = count::<usize>())]
@@ -108,7 +107,7 @@ pub struct TrainArgs {
           default_value = ReinforceConfig::default().clip_around.flag_name())]
     pub clip_around: ClipAround,
     /// Generalised advantage estimation's λ, in [0, 1], with --baseline value (none: the
-    /// reward-to-go minus V; the default for the discrete lander, 0.95 for the continuous
+    /// reward-to-go minus V; the default for the discrete lander, 0.98 for the continuous
     /// one with the value baseline).
     #[arg(long, value_parser = limit(&GAE_LAMBDA))]
     pub gae_lambda: Option<Limit>,
@@ -159,7 +158,7 @@ impl TrainArgs {
     pub fn reinforce(&self) -> ReinforceConfig {
         let defaults = ReinforceConfig::defaults_for(ActorKind::for_continuous(self.continuous));
         ReinforceConfig {
-            gamma: self.gamma,
+            gamma: self.gamma.unwrap_or(defaults.gamma),
             learning_rate: self.lr.unwrap_or(defaults.learning_rate),
             lr_schedule: self.lr_schedule,
             steps_per_batch: self.steps_per_batch,

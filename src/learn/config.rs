@@ -36,7 +36,7 @@ pub const INIT_TEMPERATURE: FloatSpec = FloatSpec {
 };
 pub const GAMMA: FloatSpec = FloatSpec {
     name: "gamma",
-    description: "Discount of the reward-to-go",
+    description: "Discount of the reward-to-go (default 0.99 for the discrete lander, 0.995 for the continuous)",
     default: 0.99,
     range: Range::Within(0.0, 1.0),
 };
@@ -86,7 +86,7 @@ pub const CLIP_RATIO: FloatSpec = FloatSpec {
 };
 pub const GAE_LAMBDA: FloatSpec = FloatSpec {
     name: "gae_lambda",
-    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go, for the discrete lander; 0.95 for the continuous)",
+    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go, for the discrete lander; 0.98 for the continuous)",
     default: f64::INFINITY,
     range: Range::Within(0.0, 1.0),
 };
@@ -283,13 +283,15 @@ impl ReinforceConfig {
     /// passed; at 0.002 with λ = 0.95, 5 of 16 passed and none saturated so. Its head is
     /// bounded, its log-std per state, and its truncated episodes bootstrapped: a sampled
     /// lander comes to rest only if no engine fires for half a second, which one log-std
-    /// for every state rarely allows; with the three, 14 of 16 seeds passed against 5.
+    /// for every state rarely allows; with the three, 25 of 32 seeds passed against 11,
+    /// and with γ = 0.995 and λ = 0.98 (the RL Zoo's longer horizon) on top, 28 of 32.
     pub fn defaults_for(kind: ActorKind) -> Self {
         let mut c = ReinforceConfig::default();
         if kind == ActorKind::Gaussian {
             c.entropy_coef = 0.0;
             c.learning_rate = 2e-3;
-            c.gae_lambda = Some(0.95);
+            c.gamma = 0.995;
+            c.gae_lambda = Some(0.98);
             c.bounded_mean = true;
             c.state_dependent_std = true;
         }
