@@ -172,17 +172,29 @@ mod tests {
             panic!("bench learn")
         };
         assert_eq!(b.train.reinforce(), ReinforceConfig::default());
-        // The continuous lander's own: its rate, GAE, no entropy bonus.
+        // The continuous lander's own: its rate, horizon, GAE, no entropy bonus, its head.
         let gaussian = ReinforceConfig::defaults_for(ActorKind::Gaussian);
         assert_eq!(learn(&["--continuous"]), gaussian);
         assert_eq!(
             (
                 gaussian.learning_rate,
+                gaussian.gamma,
                 gaussian.gae_lambda,
                 gaussian.entropy_coef
             ),
-            (2e-3, Some(0.95), 0.0)
+            (2e-3, 0.995, Some(0.98), 0.0)
         );
+        assert!(
+            gaussian.bounded_mean && gaussian.state_dependent_std && gaussian.bootstrap_truncated
+        );
+        let c = learn(&[
+            "--continuous",
+            "--gamma",
+            "0.99",
+            "--state-dependent-std",
+            "false",
+        ]);
+        assert_eq!((c.gamma, c.state_dependent_std), (0.99, false));
         // Flags given win; the mean baseline, which GAE cannot use, drops the default λ.
         let c = learn(&["--continuous", "--lr", "0.005", "--gae-lambda", "none"]);
         assert_eq!((c.learning_rate, c.gae_lambda), (0.005, None));
