@@ -18,10 +18,9 @@ use crate::learn::report::{Ending, EvalReport, Finished};
 use crate::learn::rollout::{act, ActorAction, EpisodeBuilder};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::serve::Serve;
-use crate::learn::trainer::{
-    self, best_at_budget_path, EvalSchedule, Landers, RunOptions, TrainError,
-};
+use crate::learn::trainer::{self, best_at_budget_path, Landers, RunOptions, TrainError};
 use crate::learn::update_record::{TrainingLog, UpdateRecord};
+use crate::learn::validation::EvalSchedule;
 use crate::sim::{Action, LanderConfig, LunarLander, Outcome, SimError};
 
 pub struct LocalLanders {

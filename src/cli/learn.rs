@@ -14,7 +14,7 @@ use lander::learn::policy::{ActorKind, LOG_STD_INIT};
 use lander::learn::report::{EpisodeRow, EvalReport};
 use lander::learn::run_log::{CsvLog, Display};
 use lander::learn::serve::Serve;
-use lander::learn::trainer::EvalSchedule;
+use lander::learn::validation::EvalSchedule;
 use lander::ros::learner::node::{self, InitFrom, LearnOptions};
 use lander::spec::Choice;
 
@@ -134,6 +134,12 @@ pub struct TrainArgs {
     /// landing 70%, which 10 do not.
     #[arg(long, default_value_t = 32, value_parser = count::<u64>())]
     pub eval_episodes: u64,
+    /// A validation that passes the landing bar and would be the best so far is flown
+    /// again on this many more seeds (those after the validation seeds) and judged on all
+    /// its episodes, so that one lucky validation is neither served nor stops the run
+    /// (0: it counts as it is).
+    #[arg(long, default_value_t = 32)]
+    pub confirm_episodes: u64,
     /// First validation seed (10000.. stays for reporting).
     #[arg(long, default_value_t = 20_000)]
     pub eval_seed: u64,
@@ -199,7 +205,12 @@ impl TrainArgs {
     }
 
     pub fn eval(&self) -> EvalSchedule {
-        EvalSchedule::new(self.eval_every, self.eval_seed, self.eval_episodes)
+        EvalSchedule::new(
+            self.eval_every,
+            self.eval_seed,
+            self.eval_episodes,
+            self.confirm_episodes,
+        )
     }
 
     pub fn display(&self) -> Display {

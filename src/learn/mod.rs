@@ -19,3 +19,5 @@ pub mod serve;
 pub mod tensorboard;
 pub mod trainer;
 pub mod update_record;
+pub mod validation;
+pub mod warm_start;

@@ -116,37 +116,6 @@ impl Reinforce {
         Tensor::from_slice(&order)
     }
 
-    /// Copies `other`'s actor weights into this learner's actor (a warm start: the critic
-    /// and the optimizer stay fresh), its sampling spread widened by `temperature`: the
-    /// categorical logits divided by it, the Gaussian's standard deviation multiplied by
-    /// it; the greedy actions stay the same. A clone fitted to a deterministic expert
-    /// samples nearly its greedy actions, and REINFORCE learns little from those.
-    pub fn init_actor_from(&mut self, other: &Reinforce, temperature: f64) {
-        let source = other.vs.variables();
-        let mut mine = self.vs.variables();
-        for (name, value) in source.iter().filter(|(n, _)| n.starts_with("actor.")) {
-            let var = mine
-                .get_mut(name)
-                .expect("the same actor kind and head have the same tensors");
-            // The tensor names are policy.rs's: l2 is the logits' layer.
-            let value = match (self.actor.kind, name.as_str()) {
-                (ActorKind::Categorical, "actor.l2.weight" | "actor.l2.bias") => {
-                    value / temperature
-                }
-                (ActorKind::Gaussian, "actor.log_std") => value + temperature.ln(),
-                // A per-state log-std: the bias of its two outputs.
-                (ActorKind::Gaussian, "actor.l2.bias") if self.actor.gaussian_head().state_std => {
-                    let value = value.copy();
-                    let _ = value.narrow(0, 2, 2).g_add_scalar_(temperature.ln());
-                    value
-                }
-                _ => value.shallow_clone(),
-            };
-            tch::no_grad(|| var.copy_(&value));
-        }
-    }
-
-    /// A copy of the actor, with variables of its own.
     pub fn set_learning_rate(&mut self, lr: f64) {
         self.optimizer.learning_rate = lr;
     }
@@ -715,71 +684,5 @@ mod tests {
         );
         let (ground_change, flight_change) = spreads(false);
         assert_eq!(ground_change, flight_change, "one log-std moves as one");
-    }
-
-    /// `lander learn --init-from --init-temperature`: a wider spread around the same greedy
-    /// actions.
-    #[test]
-    fn a_warm_start_at_a_temperature_widens_the_spread_and_keeps_the_greedy_actions() {
-        let obs = Tensor::from_slice(&[
-            0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0, 0.0, -0.4, 0.2, 0.1, -0.3, 0.2, 1.0, 0.0,
-        ])
-        .view([2, 8]);
-        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let source = Reinforce::new(kind, one_step(), 1);
-            let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
-            target.init_actor_from(&source, 4.0);
-            let close = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) < 1e-6;
-            let ((ours, _), (theirs, _)) = (target.actor.greedy(&obs), source.actor.greedy(&obs));
-            assert_eq!(ours, theirs, "{kind:?}: the greedy actions");
-            match kind {
-                ActorKind::Categorical => assert!(close(
-                    &target.actor.head(&obs),
-                    &(source.actor.head(&obs) / 4.0)
-                )),
-                ActorKind::Gaussian => {
-                    let (t, s) = (
-                        target.actor.log_std().unwrap(),
-                        source.actor.log_std().unwrap(),
-                    );
-                    for k in 0..2 {
-                        assert!((t[k] - s[k] - 4f32.ln()).abs() < 1e-6, "{t:?} {s:?}");
-                    }
-                }
-            }
-            let entropy = |l: &Reinforce| l.actor.entropy(&obs).mean(Kind::Float).double_value(&[]);
-            assert!(entropy(&target) > entropy(&source), "{kind:?}");
-        }
-        // A per-state log-std: each state's σ times the temperature (entropy + 2 ln T).
-        let per_state = ReinforceConfig {
-            state_dependent_std: true,
-            ..one_step()
-        };
-        let source = Reinforce::new(ActorKind::Gaussian, per_state.clone(), 1);
-        let mut target = Reinforce::new(ActorKind::Gaussian, per_state, 2);
-        target.init_actor_from(&source, 4.0);
-        let gain = target.actor.entropy(&obs) - source.actor.entropy(&obs);
-        assert!((gain - 2.0 * 4f64.ln()).abs().max().double_value(&[]) < 1e-5);
-        assert_eq!(target.actor.greedy(&obs).0, source.actor.greedy(&obs).0);
-    }
-
-    /// `lander learn --init-from`: the clone's actor, a fresh critic.
-    #[test]
-    fn init_from_copies_the_actor_and_nothing_else() {
-        let obs = Tensor::from_slice(&[0.1f32, 0.5, -0.2, 0.0, 0.3, 0.0, 0.0, 1.0]).view([1, 8]);
-        for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
-            let source = Reinforce::new(kind, one_step(), 1);
-            let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
-            let critic_before = target.critic.as_ref().unwrap().scaled_value(&obs);
-            target.init_actor_from(&source, 1.0);
-            let same = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) == 0.0;
-            assert!(same(&target.actor.head(&obs), &source.actor.head(&obs)));
-            assert!(same(
-                &target.actor.entropy(&obs),
-                &source.actor.entropy(&obs)
-            ));
-            let critic_after = target.critic.as_ref().unwrap().scaled_value(&obs);
-            assert!(same(&critic_before, &critic_after));
-        }
     }
 }

@@ -8,13 +8,14 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::actor_copy::ActorCopy;
-use super::budget::Budget;
+use super::budget::{Budget, LandingBar};
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::episode::Episode;
 use super::policy::Actor;
 use super::reinforce::{LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
 use super::update_record::{TrainingLog, UpdateRecord};
+use super::validation::EvalSchedule;
 
 /// A source of episodes: the landers a learner flies.
 #[allow(async_fn_in_trait)] // used by generics in this crate, never as `dyn` or across threads
@@ -43,39 +44,6 @@ pub trait Landers {
 
     /// Episodes thrown away because their stream broke.
     fn dropped(&self) -> u64;
-}
-
-/// The greedy evaluations made during training.
-#[derive(Clone, Debug, PartialEq)]
-pub struct EvalSchedule {
-    /// Updates between evaluations (0: none; the run's last update is always evaluated
-    /// otherwise).
-    pub every: u64,
-    /// One episode per seed.
-    pub seeds: Vec<u64>,
-}
-
-impl EvalSchedule {
-    pub fn off() -> Self {
-        EvalSchedule {
-            every: 0,
-            seeds: Vec::new(),
-        }
-    }
-
-    /// `episodes` validation seeds from `first` on.
-    pub fn new(every: u64, first: u64, episodes: u64) -> Self {
-        EvalSchedule {
-            every,
-            seeds: (first..first + episodes).collect(),
-        }
-    }
-
-    fn due(&self, progress: &Progress, last: bool) -> bool {
-        self.every > 0
-            && !self.seeds.is_empty()
-            && (last || progress.updates.is_multiple_of(self.every))
-    }
 }
 
 #[derive(Clone, Debug)]
@@ -244,7 +212,7 @@ pub async fn train<L: Landers>(
             let evaluated = tokio::select! {
                 biased;
                 _ = &mut stop => None,
-                done = landers.evaluate(&learner.actor, &o.eval.seeds) => Some(done),
+                done = validate(landers, &learner.actor, &o.eval, &budget.bar, best.as_ref()) => Some(done),
             };
             match evaluated {
                 None => {
@@ -252,7 +220,7 @@ pub async fn train<L: Landers>(
                     None
                 }
                 Some(done) => {
-                    let report = EvalReport::from_episodes(&done.map_err(TrainError::Landers)?);
+                    let report = done.map_err(TrainError::Landers)?;
                     if budget.bar.prefers(&report, best.as_ref()) {
                         checkpoint::save_with_eval(
                             &learner,
@@ -312,6 +280,24 @@ pub async fn train<L: Landers>(
     })
 }
 
+/// The greedy evaluation of `actor` on the validation seeds, and, when it would pass and
+/// be the best so far, on the confirmation seeds as well: the report of all its episodes.
+async fn validate<L: Landers>(
+    landers: &mut L,
+    actor: &Actor,
+    eval: &EvalSchedule,
+    bar: &LandingBar,
+    best: Option<&EvalReport>,
+) -> Result<EvalReport, L::Error> {
+    let mut done = landers.evaluate(actor, &eval.seeds).await?;
+    let report = EvalReport::from_episodes(&done);
+    if !eval.must_confirm(bar, &report, best) {
+        return Ok(report);
+    }
+    done.extend(landers.evaluate(actor, &eval.confirm).await?);
+    Ok(EvalReport::from_episodes(&done))
+}
+
 type InFlight = tokio::task::JoinHandle<(Reinforce, Result<UpdateStats, LearnError>)>;
 
 fn update_on_its_own_thread(mut learner: Reinforce, episodes: Vec<Episode>) -> InFlight {
@@ -348,6 +334,8 @@ mod tests {
         flown_by: Vec<f64>,
         /// The same of each `evaluate`.
         evaluated_by: Vec<f64>,
+        /// The seeds of each `evaluate`.
+        evaluated_on: Vec<Vec<u64>>,
         /// "fly" and "evaluate", in the order they were called.
         calls: Vec<&'static str>,
         /// Calls of `fly` so far, for a stop to watch.
@@ -361,6 +349,7 @@ mod tests {
                 evals: 0,
                 flown_by: Vec::new(),
                 evaluated_by: Vec::new(),
+                evaluated_on: Vec::new(),
                 calls: Vec::new(),
                 flights: Default::default(),
             }
@@ -412,6 +401,7 @@ mod tests {
 
         async fn evaluate(&mut self, actor: &Actor, seeds: &[u64]) -> Result<Vec<Finished>, Never> {
             self.evaluated_by.push(fingerprint(actor));
+            self.evaluated_on.push(seeds.to_vec());
             self.calls.push("evaluate");
             let r = self.eval_returns[self.evals] / 10.0 - 4.5;
             self.evals += 1;
@@ -490,7 +480,7 @@ mod tests {
             let mut log = Kept(vec![]);
             let o = RunOptions {
                 checkpoint_every: 10,
-                ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2), overlap)
+                ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2, 0), overlap)
             };
             let mut progress = Progress::default();
             let result = run_through(learner, &mut progress, &mut landers, &mut log, &o);
@@ -548,7 +538,7 @@ mod tests {
                     max_steps: 100,
                     bar: LandingBar::DEFAULT,
                 },
-                ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2), true)
+                ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), true)
             };
             let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
             let mut landers = Scripted::new(script.clone());
@@ -575,7 +565,7 @@ mod tests {
         }
         // A fixed budget stops at total_steps below the bar, as before the rule.
         let dir = tempfile::tempdir().unwrap();
-        let o = options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2), true);
+        let o = options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), true);
         let mut progress = Progress::default();
         let mut landers = Scripted::new(vec![50.0, 150.0]);
         let result = run_through(
@@ -586,6 +576,76 @@ mod tests {
             &o,
         );
         assert_eq!((progress.updates, result.landed_at), (4, None));
+    }
+
+    /// The winner's curse: a validation that passes on its seeds is flown again on the
+    /// confirmation seeds, and only a pass on all its episodes stops the run (one lucky
+    /// validation used to stop it and be served).
+    #[test]
+    fn regression_a_lucky_validation_neither_stops_the_run_nor_is_served_unconfirmed() {
+        use crate::learn::budget::LandingBar;
+        // Validations at updates 2, 4, 6 and 8; 250 passes and 100 is its confirmation.
+        for (confirm, updates, landed_at, best) in
+            [(2, 8, Some(80), 250.0), (0, 6, Some(60), 250.0)]
+        {
+            let dir = tempfile::tempdir().unwrap();
+            let o = RunOptions {
+                budget: Budget {
+                    total_steps: 40,
+                    max_steps: 100,
+                    bar: LandingBar::DEFAULT,
+                },
+                ..options(
+                    dir.path(),
+                    40,
+                    EvalSchedule::new(2, 20_000, 2, confirm),
+                    true,
+                )
+            };
+            let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
+            let mut landers = Scripted::new(vec![50.0, 150.0, 250.0, 100.0, 260.0, 240.0]);
+            let result = run_through(
+                ten_step_learner(),
+                &mut progress,
+                &mut landers,
+                &mut log,
+                &o,
+            );
+            assert_eq!(progress.updates, updates, "confirm {confirm}");
+            assert_eq!(result.landed_at, landed_at);
+            let best_report = result.best.unwrap();
+            assert_eq!(best_report.mean_return, best);
+            let evals: Vec<(usize, f64)> = log
+                .0
+                .iter()
+                .filter_map(|r| r.eval.as_ref().map(|e| (e.episodes, e.mean_return)))
+                .collect();
+            if confirm == 0 {
+                assert_eq!(evals, vec![(2, 50.0), (2, 150.0), (2, 250.0)]);
+                continue;
+            }
+            // The unconfirmed pass is judged on its 4 episodes (175: below the bar, but
+            // better than 150, so the best for a while).
+            assert_eq!(evals, vec![(2, 50.0), (2, 150.0), (4, 175.0), (4, 250.0)]);
+            assert_eq!(best_report.episodes, 4);
+            assert_eq!(
+                landers.evaluated_on,
+                vec![
+                    vec![20_000, 20_001],
+                    vec![20_000, 20_001],
+                    vec![20_000, 20_001],
+                    vec![20_002, 20_003],
+                    vec![20_000, 20_001],
+                    vec![20_002, 20_003],
+                ]
+            );
+            let (_, saved) = checkpoint::load(&best_path(&o.policy)).unwrap();
+            assert_eq!(
+                saved.eval.unwrap(),
+                best_report,
+                "the served policy's report"
+            );
+        }
     }
 
     /// SIGINT/SIGTERM (issue 13): the run ends at once, with the last update's policy saved.
@@ -640,7 +700,12 @@ mod tests {
         // the second batch flies during update 1, so it comes before update 1's evaluation.
         for (overlap, logged, evals) in [(false, vec![1, 2], 1), (true, vec![1], 0)] {
             let dir = tempfile::tempdir().unwrap();
-            let o = options(dir.path(), 1000, EvalSchedule::new(1, 20_000, 2), overlap);
+            let o = options(
+                dir.path(),
+                1000,
+                EvalSchedule::new(1, 20_000, 2, 0),
+                overlap,
+            );
             let mut landers = Scripted::new(vec![10.0; 10]);
             let flights = landers.flights.clone();
             // Ready once the second batch is flown.
@@ -696,7 +761,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let o = RunOptions {
             checkpoint_every: 1,
-            ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2), true)
+            ..options(dir.path(), 40, EvalSchedule::new(1, 20_000, 2, 0), true)
         };
         let mut log = Checking {
             policy: o.policy.clone(),
@@ -756,19 +821,5 @@ mod tests {
             assert_eq!(best_path(Path::new(p)), Path::new("runs/policy-best"));
         }
         assert_eq!(best_path(Path::new("p")), Path::new("p-best"));
-    }
-
-    #[test]
-    fn evaluations_fall_every_k_updates_and_on_the_last() {
-        let at = |updates| Progress {
-            updates,
-            ..Default::default()
-        };
-        let s = EvalSchedule::new(5, 20_000, 3);
-        assert_eq!(s.seeds, vec![20_000, 20_001, 20_002]);
-        assert!(!s.due(&at(4), false));
-        assert!(s.due(&at(5), false));
-        assert!(s.due(&at(7), true));
-        assert!(!EvalSchedule::off().due(&at(5), true));
     }
 }

@@ -17,7 +17,9 @@ use crate::learn::report::{EvalReport, EvalTally, Finished};
 use crate::learn::run_log::{CsvLog, Display, LogError, RunLog};
 use crate::learn::serve::Serve;
 use crate::learn::tensorboard::{TensorBoardError, TensorBoardLog};
-use crate::learn::trainer::{self, best_path, EvalSchedule, Landers, RunOptions, TrainError};
+use crate::learn::trainer::{self, best_path, Landers, RunOptions, TrainError};
+use crate::learn::validation::EvalSchedule;
+use crate::learn::warm_start::WarmStartError;
 use crate::ros::graph::setup::SetupError;
 use crate::ros::learner::collector::{CollectError, Collector};
 use crate::ros::learner::fleet::{Fleet, Interface};
@@ -46,6 +48,11 @@ pub enum LearnerError {
     Budget(#[from] CapBelowBudget),
     #[error("{0}")]
     Options(String),
+    #[error("{} cannot start this run: {source}", path.display())]
+    WarmStart {
+        path: PathBuf,
+        source: WarmStartError,
+    },
 }
 
 /// The policy a fresh run starts from.
@@ -150,20 +157,12 @@ fn start_or_resume(
         if let Some(init) = &o.init_from {
             let (from, _) = checkpoint::load(&init.path)?;
             check_kind(&from, &init.path)?;
-            let (theirs, ours) = (from.actor.gaussian_head(), learner.actor.gaussian_head());
-            if theirs.state_std != ours.state_std {
-                return Err(LearnerError::Options(format!(
-                    "{} holds an actor whose log-std is {}, but --state-dependent-std is {}",
-                    init.path.display(),
-                    if theirs.state_std {
-                        "per state"
-                    } else {
-                        "one per throttle"
-                    },
-                    ours.state_std
-                )));
-            }
-            learner.init_actor_from(&from, init.temperature);
+            learner
+                .init_actor_from(&from, init.temperature)
+                .map_err(|source| LearnerError::WarmStart {
+                    path: init.path.clone(),
+                    source,
+                })?;
         }
         return Ok((learner, Progress::default(), None));
     }
@@ -377,7 +376,7 @@ mod tests {
         bad[3].reinforce.learning_rate = f64::NAN;
         bad[4].reinforce.steps_per_batch = 0;
         bad[5].reinforce.epochs = 0;
-        bad[6].eval = EvalSchedule::new(5, 20_000, 0);
+        bad[6].eval = EvalSchedule::new(5, 20_000, 0, 32);
         // A cap below the budget.
         bad[7].max_steps = 999;
         for o in bad {
