@@ -339,7 +339,7 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
-    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.every > 0)?;
+    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.bar())?;
     let kind = ActorKind::for_continuous(o.lander.continuous);
     let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();

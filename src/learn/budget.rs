@@ -21,6 +21,15 @@ impl LandingBar {
         min_landed: 0.9,
     };
 
+    /// What a confirmation on fresh seeds must show for its policy to count as landing: ≥ 200
+    /// and ≥ 95% landed. The margin over [`Self::DEFAULT`] is what makes the policy pass that
+    /// bar on other seeds too: on 64 episodes a policy landing 90% shows ≥ 95% one time in
+    /// nine, one landing 97% seven times in eight.
+    pub const CONFIRMED: LandingBar = LandingBar {
+        min_return: 200.0,
+        min_landed: 0.95,
+    };
+
     pub fn passes(&self, r: &EvalReport) -> bool {
         r.episodes > 0 && r.mean_return >= self.min_return && r.landed >= self.min_landed
     }
@@ -59,9 +68,13 @@ pub struct Budget {
 }
 
 impl Budget {
-    /// `total_steps`, then on up to `max_steps` with the default bar when there are
-    /// validations to decide by (`validating`); without them, exactly `total_steps`.
-    pub fn new(total_steps: u64, max_steps: u64, validating: bool) -> Result<Self, CapBelowBudget> {
+    /// `total_steps`, then on up to `max_steps` while the best validation is below `bar`;
+    /// without a bar (no validations to decide by), exactly `total_steps`.
+    pub fn new(
+        total_steps: u64,
+        max_steps: u64,
+        bar: Option<LandingBar>,
+    ) -> Result<Self, CapBelowBudget> {
         if max_steps < total_steps {
             return Err(CapBelowBudget {
                 total_steps,
@@ -70,8 +83,12 @@ impl Budget {
         }
         Ok(Budget {
             total_steps,
-            max_steps: if validating { max_steps } else { total_steps },
-            bar: LandingBar::DEFAULT,
+            max_steps: if bar.is_some() {
+                max_steps
+            } else {
+                total_steps
+            },
+            bar: bar.unwrap_or(LandingBar::DEFAULT),
         })
     }
 
@@ -95,7 +112,7 @@ impl Budget {
     /// What the run's end says of the bar, for the console.
     pub fn verdict(&self, env_steps: u64, landed_at: Option<u64>) -> String {
         let bar = format!(
-            "the landing bar (greedy mean ≥ {}, ≥ {:.0}% landed on the validation seeds)",
+            "the landing bar (greedy mean ≥ {}, ≥ {:.0}% landed in a validation)",
             self.bar.min_return,
             100.0 * self.bar.min_landed
         );
@@ -179,11 +196,11 @@ mod tests {
         assert!(!Budget::fixed(800_000).goes_on(800_000, Some(&below)));
         // Without validations there is nothing to decide by: exactly total_steps.
         assert_eq!(
-            Budget::new(800_000, 1_500_000, false),
+            Budget::new(800_000, 1_500_000, None),
             Ok(Budget::fixed(800_000))
         );
         assert_eq!(
-            Budget::new(800_000, 700_000, true),
+            Budget::new(800_000, 700_000, Some(LandingBar::DEFAULT)),
             Err(CapBelowBudget {
                 total_steps: 800_000,
                 max_steps: 700_000

@@ -212,7 +212,13 @@ pub async fn train<L: Landers>(
             let evaluated = tokio::select! {
                 biased;
                 _ = &mut stop => None,
-                done = validate(landers, &learner.actor, &o.eval, &budget.bar, best.as_ref()) => Some(done),
+                done = validate(
+                    landers,
+                    &learner.actor,
+                    (&o.eval, progress.updates),
+                    &budget.bar,
+                    best.as_ref(),
+                ) => Some(done),
             };
             match evaluated {
                 None => {
@@ -280,22 +286,23 @@ pub async fn train<L: Landers>(
     })
 }
 
-/// The greedy evaluation of `actor` on the validation seeds, and, when it would pass and
-/// be the best so far, on the confirmation seeds as well: the report of all its episodes.
+/// The greedy evaluation of `actor` on the validation seeds after update `updates`, or,
+/// when that would pass and be the best so far, its confirmation on fresh seeds instead.
 async fn validate<L: Landers>(
     landers: &mut L,
     actor: &Actor,
-    eval: &EvalSchedule,
+    (eval, updates): (&EvalSchedule, u64),
     bar: &LandingBar,
     best: Option<&EvalReport>,
 ) -> Result<EvalReport, L::Error> {
-    let mut done = landers.evaluate(actor, &eval.seeds).await?;
-    let report = EvalReport::from_episodes(&done);
+    let report = EvalReport::from_episodes(&landers.evaluate(actor, &eval.seeds).await?);
     if !eval.must_confirm(bar, &report, best) {
         return Ok(report);
     }
-    done.extend(landers.evaluate(actor, &eval.confirm).await?);
-    Ok(EvalReport::from_episodes(&done))
+    let confirmation = landers
+        .evaluate(actor, &eval.confirm_seeds(updates))
+        .await?;
+    Ok(EvalReport::from_episodes(&confirmation))
 }
 
 type InFlight = tokio::task::JoinHandle<(Reinforce, Result<UpdateStats, LearnError>)>;
@@ -578,32 +585,22 @@ mod tests {
         assert_eq!((progress.updates, result.landed_at), (4, None));
     }
 
-    /// The winner's curse: a validation that passes on its seeds is flown again on the
-    /// confirmation seeds, and only a pass on all its episodes stops the run (one lucky
-    /// validation used to stop it and be served).
+    /// The winner's curse: a validation that passes on its seeds is flown again on fresh
+    /// seeds, and that confirmation is the policy's evaluation; only one that meets the
+    /// confirmation's bar stops the run (one lucky validation used to stop it and be served).
     #[test]
     fn regression_a_lucky_validation_neither_stops_the_run_nor_is_served_unconfirmed() {
-        use crate::learn::budget::LandingBar;
         // Validations at updates 2, 4, 6 and 8; 250 passes and 100 is its confirmation.
-        for (confirm, updates, landed_at, best) in
-            [(2, 8, Some(80), 250.0), (0, 6, Some(60), 250.0)]
-        {
+        let script = vec![50.0, 150.0, 250.0, 100.0, 260.0, 240.0];
+        for (confirm, updates, best) in [(2, 8, 240.0), (0, 6, 250.0)] {
             let dir = tempfile::tempdir().unwrap();
+            let eval = EvalSchedule::new(2, 20_000, 2, confirm);
             let o = RunOptions {
-                budget: Budget {
-                    total_steps: 40,
-                    max_steps: 100,
-                    bar: LandingBar::DEFAULT,
-                },
-                ..options(
-                    dir.path(),
-                    40,
-                    EvalSchedule::new(2, 20_000, 2, confirm),
-                    true,
-                )
+                budget: Budget::new(40, 100, eval.bar()).unwrap(),
+                ..options(dir.path(), 40, eval, true)
             };
             let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
-            let mut landers = Scripted::new(vec![50.0, 150.0, 250.0, 100.0, 260.0, 240.0]);
+            let mut landers = Scripted::new(script.clone());
             let result = run_through(
                 ten_step_learner(),
                 &mut progress,
@@ -612,31 +609,31 @@ mod tests {
                 &o,
             );
             assert_eq!(progress.updates, updates, "confirm {confirm}");
-            assert_eq!(result.landed_at, landed_at);
+            assert_eq!(result.landed_at, Some(10 * updates));
             let best_report = result.best.unwrap();
             assert_eq!(best_report.mean_return, best);
-            let evals: Vec<(usize, f64)> = log
+            let evals: Vec<f64> = log
                 .0
                 .iter()
-                .filter_map(|r| r.eval.as_ref().map(|e| (e.episodes, e.mean_return)))
+                .filter_map(|r| r.eval.as_ref().map(|e| e.mean_return))
                 .collect();
             if confirm == 0 {
-                assert_eq!(evals, vec![(2, 50.0), (2, 150.0), (2, 250.0)]);
+                assert_eq!(evals, vec![50.0, 150.0, 250.0]);
                 continue;
             }
-            // The unconfirmed pass is judged on its 4 episodes (175: below the bar, but
-            // better than 150, so the best for a while).
-            assert_eq!(evals, vec![(2, 50.0), (2, 150.0), (4, 175.0), (4, 250.0)]);
-            assert_eq!(best_report.episodes, 4);
+            // The unconfirmed pass is judged by its confirmation (100: below 150, the best).
+            assert_eq!(evals, vec![50.0, 150.0, 100.0, 240.0]);
+            assert_eq!(log.0[5].best.as_ref().unwrap().mean_return, 150.0);
+            let validation = vec![20_000, 20_001];
             assert_eq!(
                 landers.evaluated_on,
                 vec![
-                    vec![20_000, 20_001],
-                    vec![20_000, 20_001],
-                    vec![20_000, 20_001],
-                    vec![20_002, 20_003],
-                    vec![20_000, 20_001],
-                    vec![20_002, 20_003],
+                    validation.clone(),
+                    validation.clone(),
+                    validation.clone(),
+                    vec![30_012, 30_013],
+                    validation,
+                    vec![30_016, 30_017],
                 ]
             );
             let (_, saved) = checkpoint::load(&best_path(&o.policy)).unwrap();

@@ -1,10 +1,13 @@
-//! The greedy validations of a training run: how often, on which seeds, and when a pass
-//! must be confirmed on more seeds before it counts.
+//! The greedy validations of a training run: how often, on which seeds, and how a pass is
+//! confirmed before it counts.
 //!
-//! A run validates dozens of policies and keeps the best: on 32 episodes a policy landing
-//! 85% shows ≥ 29 of 32 landed a quarter of the time, so the best of many is often one the
-//! seeds flattered (the winner's curse). A validation that would pass the bar and be the
-//! best so far is therefore flown again on seeds of its own, and judged on all its episodes.
+//! A run validates dozens of policies on the same seeds and keeps the best, so the best is
+//! often one those seeds flatter (the winner's curse): seed 25 of the continuous lander's
+//! in-process runs served a policy that landed 63 of 64 validation episodes and 90% of 300
+//! others. A validation that passes the report's bar and would be the best so far is
+//! therefore flown again on fresh seeds, seeds no validation of the run has flown, and that
+//! confirmation is the policy's evaluation from then on: it counts as landing (the run
+//! stops, it is served first) only if the confirmation meets [`LandingBar::CONFIRMED`].
 use super::budget::LandingBar;
 use super::checkpoint::Progress;
 use super::report::EvalReport;
@@ -17,9 +20,12 @@ pub struct EvalSchedule {
     pub every: u64,
     /// One episode per seed.
     pub seeds: Vec<u64>,
-    /// Where a passing validation is flown again (one episode per seed; empty: it counts as
-    /// it is).
-    pub confirm: Vec<u64>,
+    /// Episodes of a confirmation (0: a validation counts as it is, against the report's
+    /// bar).
+    pub confirm_episodes: u64,
+    /// The confirmations' seeds: after update u, `confirm_episodes` of them from
+    /// `confirm_from + u × confirm_episodes` on, so that no two confirmations share one.
+    pub confirm_from: u64,
 }
 
 impl EvalSchedule {
@@ -27,17 +33,19 @@ impl EvalSchedule {
         EvalSchedule {
             every: 0,
             seeds: Vec::new(),
-            confirm: Vec::new(),
+            confirm_episodes: 0,
+            confirm_from: 0,
         }
     }
 
-    /// `episodes` validation seeds from `first` on, and the `confirm` seeds after them.
-    pub fn new(every: u64, first: u64, episodes: u64, confirm: u64) -> Self {
-        let confirm_from = first + episodes;
+    /// `episodes` validation seeds from `first` on; confirmations of `confirm_episodes`
+    /// from `first + 10000` on (past every validation seed of a run of fewer than 10000).
+    pub fn new(every: u64, first: u64, episodes: u64, confirm_episodes: u64) -> Self {
         EvalSchedule {
             every,
-            seeds: (first..confirm_from).collect(),
-            confirm: (confirm_from..confirm_from + confirm).collect(),
+            seeds: (first..first + episodes).collect(),
+            confirm_episodes,
+            confirm_from: first + 10_000,
         }
     }
 
@@ -49,16 +57,34 @@ impl EvalSchedule {
             && (last || progress.updates.is_multiple_of(self.every))
     }
 
-    /// Whether the validation `report` is flown again on the confirmation seeds before it
-    /// is judged: when it passes `bar` and would be preferred to `best`, the only case where
-    /// its luck would decide what is served (or when the run stops).
+    /// The bar a run's evaluations are judged by (None: no validation, nothing to judge):
+    /// the confirmation's when validations are confirmed, the report's when not.
+    pub fn bar(&self) -> Option<LandingBar> {
+        (self.every > 0).then_some(if self.confirm_episodes > 0 {
+            LandingBar::CONFIRMED
+        } else {
+            LandingBar::DEFAULT
+        })
+    }
+
+    /// The seeds of the confirmation after update `updates`.
+    pub fn confirm_seeds(&self, updates: u64) -> Vec<u64> {
+        let first = self.confirm_from + updates * self.confirm_episodes;
+        (first..first + self.confirm_episodes).collect()
+    }
+
+    /// Whether the validation `report` is confirmed before it is judged: when it passes the
+    /// report's bar and would be the best so far were it confirmed (`best` does not land by
+    /// `bar`, or has a lower mean return).
     pub fn must_confirm(
         &self,
         bar: &LandingBar,
         report: &EvalReport,
         best: Option<&EvalReport>,
     ) -> bool {
-        !self.confirm.is_empty() && bar.passes(report) && bar.prefers(report, best)
+        self.confirm_episodes > 0
+            && LandingBar::DEFAULT.passes(report)
+            && best.is_none_or(|b| !bar.passes(b) || report.mean_return > b.mean_return)
     }
 }
 
@@ -80,14 +106,29 @@ mod tests {
         assert!(!EvalSchedule::off().due(&at(5), true));
     }
 
+    /// Every confirmation flies seeds of its own, past the validation seeds.
     #[test]
-    fn the_confirmation_seeds_follow_the_validation_seeds() {
-        let s = EvalSchedule::new(5, 20_000, 3, 2);
-        assert_eq!(s.seeds, vec![20_000, 20_001, 20_002]);
-        assert_eq!(s.confirm, vec![20_003, 20_004]);
+    fn no_two_confirmations_share_a_seed() {
+        let s = EvalSchedule::new(5, 20_000, 32, 4);
+        assert_eq!(s.confirm_seeds(0), vec![30_000, 30_001, 30_002, 30_003]);
+        assert_eq!(s.confirm_seeds(10), vec![30_040, 30_041, 30_042, 30_043]);
+        assert_eq!(s.confirm_seeds(11)[0], 30_044);
     }
 
-    /// Only a validation whose luck would change what is served is flown again.
+    #[test]
+    fn confirmed_validations_are_judged_by_the_confirmation_bar() {
+        assert_eq!(
+            EvalSchedule::new(5, 20_000, 32, 64).bar(),
+            Some(LandingBar::CONFIRMED)
+        );
+        assert_eq!(
+            EvalSchedule::new(5, 20_000, 32, 0).bar(),
+            Some(LandingBar::DEFAULT)
+        );
+        assert_eq!(EvalSchedule::off().bar(), None);
+    }
+
+    /// Only a validation that could change what is served is confirmed.
     #[test]
     fn only_a_pass_that_would_be_the_best_is_confirmed() {
         let report = |mean_return, landed| EvalReport {
@@ -96,25 +137,30 @@ mod tests {
             landed,
             ..Default::default()
         };
-        let bar = LandingBar::DEFAULT;
-        let s = EvalSchedule::new(5, 20_000, 32, 32);
-        let (passing, better, failing) =
-            (report(230.0, 0.95), report(260.0, 1.0), report(250.0, 0.8));
+        let bar = LandingBar::CONFIRMED;
+        let s = EvalSchedule::new(5, 20_000, 32, 64);
+        let passing = report(230.0, 0.91);
+        let (landing, below_it, failing) =
+            (report(260.0, 1.0), report(260.0, 0.92), report(250.0, 0.8));
         assert!(s.must_confirm(&bar, &passing, None));
         assert!(
             s.must_confirm(&bar, &passing, Some(&failing)),
             "a pass beats a fail"
         );
         assert!(
+            s.must_confirm(&bar, &passing, Some(&below_it)),
+            "a best below the confirmation's bar lands no better"
+        );
+        assert!(
             !s.must_confirm(&bar, &failing, None),
             "below the bar: judged as it is"
         );
         assert!(
-            !s.must_confirm(&bar, &passing, Some(&better)),
-            "not the best: never served"
+            !s.must_confirm(&bar, &passing, Some(&landing)),
+            "never served"
         );
-        assert!(s.must_confirm(&bar, &better, Some(&passing)));
+        assert!(s.must_confirm(&bar, &report(270.0, 0.95), Some(&landing)));
         let unconfirmed = EvalSchedule::new(5, 20_000, 32, 0);
-        assert!(!unconfirmed.must_confirm(&bar, &passing, None));
+        assert!(!unconfirmed.must_confirm(&LandingBar::DEFAULT, &passing, None));
     }
 }

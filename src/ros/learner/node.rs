@@ -100,7 +100,7 @@ pub struct LearnOptions {
 impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
-        Budget::new(self.total_steps, self.max_steps, self.eval.every > 0)
+        Budget::new(self.total_steps, self.max_steps, self.eval.bar())
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
