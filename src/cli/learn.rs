@@ -31,8 +31,8 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = 800_000, value_parser = count::<u64>())]
     pub total_steps: u64,
     /// Past --total-steps, training goes on while the best validated policy is below the
-    /// landing bar (greedy mean >= 200 and >= 95% landed on a confirmation, see
-    /// --confirm-episodes; >= 90% on the validation seeds without), one
+    /// landing bar (greedy mean >= 200 and >= 90% landed, on a confirmation with a
+    /// margin, see --confirm-episodes), one
     /// evaluation period at a time, up to this many steps (default: 1.875 x --total-steps,
     /// 1.5M for 800k; --total-steps: exactly that). Needs --eval-every > 0.
     #[arg(long, value_parser = count::<u64>())]
@@ -138,7 +138,9 @@ pub struct TrainArgs {
     /// A validation that passes the landing bar and would be the best so far is flown again
     /// on this many fresh seeds (--eval-seed + 10000 on, no two confirmations sharing one),
     /// and that confirmation is its evaluation: the policy counts as landing (the run
-    /// stops, it is served first) when the confirmation shows >= 200 and >= 95% landed.
+    /// stops, it is served first) when the confirmation meets the bar at the lower end of
+    /// its one-sided 90% confidence bound (on 64 episodes: >= 61 landed, and the mean
+    /// return 1.28 standard errors above 200).
     /// The run's validation seeds flatter the best of many policies flown on them (0: no
     /// confirmation; a validation counts as it is, against the 90% bar).
     #[arg(long, default_value_t = 64)]

@@ -1,37 +1,44 @@
 //! How long a run trains: the tutorial's `total_steps`, then, while the best validated
 //! policy is below the landing bar, on a validation period at a time up to `max_steps`,
 //! stopping at the first validation that passes.
-use serde::{Deserialize, Serialize};
-
 use super::report::EvalReport;
 
 /// What a served policy must do on its validation episodes: a mean greedy return of at
 /// least `min_return` with at least `min_landed` of them landed (Gymnasium calls 200
-/// solved; a hovering policy can score near 200 and land nothing).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// solved; a hovering policy can score near 200 and land nothing), both at the lower end
+/// of a one-sided confidence bound `z` standard errors wide (0: as measured).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LandingBar {
     pub min_return: f64,
     pub min_landed: f64,
+    pub z: f64,
 }
 
 impl LandingBar {
-    /// ≥ 200 and ≥ 90% landed: the bar every benchmark of the README holds a policy to.
+    /// ≥ 200 and ≥ 90% landed, as measured: the bar every benchmark of the README holds a
+    /// policy to on its 100 report episodes.
     pub const DEFAULT: LandingBar = LandingBar {
         min_return: 200.0,
         min_landed: 0.9,
+        z: 0.0,
     };
 
-    /// What a confirmation on fresh seeds must show for its policy to count as landing: ≥ 200
-    /// and ≥ 95% landed. The margin over [`Self::DEFAULT`] is what makes the policy pass that
-    /// bar on other seeds too: on 64 episodes a policy landing 90% shows ≥ 95% one time in
-    /// nine, one landing 97% seven times in eight.
+    /// What a confirmation on fresh seeds must show for its policy to count as landing: the
+    /// same bar at the lower end of its one-sided 90% confidence bound (z = 1.28). A policy
+    /// just at the bar passes another 100 episodes half the time; this margin is what makes
+    /// it pass them. On 64 episodes it asks ≥ 61 landed (a policy landing 90% shows that one
+    /// time in nine, one landing 97% seven times in eight) and a mean return 1.28 standard
+    /// errors above 200 (211 for a spread of 69 between episodes).
     pub const CONFIRMED: LandingBar = LandingBar {
         min_return: 200.0,
-        min_landed: 0.95,
+        min_landed: 0.9,
+        z: 1.281_551_565_544_6,
     };
 
     pub fn passes(&self, r: &EvalReport) -> bool {
-        r.episodes > 0 && r.mean_return >= self.min_return && r.landed >= self.min_landed
+        r.episodes > 0
+            && r.mean_return_bounds(self.z).0 >= self.min_return
+            && r.landed_bounds(self.z).0 >= self.min_landed
     }
 
     /// Whether `candidate` is a better policy to serve than `best`: one that passes beats
@@ -112,9 +119,14 @@ impl Budget {
     /// What the run's end says of the bar, for the console.
     pub fn verdict(&self, env_steps: u64, landed_at: Option<u64>) -> String {
         let bar = format!(
-            "the landing bar (greedy mean ≥ {}, ≥ {:.0}% landed in a validation)",
+            "the landing bar (greedy mean ≥ {}, ≥ {:.0}% landed {})",
             self.bar.min_return,
-            100.0 * self.bar.min_landed
+            100.0 * self.bar.min_landed,
+            if self.bar.z > 0.0 {
+                "in a confirmation on fresh seeds, with its margin"
+            } else {
+                "on the validation seeds"
+            }
         );
         match landed_at {
             Some(at) => format!("{bar} was met at {at} env steps"),
@@ -159,6 +171,34 @@ mod tests {
             !bar.passes(&EvalReport::default()),
             "no episodes pass nothing"
         );
+    }
+
+    /// The confirmation's bar holds at the lower end of its bound: the margin grows with the
+    /// episodes' spread and shrinks with their number.
+    #[test]
+    fn the_confirmation_bar_holds_at_the_lower_end_of_its_confidence_bound() {
+        let bar = LandingBar::CONFIRMED;
+        let at = |episodes, landed, mean_return, std_return| EvalReport {
+            episodes,
+            mean_return,
+            std_return,
+            landed,
+            ..Default::default()
+        };
+        assert!(bar.passes(&at(64, 61.0 / 64.0, 250.0, 40.0)));
+        assert!(
+            !bar.passes(&at(64, 60.0 / 64.0, 250.0, 40.0)),
+            "60 of 64 is below"
+        );
+        assert!(bar.passes(&at(32, 1.0, 250.0, 40.0)), "32 of 32 is enough");
+        // 200 + 1.28 × 69 / 8 = 211: a mean of 205 with that spread is not enough.
+        assert!(!bar.passes(&at(64, 1.0, 205.0, 69.0)));
+        assert!(bar.passes(&at(64, 1.0, 212.0, 69.0)));
+        assert!(
+            bar.passes(&at(64, 1.0, 205.0, 20.0)),
+            "consistent landings need less"
+        );
+        assert!(LandingBar::DEFAULT.passes(&at(64, 60.0 / 64.0, 205.0, 69.0)));
     }
 
     #[test]

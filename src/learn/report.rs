@@ -69,14 +69,25 @@ impl EvalReport {
     /// binomial proportion): what `episodes` episodes can tell. 10 episodes all landed
     /// say only ≥ 72%; 50 tell a policy landing 90% from one landing 70%.
     pub fn landed_interval(&self) -> (f64, f64) {
+        self.landed_bounds(1.959_963_984_540_054)
+    }
+
+    /// The landed fraction's Wilson score interval `z` standard errors wide (0: the
+    /// fraction itself at both ends).
+    pub fn landed_bounds(&self, z: f64) -> (f64, f64) {
         if self.episodes == 0 {
             return (0.0, 1.0);
         }
-        const Z: f64 = 1.959_963_984_540_054;
         let (n, p) = (self.episodes as f64, self.landed);
-        let centre = (p + Z * Z / (2.0 * n)) / (1.0 + Z * Z / n);
-        let half = Z / (1.0 + Z * Z / n) * (p * (1.0 - p) / n + Z * Z / (4.0 * n * n)).sqrt();
+        let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+        let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
         ((centre - half).max(0.0), (centre + half).min(1.0))
+    }
+
+    /// The mean return ± `z` standard errors (the episodes' spread over √episodes).
+    pub fn mean_return_bounds(&self, z: f64) -> (f64, f64) {
+        let half = z * self.std_return / (self.episodes.max(1) as f64).sqrt();
+        (self.mean_return - half, self.mean_return + half)
     }
 
     /// `mean return 251.3, landed 47 of 50 (94%; 95% interval 84–98%)`.

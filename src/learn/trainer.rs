@@ -592,7 +592,8 @@ mod tests {
     fn regression_a_lucky_validation_neither_stops_the_run_nor_is_served_unconfirmed() {
         // Validations at updates 2, 4, 6 and 8; 250 passes and 100 is its confirmation.
         let script = vec![50.0, 150.0, 250.0, 100.0, 260.0, 240.0];
-        for (confirm, updates, best) in [(2, 8, 240.0), (0, 6, 250.0)] {
+        // 16 confirmation episodes all landed are ≥ 90% at the confirmation's confidence.
+        for (confirm, updates, best) in [(16, 8, 240.0), (0, 6, 250.0)] {
             let dir = tempfile::tempdir().unwrap();
             let eval = EvalSchedule::new(2, 20_000, 2, confirm);
             let o = RunOptions {
@@ -631,9 +632,9 @@ mod tests {
                     validation.clone(),
                     validation.clone(),
                     validation.clone(),
-                    vec![30_012, 30_013],
+                    (30_096..30_112).collect(),
                     validation,
-                    vec![30_016, 30_017],
+                    (30_128..30_144).collect(),
                 ]
             );
             let (_, saved) = checkpoint::load(&best_path(&o.policy)).unwrap();
