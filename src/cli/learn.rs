@@ -37,6 +37,11 @@ pub struct TrainArgs {
     /// 1.5M for 800k; --total-steps: exactly that). Needs --eval-every > 0.
     #[arg(long, value_parser = count::<u64>())]
     pub max_steps: Option<u64>,
+    /// Past --total-steps, below the bar: the learning rate's and the entropy bonus's
+    /// schedules start again over the steps left to --max-steps (false: the run goes on at
+    /// the schedules' end, 5% of the rate and no bonus, and learns little more).
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = true)]
+    pub restart_schedules: bool,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
@@ -307,6 +312,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         reinforce: t.reinforce(),
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
+        restart_schedules: t.restart_schedules,
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),

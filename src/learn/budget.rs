@@ -42,11 +42,13 @@ impl LandingBar {
     }
 
     /// Whether `candidate` is a better policy to serve than `best`: one that passes beats
-    /// one that does not, then the higher mean return wins; the first of equals stays.
+    /// one that does not, and below a bar with a margin, one that passes the report's bar
+    /// as measured beats one that does not either (a confirmation landing 92% beats a
+    /// validation landing 80% with a higher mean); then the higher mean return wins; the
+    /// first of equals stays.
     pub fn prefers(&self, candidate: &EvalReport, best: Option<&EvalReport>) -> bool {
-        best.is_none_or(|b| {
-            (self.passes(candidate), candidate.mean_return) > (self.passes(b), b.mean_return)
-        })
+        let rank = |r: &EvalReport| (self.passes(r), LandingBar::DEFAULT.passes(r), r.mean_return);
+        best.is_none_or(|b| rank(candidate) > rank(b))
     }
 }
 
@@ -72,6 +74,9 @@ pub struct Budget {
     /// extension).
     pub max_steps: u64,
     pub bar: LandingBar,
+    /// Past `total_steps`, the learning rate's and the entropy bonus's schedules start
+    /// again over what is left up to the cap (false: they stay where they ended).
+    pub restart_schedules: bool,
 }
 
 impl Budget {
@@ -96,7 +101,34 @@ impl Budget {
                 total_steps
             },
             bar: bar.unwrap_or(LandingBar::DEFAULT),
+            restart_schedules: false,
         })
+    }
+
+    /// The same, its schedules restarted past `total_steps` or not.
+    pub fn restarting_schedules(self, restart_schedules: bool) -> Self {
+        Budget {
+            restart_schedules,
+            ..self
+        }
+    }
+
+    /// Where the update after `env_steps` stands in the schedules, as (done, of): the
+    /// run's own up to `total_steps`; past it, with `restart_schedules`, schedules of their
+    /// own over the steps left to the cap. A run still below the bar at `total_steps`
+    /// otherwise goes on at 5% of the rate and without the bonus, and learns little more.
+    pub fn schedule_point(&self, env_steps: u64) -> (u64, u64) {
+        if self.restart_schedules
+            && env_steps >= self.total_steps
+            && self.max_steps > self.total_steps
+        {
+            (
+                env_steps - self.total_steps,
+                self.max_steps - self.total_steps,
+            )
+        } else {
+            (env_steps, self.total_steps)
+        }
     }
 
     /// Exactly `total_steps`, whatever the validations say.
@@ -105,6 +137,7 @@ impl Budget {
             total_steps,
             max_steps: total_steps,
             bar: LandingBar::DEFAULT,
+            restart_schedules: false,
         }
     }
 
@@ -220,6 +253,7 @@ mod tests {
             total_steps: 800_000,
             max_steps: 1_500_000,
             bar: LandingBar::DEFAULT,
+            restart_schedules: false,
         };
         let (below, passing) = (report(180.0, 0.7), report(250.0, 0.95));
         // Before total_steps it always goes on, passing or not.
@@ -249,12 +283,31 @@ mod tests {
         assert_eq!(default_max_steps(800_000), 1_500_000);
     }
 
+    /// Past the budget, a run below the bar learns again at the rate's start (it went on
+    /// at 5% of it and without the entropy bonus).
+    #[test]
+    fn past_the_budget_the_schedules_start_again_over_what_is_left() {
+        let budget = Budget::new(800_000, 1_500_000, Some(LandingBar::DEFAULT)).unwrap();
+        assert_eq!(budget.schedule_point(900_000), (900_000, 800_000));
+        let restarting = budget.restarting_schedules(true);
+        assert_eq!(restarting.schedule_point(400_000), (400_000, 800_000));
+        assert_eq!(restarting.schedule_point(800_000), (0, 700_000));
+        assert_eq!(restarting.schedule_point(1_150_000), (350_000, 700_000));
+        let fixed = Budget::fixed(800_000).restarting_schedules(true);
+        assert_eq!(
+            fixed.schedule_point(800_000),
+            (800_000, 800_000),
+            "no extension"
+        );
+    }
+
     #[test]
     fn the_first_update_past_total_steps_and_the_one_at_the_cap_are_validated() {
         let budget = Budget {
             total_steps: 100,
             max_steps: 200,
             bar: LandingBar::DEFAULT,
+            restart_schedules: false,
         };
         assert!(!budget.must_validate(90, false));
         assert!(budget.must_validate(104, false));
@@ -272,6 +325,7 @@ mod tests {
             total_steps: 100,
             max_steps: 200,
             bar: LandingBar::DEFAULT,
+            restart_schedules: false,
         };
         assert!(budget
             .verdict(120, Some(110))

@@ -170,7 +170,8 @@ pub async fn train<L: Landers>(
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
         let steps: usize = episodes.iter().map(Episode::len).sum();
-        learner.schedule(progress.env_steps, budget.total_steps);
+        let (done, of) = budget.schedule_point(progress.env_steps);
+        learner.schedule(done, of);
         let learning_rate = learner.learning_rate();
         // Past total_steps another batch is likely but not sure: one flown for nothing (the
         // validation passed) is dropped.
@@ -468,6 +469,14 @@ mod tests {
         .unwrap()
     }
 
+    /// A whole run of the ten-step learner on landers whose evaluations follow `script`.
+    fn run_script(o: &RunOptions, script: &[f32]) -> (Progress, Kept, Scripted, RunResult) {
+        let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
+        let mut landers = Scripted::new(script.to_vec());
+        let result = run_through(ten_step_learner(), &mut progress, &mut landers, &mut log, o);
+        (progress, log, landers, result)
+    }
+
     struct Kept(Vec<UpdateRecord>);
 
     impl TrainingLog for Kept {
@@ -540,22 +549,10 @@ mod tests {
         ] {
             let dir = tempfile::tempdir().unwrap();
             let o = RunOptions {
-                budget: Budget {
-                    total_steps: 40,
-                    max_steps: 100,
-                    bar: LandingBar::DEFAULT,
-                },
+                budget: Budget::new(40, 100, Some(LandingBar::DEFAULT)).unwrap(),
                 ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), true)
             };
-            let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
-            let mut landers = Scripted::new(script.clone());
-            let result = run_through(
-                ten_step_learner(),
-                &mut progress,
-                &mut landers,
-                &mut log,
-                &o,
-            );
+            let (progress, log, landers, result) = run_script(&o, &script);
             assert_eq!(progress.updates, updates, "{script:?}");
             assert_eq!(
                 landers.evals,
@@ -600,15 +597,7 @@ mod tests {
                 budget: Budget::new(40, 100, eval.bar()).unwrap(),
                 ..options(dir.path(), 40, eval, true)
             };
-            let (mut progress, mut log) = (Progress::default(), Kept(vec![]));
-            let mut landers = Scripted::new(script.clone());
-            let result = run_through(
-                ten_step_learner(),
-                &mut progress,
-                &mut landers,
-                &mut log,
-                &o,
-            );
+            let (progress, log, landers, result) = run_script(&o, &script);
             assert_eq!(progress.updates, updates, "confirm {confirm}");
             assert_eq!(result.landed_at, Some(10 * updates));
             let best_report = result.best.unwrap();

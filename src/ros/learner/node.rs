@@ -71,6 +71,8 @@ pub struct LearnOptions {
     /// Past `total_steps`, training goes on while the best validated policy is below the
     /// landing bar, up to this (≥ `total_steps`; equal: exactly `total_steps`).
     pub max_steps: u64,
+    /// `Budget::restart_schedules`.
+    pub restart_schedules: bool,
     pub seed: i64,
     pub continuous: bool,
     pub fleet: Fleet,
@@ -101,6 +103,7 @@ impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
         Budget::new(self.total_steps, self.max_steps, self.eval.bar())
+            .map(|b| b.restarting_schedules(self.restart_schedules))
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
@@ -345,6 +348,7 @@ mod tests {
             reinforce: ReinforceConfig::default(),
             total_steps: 1000,
             max_steps: 1000,
+            restart_schedules: false,
             seed: 0,
             continuous: false,
             fleet: Fleet::new("/lander", 1),
