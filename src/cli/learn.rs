@@ -39,8 +39,9 @@ pub struct TrainArgs {
     pub max_steps: Option<u64>,
     /// Past --total-steps, below the bar: the learning rate's and the entropy bonus's
     /// schedules start again over the steps left to --max-steps (false: the run goes on at
-    /// the schedules' end, 5% of the rate and no bonus, and learns little more).
-    #[arg(long, action = clap::ArgAction::Set, default_value_t = true)]
+    /// the schedules' end, 5% of the rate and no bonus). Off by default: the rate's jump
+    /// (20x for the continuous lander) can blow a nearly converged policy up.
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = false)]
     pub restart_schedules: bool,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
