@@ -39,10 +39,11 @@ pub struct TrainArgs {
     pub max_steps: Option<u64>,
     /// Past --total-steps, below the bar: the learning rate's and the entropy bonus's
     /// schedules start again over the steps left to --max-steps (false: the run goes on at
-    /// the schedules' end, 5% of the rate and no bonus). Off by default: the rate's jump
-    /// (20x for the continuous lander) can blow a nearly converged policy up.
-    #[arg(long, action = clap::ArgAction::Set, default_value_t = false)]
-    pub restart_schedules: bool,
+    /// the schedules' end, 5% of the rate and no bonus, and learns little more) [default:
+    /// true for the discrete lander; false for the continuous one, whose rate's 20x jump
+    /// can blow a nearly converged policy up]
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub restart_schedules: Option<bool>,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
@@ -209,6 +210,12 @@ impl TrainArgs {
         }
     }
 
+    /// Whether the schedules start again past --total-steps: by default for the discrete
+    /// lander only.
+    pub fn restart_schedules(&self) -> bool {
+        self.restart_schedules.unwrap_or(!self.continuous)
+    }
+
     /// The cap of the stopping rule.
     pub fn max_steps(&self) -> u64 {
         self.max_steps
@@ -313,7 +320,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         reinforce: t.reinforce(),
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
-        restart_schedules: t.restart_schedules,
+        restart_schedules: t.restart_schedules(),
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),
