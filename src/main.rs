@@ -153,34 +153,31 @@ mod tests {
         assert_eq!(sim.spelling("gravity", "-9.5".into()), "-9.5");
     }
 
-    /// `--target-kl` had no default on the command line, so `lander learn` ran without the
-    /// KL stop that `ReinforceConfig::default()` has (and diverged over topics).
+    /// `lander learn FLAGS...` as parsed.
+    fn learn_args(flags: &[&str]) -> LearnArgs {
+        let args = ["lander", "learn"].iter().chain(flags);
+        let Command::Learn(a) = Cli::parse_from(args).command else {
+            panic!("learn")
+        };
+        a
+    }
+
     /// The schedules start again past --total-steps for the discrete lander only, unless a
     /// flag says otherwise.
     #[test]
     fn the_schedules_restart_by_default_for_the_discrete_lander_only() {
-        let restart = |flags: &[&str]| {
-            let args = ["lander", "learn"].iter().chain(flags);
-            let Command::Learn(a) = Cli::parse_from(args).command else {
-                panic!("learn")
-            };
-            a.train.restart_schedules()
-        };
+        let restart = |flags: &[&str]| learn_args(flags).train.restart_schedules();
         assert!(restart(&[]));
         assert!(!restart(&["--continuous"]));
         assert!(restart(&["--continuous", "--restart-schedules", "true"]));
         assert!(!restart(&["--restart-schedules", "false"]));
     }
 
+    /// `--target-kl` had no default on the command line, so `lander learn` ran without the
+    /// KL stop that `ReinforceConfig::default()` has (and diverged over topics).
     #[test]
     fn regression_the_command_line_defaults_are_the_library_defaults() {
-        let learn = |flags: &[&str]| {
-            let args = ["lander", "learn"].iter().chain(flags);
-            let Command::Learn(a) = Cli::parse_from(args).command else {
-                panic!("learn")
-            };
-            a.train.reinforce()
-        };
+        let learn = |flags: &[&str]| learn_args(flags).train.reinforce();
         assert_eq!(learn(&[]), ReinforceConfig::default());
         let Command::Bench {
             what: Bench::Learn(b),
