@@ -9,6 +9,7 @@ pub mod config;
 pub mod episode;
 pub mod estimators;
 pub mod imitation;
+pub mod landers;
 pub mod policy;
 pub mod reinforce;
 pub mod report;

@@ -3,7 +3,7 @@
 //! By default each update runs on a thread of its own while the landers collect the next
 //! batch with the policy from before it (`RunOptions::overlap`).
 //! Where the episodes come from (landers over ROS topics, or in-process ones) and where the
-//! records go are the caller's: [`Landers`] and [`TrainingLog`] (in `update_record.rs`).
+//! records go are the caller's: [`Landers`] (in `landers.rs`) and [`TrainingLog`] (in `update_record.rs`).
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -11,40 +11,12 @@ use super::actor_copy::ActorCopy;
 use super::budget::{Budget, LandingBar};
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::episode::Episode;
+use super::landers::Landers;
 use super::policy::Actor;
 use super::reinforce::{LearnError, Reinforce, UpdateStats};
 use super::report::{EvalReport, Finished};
 use super::update_record::{TrainingLog, UpdateRecord};
 use super::validation::EvalSchedule;
-
-/// A source of episodes: the landers a learner flies.
-#[allow(async_fn_in_trait)] // used by generics in this crate, never as `dyn` or across threads
-pub trait Landers {
-    type Error: std::error::Error + Send + Sync + 'static;
-
-    /// Flies every lander with `actor` (sampling, or greedy) until `enough` says the
-    /// episodes finished so far suffice; episodes still in flight go on at the next call.
-    async fn fly(
-        &mut self,
-        actor: &Actor,
-        sample: bool,
-        enough: &mut dyn FnMut(&[Finished]) -> bool,
-    ) -> Result<Vec<Finished>, Self::Error>;
-
-    /// One greedy episode from each of `seeds` (Gymnasium's `reset(seed)`), on as many
-    /// landers at once as there are. Training episodes interrupted by it are not learnt
-    /// from, and the training data goes on from random streams of its own (not the
-    /// validation seeds'). Landers it does not need may go on flying training episodes
-    /// meanwhile; the next `fly` returns those first.
-    async fn evaluate(
-        &mut self,
-        actor: &Actor,
-        seeds: &[u64],
-    ) -> Result<Vec<Finished>, Self::Error>;
-
-    /// Episodes thrown away because their stream broke.
-    fn dropped(&self) -> u64;
-}
 
 #[derive(Clone, Debug)]
 pub struct RunOptions {

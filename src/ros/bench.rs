@@ -4,10 +4,10 @@ use std::time::{Duration, Instant};
 use ros2_client::NodeOptions;
 use serde::Serialize;
 
+use crate::learn::landers::Landers;
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::Reinforce;
 use crate::learn::report::Finished;
-use crate::learn::trainer::Landers;
 use crate::local::LocalLanders;
 use crate::ros::graph::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
 use crate::ros::graph::setup::{new_node, SetupError};

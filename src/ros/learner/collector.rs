@@ -10,10 +10,10 @@ use futures::future::select_all;
 use indicatif::ProgressBar;
 use ros2_client::{Context, Node, NodeOptions};
 
+use crate::learn::landers::Landers;
 use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::report::{Ending, Finished};
 use crate::learn::rollout::ActorAction;
-use crate::learn::trainer::Landers;
 use crate::ros::graph::msgs::{
     LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
 };
