@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::actor_copy::ActorCopy;
-use super::budget::{Budget, LandingBar};
+use super::budget::Budget;
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::episode::Episode;
 use super::landers::Landers;
@@ -185,13 +185,8 @@ pub async fn train<L: Landers>(
             let evaluated = tokio::select! {
                 biased;
                 _ = &mut stop => None,
-                done = validate(
-                    landers,
-                    &learner.actor,
-                    (&o.eval, progress.updates),
-                    &budget.bar,
-                    best.as_ref(),
-                ) => Some(done),
+                done = validate(landers, &learner.actor, &o.eval, progress.updates, best.as_ref())
+                    => Some(done),
             };
             match evaluated {
                 None => {
@@ -264,12 +259,12 @@ pub async fn train<L: Landers>(
 async fn validate<L: Landers>(
     landers: &mut L,
     actor: &Actor,
-    (eval, updates): (&EvalSchedule, u64),
-    bar: &LandingBar,
+    eval: &EvalSchedule,
+    updates: u64,
     best: Option<&EvalReport>,
 ) -> Result<EvalReport, L::Error> {
     let report = EvalReport::from_episodes(&landers.evaluate(actor, &eval.seeds).await?);
-    if !eval.must_confirm(bar, &report, best) {
+    if !eval.must_confirm(&report, best) {
         return Ok(report);
     }
     let confirmation = landers

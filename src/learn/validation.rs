@@ -75,16 +75,13 @@ impl EvalSchedule {
 
     /// Whether the validation `report` is confirmed before it is judged: when it passes the
     /// report's bar and would be the best so far were it confirmed (`best` does not land by
-    /// `bar`, or has a lower mean return).
-    pub fn must_confirm(
-        &self,
-        bar: &LandingBar,
-        report: &EvalReport,
-        best: Option<&EvalReport>,
-    ) -> bool {
+    /// the confirmation's bar, or has a lower mean return).
+    pub fn must_confirm(&self, report: &EvalReport, best: Option<&EvalReport>) -> bool {
         self.confirm_episodes > 0
             && LandingBar::DEFAULT.passes(report)
-            && best.is_none_or(|b| !bar.passes(b) || report.mean_return > b.mean_return)
+            && best.is_none_or(|b| {
+                !LandingBar::CONFIRMED.passes(b) || report.mean_return > b.mean_return
+            })
     }
 }
 
@@ -137,30 +134,26 @@ mod tests {
             landed,
             ..Default::default()
         };
-        let bar = LandingBar::CONFIRMED;
         let s = EvalSchedule::new(5, 20_000, 32, 64);
         let passing = report(230.0, 0.91);
         let (landing, below_it, failing) =
             (report(260.0, 1.0), report(260.0, 0.92), report(250.0, 0.8));
-        assert!(s.must_confirm(&bar, &passing, None));
+        assert!(s.must_confirm(&passing, None));
         assert!(
-            s.must_confirm(&bar, &passing, Some(&failing)),
+            s.must_confirm(&passing, Some(&failing)),
             "a pass beats a fail"
         );
         assert!(
-            s.must_confirm(&bar, &passing, Some(&below_it)),
+            s.must_confirm(&passing, Some(&below_it)),
             "a best below the confirmation's bar lands no better"
         );
         assert!(
-            !s.must_confirm(&bar, &failing, None),
+            !s.must_confirm(&failing, None),
             "below the bar: judged as it is"
         );
-        assert!(
-            !s.must_confirm(&bar, &passing, Some(&landing)),
-            "never served"
-        );
-        assert!(s.must_confirm(&bar, &report(270.0, 0.95), Some(&landing)));
+        assert!(!s.must_confirm(&passing, Some(&landing)), "never served");
+        assert!(s.must_confirm(&report(270.0, 0.95), Some(&landing)));
         let unconfirmed = EvalSchedule::new(5, 20_000, 32, 0);
-        assert!(!unconfirmed.must_confirm(&LandingBar::DEFAULT, &passing, None));
+        assert!(!unconfirmed.must_confirm(&passing, None));
     }
 }
