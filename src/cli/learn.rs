@@ -149,8 +149,9 @@ pub struct TrainArgs {
     /// its one-sided 90% confidence bound (on 64 episodes: >= 61 landed, and the mean
     /// return 1.28 standard errors above 200).
     /// The run's validation seeds flatter the best of many policies flown on them (0: no
-    /// confirmation; a validation counts as it is, against the 90% bar).
-    #[arg(long, default_value_t = 64)]
+    /// confirmation; a validation counts as it is, against the 90% bar; at most 10000).
+    #[arg(long, default_value_t = 64,
+          value_parser = clap::value_parser!(u64).range(0..=10_000))]
     pub confirm_episodes: u64,
     /// First validation seed (10000.. stays for reporting).
     #[arg(long, default_value_t = 20_000)]
