@@ -54,6 +54,12 @@ fn a_secured_graph_trains_and_no_one_else_steers_or_listens() {
         "{}",
         read("learn.txt")
     );
+    // Through the sim's batch endpoint, which a secured sim announces seconds late.
+    assert!(
+        read("learn.txt").contains("2 landers in 1 sim, through the batch endpoint"),
+        "{}",
+        read("learn.txt")
+    );
     // The unsecured participant saw no writer, heard no state and reached no reader.
     let heard = result_json(&read("listener.txt"));
     assert_eq!(heard["states"], 0, "{heard}");

@@ -354,6 +354,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         return Ok(());
     };
     out!("trained {} env steps: {}", report.env_steps, report.verdict);
+    out!("landers: {}", report.link);
     if let Some(best) = &report.best_validation {
         out!("best validation: {}", best.summary());
     }

@@ -20,8 +20,9 @@ use crate::ros::graph::msgs::{
 use crate::ros::graph::setup::new_node;
 use crate::ros::learner::client::{BatchClient, ClientError, LanderClient, LanderTopics};
 pub use crate::ros::learner::collect_error::CollectError;
+use crate::ros::learner::discovery;
 use crate::ros::learner::episode_stream::{EpisodeStream, Next};
-use crate::ros::learner::fleet::{Interface, BATCH_DISCOVERY};
+use crate::ros::learner::fleet::Interface;
 use crate::ros::learner::pilot::{Evaluating, Pilot, Policy};
 use crate::ros::learner::turns::{Turns, PATIENCE};
 
@@ -191,6 +192,8 @@ pub struct Collector {
     /// The batch endpoints some of the landers are driven through (the others: their own
     /// topics).
     batches: Vec<BatchGroup>,
+    /// Sim processes (namespaces) the landers are in.
+    sims: usize,
     /// The order in which the landers' states are taken in and answered.
     turns: Turns,
     /// Commands to send at the end of the round, by lander.
@@ -209,6 +212,35 @@ pub struct Collector {
     /// Round trips through the batch endpoints (a command message out, the message of
     /// the states it stepped in), while they are recorded.
     round_trips: Option<Vec<Duration>>,
+}
+
+/// How a collector reaches its landers: how many of its sims through their batch
+/// endpoints, the others' landers through each lander's own topics.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Link {
+    pub landers: usize,
+    pub sims: usize,
+    pub batched: usize,
+}
+
+impl std::fmt::Display for Link {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        let Link {
+            landers,
+            sims,
+            batched,
+        } = self;
+        let plural = if *sims == 1 { "" } else { "s" };
+        write!(f, "{landers} landers in {sims} sim{plural}, ")?;
+        match *batched {
+            0 => write!(f, "each through its own topics"),
+            b if b == *sims => write!(f, "through the batch endpoint{plural}"),
+            b => write!(
+                f,
+                "{b} through their batch endpoints, the others' landers through their own topics"
+            ),
+        }
+    }
 }
 
 /// No state from any lander for this long, while waiting for one, is reported: a sim
@@ -231,21 +263,17 @@ impl Collector {
             Interface::Batched => vec![true; groups.len()],
             Interface::PerLander => vec![false; groups.len()],
             Interface::Auto => {
-                let topics: Vec<String> = groups
-                    .iter()
-                    .map(|(ns, _)| BatchClient::states_topic(ns))
-                    .collect();
-                let offered = |node: &Node| -> Vec<bool> {
-                    topics.iter().map(|t| node.publisher_count(t) > 0).collect()
-                };
-                let deadline = Instant::now() + BATCH_DISCOVERY;
-                // Discovery runs on RustDDS's threads: polling it blocks nothing else.
-                while !offered(&node).iter().all(|&b| b) && Instant::now() < deadline {
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-                offered(&node)
+                let seen = |topic: &str| node.publisher_count(topic) > 0;
+                discovery::batch_endpoints(groups.len(), |i| {
+                    let (namespace, landers) = &groups[i];
+                    (
+                        seen(&BatchClient::states_topic(namespace)),
+                        landers.iter().all(|t| seen(&t.state)),
+                    )
+                })
             }
         };
+        let sims = groups.len();
         let (mut slots, mut batches) = (Vec::new(), Vec::new());
         for ((namespace, topics), batched) in groups.into_iter().zip(batched) {
             if batched {
@@ -268,6 +296,7 @@ impl Collector {
         Ok(Collector {
             slots,
             batches,
+            sims,
             turns,
             outbox: Vec::new(),
             fresh_seed: FRESH_SEEDS,
@@ -295,9 +324,13 @@ impl Collector {
         self.round_trips.as_deref().unwrap_or_default()
     }
 
-    /// How many of the sims are driven through their batch endpoints.
-    pub fn batched(&self) -> usize {
-        self.batches.len()
+    /// How the landers are reached.
+    pub fn link(&self) -> Link {
+        Link {
+            landers: self.slots.len(),
+            sims: self.sims,
+            batched: self.batches.len(),
+        }
     }
 
     /// Holds a message of states from batch endpoint `k` for their groups' turns (landers it

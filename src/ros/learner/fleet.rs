@@ -1,16 +1,14 @@
 //! Which landers a node drives ([`Fleet`]: namespaces and landers in each), their
 //! namespaces and topics as `lander sim --landers N` names them, and how states and
 //! commands travel ([`Interface`]).
-use std::time::Duration;
-
 use crate::ros::learner::client::LanderTopics;
 use crate::spec::Choice;
 
 /// How the collector exchanges states and commands with the sims.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Interface {
-    /// The batch endpoint if a sim process offers one in the namespace (its publisher is
-    /// discovered within [`BATCH_DISCOVERY`]), else each lander's own topics.
+    /// The batch endpoint if a sim process offers one in the namespace, else each lander's
+    /// own topics (what waits for the sims to show: [`super::discovery`]).
     #[default]
     Auto,
     /// `<namespace>/batch/states` and `<namespace>/batch/thrust`: two messages per round.
@@ -30,9 +28,6 @@ impl Choice for Interface {
         }
     }
 }
-
-/// How long [`Interface::Auto`] looks for a sim's batch endpoint (discovery takes 0.1–1 s).
-pub const BATCH_DISCOVERY: Duration = Duration::from_millis(1500);
 
 /// Which landers a node drives: `landers` in each of `namespaces`, one `lander sim
 /// --landers N` process each (a user with more cores, or hosts, adds sims).

@@ -7,6 +7,7 @@
 pub mod client;
 pub mod collect_error;
 pub mod collector;
+pub mod discovery;
 pub mod episode_stream;
 pub mod fleet;
 pub mod node;

@@ -22,7 +22,7 @@ use crate::learn::trainer::{self, best_path, RunOptions, TrainError};
 use crate::learn::validation::EvalSchedule;
 use crate::learn::warm_start::WarmStartError;
 use crate::ros::graph::setup::SetupError;
-use crate::ros::learner::collector::{CollectError, Collector};
+use crate::ros::learner::collector::{CollectError, Collector, Link};
 use crate::ros::learner::fleet::{Fleet, Interface};
 use crate::ros::learner::pilot::Policy;
 use crate::ros::learner::training_log::StatsLog;
@@ -188,6 +188,8 @@ pub struct LearnReport {
     pub best_validation: Option<EvalReport>,
     /// The served episodes (None when `stop` came while serving).
     pub served: Option<EvalReport>,
+    /// How the landers were reached.
+    pub link: Link,
 }
 
 /// Trains, checkpoints, then serves the greedy policy (the best one unless `o.serve` says
@@ -258,6 +260,7 @@ pub async fn learn(
         verdict: budget.verdict(progress.env_steps, result.landed_at),
         best_validation: result.best.clone(),
         served: None,
+        link: collector.link(),
     };
     let served = result.served(o.serve, &o.policy, &log.run)?;
     let serving = serve(
