@@ -194,8 +194,8 @@ pub struct BenchOptions {
     /// `LearnOptions::max_steps`: past `total_steps`, on while the best validation is
     /// below the landing bar, up to this.
     pub max_steps: u64,
-    /// `Budget::restart_schedules`.
-    pub restart_schedules: bool,
+    /// `Budget::restart`.
+    pub restart: Option<f64>,
     pub checkpoint_every: u64,
     /// `RunOptions::overlap`.
     pub overlap: bool,
@@ -342,8 +342,8 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
-    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.bar())?
-        .restarting_schedules(o.restart_schedules);
+    let budget =
+        Budget::new(o.total_steps, o.max_steps, o.eval.bar())?.restarting_schedules(o.restart);
     let kind = ActorKind::for_continuous(o.lander.continuous);
     let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();

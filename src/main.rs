@@ -162,15 +162,18 @@ mod tests {
         a
     }
 
-    /// The schedules start again past --total-steps for the discrete lander only, unless a
-    /// flag says otherwise.
+    /// The schedules start again past --total-steps, the continuous lander's rate at a
+    /// quarter of its start, unless a flag says otherwise.
     #[test]
-    fn the_schedules_restart_by_default_for_the_discrete_lander_only() {
-        let restart = |flags: &[&str]| learn_args(flags).train.restart_schedules();
-        assert!(restart(&[]));
-        assert!(!restart(&["--continuous"]));
-        assert!(restart(&["--continuous", "--restart-schedules", "true"]));
-        assert!(!restart(&["--restart-schedules", "false"]));
+    fn the_schedules_restart_by_default_the_continuous_rate_at_a_quarter() {
+        let restart = |flags: &[&str]| learn_args(flags).train.restart();
+        assert_eq!(restart(&[]), Some(1.0));
+        assert_eq!(restart(&["--continuous"]), Some(0.25));
+        assert_eq!(
+            restart(&["--continuous", "--restart-rate", "0.5"]),
+            Some(0.5)
+        );
+        assert_eq!(restart(&["--restart-schedules", "false"]), None);
     }
 
     /// `--target-kl` had no default on the command line, so `lander learn` ran without the

@@ -134,6 +134,8 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --confirm-episodes 100000",
         "learn --confirm-episodes -1",
         "learn --restart-schedules maybe",
+        "learn --restart-rate 1.5",
+        "learn --restart-rate nan",
         "bench learn --total-steps 2000 --max-steps 1000 --seeds 1",
         "bench learn --eval-episodes 0",
         "sim --command-timeout 0",

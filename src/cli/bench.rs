@@ -194,7 +194,7 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
         landers: a.landers,
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
-        restart_schedules: t.restart_schedules(),
+        restart: t.restart(),
         checkpoint_every: t.checkpoint_every,
         overlap: t.overlap_updates,
         eval: t.eval(),

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use lander::learn::budget::default_max_steps;
+use lander::learn::budget::{default_max_steps, CONTINUOUS_RESTART_RATE, RESTART_RATE};
 use lander::learn::checkpoint;
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
@@ -38,12 +38,13 @@ pub struct TrainArgs {
     #[arg(long, value_parser = count::<u64>())]
     pub max_steps: Option<u64>,
     /// Past --total-steps, below the bar: the learning rate's and the entropy bonus's
-    /// schedules start again over the steps left to --max-steps (false: the run goes on at
-    /// the schedules' end, 5% of the rate and no bonus, and learns little more) [default:
-    /// true for the discrete lander; false for the continuous one, whose rate's 20x jump
-    /// can blow a nearly converged policy up]
-    #[arg(long, action = clap::ArgAction::Set)]
-    pub restart_schedules: Option<bool>,
+    /// schedules start again over the steps left to --max-steps, the rate's from
+    /// --restart-rate (false: the run goes on at the schedules' end, 5% of the rate and no
+    /// bonus, and learns little more).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    pub restart_schedules: bool,
+    #[arg(long, value_parser = float(&RESTART_RATE), help = RESTART_RATE.to_string())]
+    pub restart_rate: Option<f64>,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
@@ -211,10 +212,16 @@ impl TrainArgs {
         }
     }
 
-    /// Whether the schedules start again past --total-steps: by default for the discrete
-    /// lander only.
-    pub fn restart_schedules(&self) -> bool {
-        self.restart_schedules.unwrap_or(!self.continuous)
+    /// Where the schedules start again past --total-steps, as a fraction of the rate (None:
+    /// they do not).
+    pub fn restart(&self) -> Option<f64> {
+        let by_actor = if self.continuous {
+            CONTINUOUS_RESTART_RATE
+        } else {
+            RESTART_RATE.default
+        };
+        self.restart_schedules
+            .then(|| self.restart_rate.unwrap_or(by_actor))
     }
 
     /// The cap of the stopping rule.
@@ -321,7 +328,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         reinforce: t.reinforce(),
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
-        restart_schedules: t.restart_schedules(),
+        restart: t.restart(),
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),

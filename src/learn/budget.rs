@@ -2,6 +2,7 @@
 //! policy is below the landing bar, on a validation period at a time up to `max_steps`,
 //! stopping at the first validation that passes.
 use super::report::EvalReport;
+use crate::spec::{FloatSpec, Range};
 
 /// What a served policy must do on its validation episodes: a mean greedy return of at
 /// least `min_return` with at least `min_landed` of them landed (Gymnasium calls 200
@@ -52,6 +53,19 @@ impl LandingBar {
     }
 }
 
+/// What a restarted learning-rate schedule starts at, as a fraction of the run's rate: the
+/// discrete lander's default; the continuous one's is [`CONTINUOUS_RESTART_RATE`].
+pub const RESTART_RATE: FloatSpec = FloatSpec {
+    name: "restart_rate",
+    description: "With --restart-schedules: the restarted learning rate's start, as a fraction of --lr, never below the rate the run's schedule ended at (default 1 for the discrete lander, 0.25 for the continuous)",
+    default: 1.0,
+    range: Range::Within(0.0, 1.0),
+};
+
+/// The continuous lander's [`RESTART_RATE`]: back at the full rate (a 20× jump from where
+/// the schedule ended) a nearly converged policy blew up (seed 8: KL 77.9, a NaN loss).
+pub const CONTINUOUS_RESTART_RATE: f64 = 0.25;
+
 /// `max_steps` by default: 1.5M for the tutorial's 800k.
 pub fn default_max_steps(total_steps: u64) -> u64 {
     total_steps.saturating_mul(15) / 8
@@ -75,8 +89,19 @@ pub struct Budget {
     pub max_steps: u64,
     pub bar: LandingBar,
     /// Past `total_steps`, the learning rate's and the entropy bonus's schedules start
-    /// again over what is left up to the cap (false: they stay where they ended).
-    pub restart_schedules: bool,
+    /// again over what is left up to the cap, the rate's from this fraction of its start
+    /// (None: they stay where they ended).
+    pub restart: Option<f64>,
+}
+
+/// Where an update stands in the learning rate's and the entropy bonus's schedules: `done`
+/// of `of` env steps, the rate scaled by `rate_scale` (a restarted schedule's fraction of
+/// the run's rate; 1 otherwise).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SchedulePoint {
+    pub done: u64,
+    pub of: u64,
+    pub rate_scale: f64,
 }
 
 impl Budget {
@@ -101,33 +126,37 @@ impl Budget {
                 total_steps
             },
             bar: bar.unwrap_or(LandingBar::DEFAULT),
-            restart_schedules: false,
+            restart: None,
         })
     }
 
-    /// The same, its schedules restarted past `total_steps` or not.
-    pub fn restarting_schedules(self, restart_schedules: bool) -> Self {
-        Budget {
-            restart_schedules,
-            ..self
-        }
+    /// The same, its schedules restarted past `total_steps` (the rate's from `restart` of
+    /// its start) or not.
+    pub fn restarting_schedules(self, restart: Option<f64>) -> Self {
+        Budget { restart, ..self }
     }
 
-    /// Where the update after `env_steps` stands in the schedules, as (done, of): the
-    /// run's own up to `total_steps`; past it, with `restart_schedules`, schedules of their
-    /// own over the steps left to the cap. A run still below the bar at `total_steps`
-    /// otherwise goes on at 5% of the rate and without the bonus, and learns little more.
-    pub fn schedule_point(&self, env_steps: u64) -> (u64, u64) {
-        if self.restart_schedules
-            && env_steps >= self.total_steps
-            && self.max_steps > self.total_steps
-        {
-            (
-                env_steps - self.total_steps,
-                self.max_steps - self.total_steps,
-            )
-        } else {
-            (env_steps, self.total_steps)
+    /// Where the update after `env_steps` stands in the schedules: the run's own up to
+    /// `total_steps`; past it, with `restart`, schedules of their own over the steps left
+    /// to the cap, the rate's from that fraction of its start. A run still below the bar at
+    /// `total_steps` otherwise goes on at 5% of the rate and without the bonus, and learns
+    /// little more.
+    pub fn schedule_point(&self, env_steps: u64) -> SchedulePoint {
+        match self.restart {
+            Some(rate_scale)
+                if env_steps >= self.total_steps && self.max_steps > self.total_steps =>
+            {
+                SchedulePoint {
+                    done: env_steps - self.total_steps,
+                    of: self.max_steps - self.total_steps,
+                    rate_scale,
+                }
+            }
+            _ => SchedulePoint {
+                done: env_steps,
+                of: self.total_steps,
+                rate_scale: 1.0,
+            },
         }
     }
 
@@ -137,7 +166,7 @@ impl Budget {
             total_steps,
             max_steps: total_steps,
             bar: LandingBar::DEFAULT,
-            restart_schedules: false,
+            restart: None,
         }
     }
 
@@ -253,7 +282,7 @@ mod tests {
             total_steps: 800_000,
             max_steps: 1_500_000,
             bar: LandingBar::DEFAULT,
-            restart_schedules: false,
+            restart: None,
         };
         let (below, passing) = (report(180.0, 0.7), report(250.0, 0.95));
         // Before total_steps it always goes on, passing or not.
@@ -283,20 +312,31 @@ mod tests {
         assert_eq!(default_max_steps(800_000), 1_500_000);
     }
 
-    /// Past the budget, a run below the bar learns again at the rate's start (it went on
-    /// at 5% of it and without the entropy bonus).
+    /// Past the budget, a run below the bar learns again at the rate's start, or a fraction
+    /// of it (it went on at 5% of it and without the entropy bonus).
     #[test]
     fn past_the_budget_the_schedules_start_again_over_what_is_left() {
+        let point = |done, of, rate_scale| SchedulePoint {
+            done,
+            of,
+            rate_scale,
+        };
         let budget = Budget::new(800_000, 1_500_000, Some(LandingBar::DEFAULT)).unwrap();
-        assert_eq!(budget.schedule_point(900_000), (900_000, 800_000));
-        let restarting = budget.restarting_schedules(true);
-        assert_eq!(restarting.schedule_point(400_000), (400_000, 800_000));
-        assert_eq!(restarting.schedule_point(800_000), (0, 700_000));
-        assert_eq!(restarting.schedule_point(1_150_000), (350_000, 700_000));
-        let fixed = Budget::fixed(800_000).restarting_schedules(true);
+        assert_eq!(budget.schedule_point(900_000), point(900_000, 800_000, 1.0));
+        let restarting = budget.restarting_schedules(Some(0.25));
+        assert_eq!(
+            restarting.schedule_point(400_000),
+            point(400_000, 800_000, 1.0)
+        );
+        assert_eq!(restarting.schedule_point(800_000), point(0, 700_000, 0.25));
+        assert_eq!(
+            restarting.schedule_point(1_150_000),
+            point(350_000, 700_000, 0.25)
+        );
+        let fixed = Budget::fixed(800_000).restarting_schedules(Some(1.0));
         assert_eq!(
             fixed.schedule_point(800_000),
-            (800_000, 800_000),
+            point(800_000, 800_000, 1.0),
             "no extension"
         );
     }
@@ -307,7 +347,7 @@ mod tests {
             total_steps: 100,
             max_steps: 200,
             bar: LandingBar::DEFAULT,
-            restart_schedules: false,
+            restart: None,
         };
         assert!(!budget.must_validate(90, false));
         assert!(budget.must_validate(104, false));
@@ -325,7 +365,7 @@ mod tests {
             total_steps: 100,
             max_steps: 200,
             bar: LandingBar::DEFAULT,
-            restart_schedules: false,
+            restart: None,
         };
         assert!(budget
             .verdict(120, Some(110))

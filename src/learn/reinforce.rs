@@ -29,6 +29,7 @@ use tch::nn;
 use tch::{Device, Kind, Tensor};
 
 use super::adam::Adam;
+use super::budget::SchedulePoint;
 use super::config::{Baseline, ClipAround, ConfigError, ReinforceConfig};
 use super::episode::Episode;
 use super::estimators::{approx_kl, clipped_surrogate, gae_advantages, normalized_advantages};
@@ -120,11 +121,19 @@ impl Reinforce {
         self.optimizer.learning_rate = lr;
     }
 
-    /// Sets the learning rate and the entropy bonus of the update after `done` of `total`
-    /// env steps, as the config's schedules give them.
-    pub fn schedule(&mut self, done: u64, total: u64) {
-        self.set_learning_rate(self.config.learning_rate_at(done, total));
-        self.entropy_coef = self.config.entropy_coef_at(done, total);
+    /// Sets the learning rate and the entropy bonus of the update at `point`, as the
+    /// config's schedules give them: the rate scaled by `point.rate_scale`, never below
+    /// where the run's own schedule ends (a restart at a fraction of the rate must not
+    /// leave the run slower than it was).
+    pub fn schedule(&mut self, point: SchedulePoint) {
+        let SchedulePoint {
+            done,
+            of,
+            rate_scale,
+        } = point;
+        let end = self.config.learning_rate_at(of, of);
+        self.set_learning_rate((self.config.learning_rate_at(done, of) * rate_scale).max(end));
+        self.entropy_coef = self.config.entropy_coef_at(done, of);
     }
 
     /// The learning rate the next update uses.

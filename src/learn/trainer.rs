@@ -142,8 +142,7 @@ pub async fn train<L: Landers>(
         let landed = EvalReport::from_episodes(&done).landed;
         let episodes: Vec<Episode> = done.into_iter().map(|f| f.episode).collect();
         let steps: usize = episodes.iter().map(Episode::len).sum();
-        let (done, of) = budget.schedule_point(progress.env_steps);
-        learner.schedule(done, of);
+        learner.schedule(budget.schedule_point(progress.env_steps));
         let learning_rate = learner.learning_rate();
         // Past total_steps another batch is likely but not sure: one flown for nothing (the
         // validation passed) is dropped.

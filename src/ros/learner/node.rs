@@ -72,8 +72,8 @@ pub struct LearnOptions {
     /// Past `total_steps`, training goes on while the best validated policy is below the
     /// landing bar, up to this (≥ `total_steps`; equal: exactly `total_steps`).
     pub max_steps: u64,
-    /// `Budget::restart_schedules`.
-    pub restart_schedules: bool,
+    /// `Budget::restart`.
+    pub restart: Option<f64>,
     pub seed: i64,
     pub continuous: bool,
     pub fleet: Fleet,
@@ -104,7 +104,7 @@ impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
         Budget::new(self.total_steps, self.max_steps, self.eval.bar())
-            .map(|b| b.restarting_schedules(self.restart_schedules))
+            .map(|b| b.restarting_schedules(self.restart))
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
@@ -208,13 +208,14 @@ pub async fn learn(
         .as_deref()
         .map(|p| CsvLog::open(p, o.resume))
         .transpose()?;
-    let node = (o.fleet.home(), o.node_name.as_str());
-    let mut collector = Collector::new(context, node, o.fleet.groups(), o.interface)?;
     let tensorboard = o
         .tensorboard
         .as_deref()
         .map(TensorBoardLog::create)
         .transpose()?;
+    // After the logs: the collector waits for the sims to show, up to seconds.
+    let node = (o.fleet.home(), o.node_name.as_str());
+    let mut collector = Collector::new(context, node, o.fleet.groups(), o.interface)?;
     let run = RunLog::new(csv, o.display, o.total_steps).with_tensorboard(tensorboard);
     collector.set_progress_bar(run.bar());
     let mut log = StatsLog::new(collector.node_mut(), &o.stats_topic, run)?;
@@ -352,7 +353,7 @@ mod tests {
             reinforce: ReinforceConfig::default(),
             total_steps: 1000,
             max_steps: 1000,
-            restart_schedules: false,
+            restart: None,
             seed: 0,
             continuous: false,
             fleet: Fleet::new("/lander", 1),
