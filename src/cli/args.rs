@@ -125,7 +125,7 @@ pub struct EnclaveArg {
 pub struct InterfaceArg {
     /// batched: one message of states and one of commands per round, through the sim
     /// process's NAMESPACE/batch topics; per-lander: each lander's own state and thrust
-    /// topics; auto: batched if a sim offers it (waits up to 20 s for each sim to show,
+    /// topics; auto: batched if a sim offers it (waits up to 10 s for each sim to show,
     /// then 1.5 s for the batch endpoint of one seen by its landers alone).
     #[arg(long, value_parser = choice::<Interface>(), default_value = Interface::default().flag_name())]
     pub interface: Interface,

@@ -264,13 +264,27 @@ impl Collector {
             Interface::PerLander => vec![false; groups.len()],
             Interface::Auto => {
                 let seen = |topic: &str| node.publisher_count(topic) > 0;
-                discovery::batch_endpoints(groups.len(), |i| {
-                    let (namespace, landers) = &groups[i];
-                    (
-                        seen(&BatchClient::states_topic(namespace)),
-                        landers.iter().all(|t| seen(&t.state)),
-                    )
-                })
+                discovery::batch_endpoints(
+                    groups.len(),
+                    |i| {
+                        let (namespace, landers) = &groups[i];
+                        (
+                            seen(&BatchClient::states_topic(namespace)),
+                            landers.iter().all(|t| seen(&t.state)),
+                        )
+                    },
+                    |unseen| {
+                        for &i in unseen {
+                            let (namespace, landers) = &groups[i];
+                            eprintln!(
+                                "waiting for the {} landers of {namespace} to show (up to {} s; is `lander sim --landers {}` running on this ROS_DOMAIN_ID?)",
+                                landers.len(),
+                                discovery::SIM_DISCOVERY.as_secs(),
+                                landers.len()
+                            );
+                        }
+                    },
+                )
             }
         };
         let sims = groups.len();

@@ -1,6 +1,6 @@
 //! Which sims [`Interface::Auto`](super::fleet::Interface::Auto) drives through their
 //! batch endpoints: it waits until it has seen each sim (its batch endpoint, or every one of
-//! its landers' state topics), and then a grace for the batch endpoint of a sim seen by its
+//! its landers' state topics; up to [`SIM_DISCOVERY`]), and then a grace for the batch endpoint of a sim seen by its
 //! landers alone. Waiting for the sim rather than a fixed time matters on a secured graph,
 //! whose handshakes take seconds: a fixed 1.5 s sent every secured run through each
 //! lander's own topics, at a third of the batch endpoint's speed. A sim announces its batch
@@ -12,8 +12,12 @@ use std::time::{Duration, Instant};
 pub const BATCH_GRACE: Duration = Duration::from_millis(1500);
 
 /// How long to wait for a sim never seen before its landers' own topics are taken (the
-/// collector then waits for their states, and says so while they are silent).
-pub const SIM_DISCOVERY: Duration = Duration::from_secs(20);
+/// collector then waits for their states, and says so while they are silent). A secured
+/// sim's landers showed within 1.2 s.
+pub const SIM_DISCOVERY: Duration = Duration::from_secs(10);
+
+/// After this long without seeing a sim, the wait says which it is waiting for.
+pub const NOTICE: Duration = Duration::from_secs(2);
 
 /// What has been seen of one sim so far.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -50,10 +54,16 @@ pub fn settled(sims: &[Sighting], start: Instant, now: Instant) -> bool {
 
 /// Looks at the graph with `look` (for each sim: its batch endpoint seen, all of its
 /// landers' seen) every 20 ms until [`settled`]; for each sim, whether it offers a batch
-/// endpoint. Discovery runs on RustDDS's threads: polling it blocks nothing else.
-pub fn batch_endpoints(sims: usize, look: impl Fn(usize) -> (bool, bool)) -> Vec<bool> {
+/// endpoint. After [`NOTICE`], `unseen` is told once of the sims not seen yet. Discovery
+/// runs on RustDDS's threads: polling it blocks nothing else.
+pub fn batch_endpoints(
+    sims: usize,
+    look: impl Fn(usize) -> (bool, bool),
+    unseen: impl FnOnce(&[usize]),
+) -> Vec<bool> {
     let start = Instant::now();
     let mut seen = vec![Sighting::default(); sims];
+    let mut unseen = Some(unseen);
     loop {
         let now = Instant::now();
         for (i, s) in seen.iter_mut().enumerate() {
@@ -62,6 +72,14 @@ pub fn batch_endpoints(sims: usize, look: impl Fn(usize) -> (bool, bool)) -> Vec
         }
         if settled(&seen, start, now) {
             return seen.iter().map(|s| s.batch).collect();
+        }
+        if now - start >= NOTICE {
+            if let Some(tell) = unseen.take() {
+                let missing: Vec<usize> = (0..sims).filter(|&i| seen[i].since.is_none()).collect();
+                if !missing.is_empty() {
+                    tell(&missing);
+                }
+            }
         }
         std::thread::sleep(Duration::from_millis(20));
     }
