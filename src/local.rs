@@ -377,8 +377,7 @@ pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, Be
     ))?;
     let train_wall_s = start.elapsed().as_secs_f64();
     log.run.finish();
-    log.run
-        .note(&budget.verdict(progress.env_steps, result.landed_at));
+    log.run.note(&result.verdict(&budget, progress.env_steps));
     let best_validation = result.best.clone();
     let landed_at_steps = result.landed_at;
     let served = result.served(o.serve, &policy, &log.run)?;

@@ -1,6 +1,8 @@
-//! After training: which policy a run serves ([`Serve`]), loaded from its checkpoint.
+//! After training: which policy a run serves ([`Serve`]), loaded from its checkpoint, and
+//! what the run says of itself.
 use std::path::Path;
 
+use super::budget::Budget;
 use super::checkpoint::{self, CheckpointError};
 use super::reinforce::Reinforce;
 use super::run_log::RunLog;
@@ -27,6 +29,18 @@ impl Choice for Serve {
 }
 
 impl RunResult {
+    /// What the run came to after `env_steps`: [`Budget::verdict`], after why training
+    /// ended early when the policy diverged.
+    pub fn verdict(&self, budget: &Budget, env_steps: u64) -> String {
+        let verdict = budget.verdict(env_steps, self.landed_at);
+        match self.diverged_at {
+            Some(at) => format!(
+                "training ended at {at} env steps, on an update whose loss was not finite (the policy diverged; the last checkpoint is kept); {verdict}"
+            ),
+            None => verdict,
+        }
+    }
+
     /// The learner to serve: the latest one, or the best one loaded from beside `policy`.
     pub fn served(
         self,

@@ -10,6 +10,8 @@
 //! stops, it is served first) only if the confirmation meets [`LandingBar::CONFIRMED`].
 use super::budget::LandingBar;
 use super::checkpoint::Progress;
+use super::landers::Landers;
+use super::policy::Actor;
 use super::report::EvalReport;
 
 /// The greedy evaluations made during training.
@@ -71,6 +73,26 @@ impl EvalSchedule {
     pub fn confirm_seeds(&self, updates: u64) -> Vec<u64> {
         let first = self.confirm_from + updates * self.confirm_episodes;
         (first..first + self.confirm_episodes).collect()
+    }
+
+    /// The greedy evaluation of `actor` on the validation seeds after update `updates`,
+    /// or, when that would pass and be the best so far, its confirmation on fresh seeds
+    /// instead.
+    pub async fn validate<L: Landers>(
+        &self,
+        landers: &mut L,
+        actor: &Actor,
+        updates: u64,
+        best: Option<&EvalReport>,
+    ) -> Result<EvalReport, L::Error> {
+        let report = EvalReport::from_episodes(&landers.evaluate(actor, &self.seeds).await?);
+        if !self.must_confirm(&report, best) {
+            return Ok(report);
+        }
+        let confirmation = landers
+            .evaluate(actor, &self.confirm_seeds(updates))
+            .await?;
+        Ok(EvalReport::from_episodes(&confirmation))
     }
 
     /// Whether the validation `report` is confirmed before it is judged: when it passes the

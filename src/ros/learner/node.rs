@@ -258,7 +258,7 @@ pub async fn learn(
     let mut report = LearnReport {
         env_steps: progress.env_steps,
         landed_at: result.landed_at,
-        verdict: budget.verdict(progress.env_steps, result.landed_at),
+        verdict: result.verdict(&budget, progress.env_steps),
         best_validation: result.best.clone(),
         served: None,
         link: collector.link(),
