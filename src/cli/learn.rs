@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use lander::learn::budget::{default_max_steps, CONTINUOUS_RESTART_RATE, RESTART_RATE};
+use lander::learn::budget::{default_max_steps, default_restart_rate, RESTART_RATE};
 use lander::learn::checkpoint;
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
@@ -215,13 +215,11 @@ impl TrainArgs {
     /// Where the schedules start again past --total-steps, as a fraction of the rate (None:
     /// they do not).
     pub fn restart(&self) -> Option<f64> {
-        let by_actor = if self.continuous {
-            CONTINUOUS_RESTART_RATE
-        } else {
-            RESTART_RATE.default
-        };
-        self.restart_schedules
-            .then(|| self.restart_rate.unwrap_or(by_actor))
+        let kind = ActorKind::for_continuous(self.continuous);
+        self.restart_schedules.then(|| {
+            self.restart_rate
+                .unwrap_or_else(|| default_restart_rate(kind))
+        })
     }
 
     /// The cap of the stopping rule.

@@ -1,6 +1,7 @@
 //! How long a run trains: the tutorial's `total_steps`, then, while the best validated
 //! policy is below the landing bar, on a validation period at a time up to `max_steps`,
 //! stopping at the first validation that passes.
+use super::policy::ActorKind;
 use super::report::EvalReport;
 use crate::spec::{FloatSpec, Range};
 
@@ -54,7 +55,7 @@ impl LandingBar {
 }
 
 /// What a restarted learning-rate schedule starts at, as a fraction of the run's rate: the
-/// discrete lander's default; the continuous one's is [`CONTINUOUS_RESTART_RATE`].
+/// discrete lander's default ([`default_restart_rate`]).
 pub const RESTART_RATE: FloatSpec = FloatSpec {
     name: "restart_rate",
     description: "With --restart-schedules: the restarted learning rate's start, as a fraction of --lr, never below the rate the run's schedule ended at (default 1 for the discrete lander, 0.25 for the continuous)",
@@ -62,9 +63,15 @@ pub const RESTART_RATE: FloatSpec = FloatSpec {
     range: Range::Within(0.0, 1.0),
 };
 
-/// The continuous lander's [`RESTART_RATE`]: back at the full rate (a 20× jump from where
-/// the schedule ended) a nearly converged policy blew up (seed 8: KL 77.9, a NaN loss).
-pub const CONTINUOUS_RESTART_RATE: f64 = 0.25;
+/// [`RESTART_RATE`] by default for `kind`: the spec's for the discrete lander, a quarter
+/// for the continuous one, whose policy blew up back at the full rate (a 20× jump from
+/// where the schedule ended; seed 8: KL 77.9, a NaN loss) and at half of it (seed 19).
+pub fn default_restart_rate(kind: ActorKind) -> f64 {
+    match kind {
+        ActorKind::Categorical => RESTART_RATE.default,
+        ActorKind::Gaussian => 0.25,
+    }
+}
 
 /// `max_steps` by default: 1.5M for the tutorial's 800k.
 pub fn default_max_steps(total_steps: u64) -> u64 {

@@ -1,11 +1,11 @@
 //! Which sims [`Interface::Auto`](super::fleet::Interface::Auto) drives through their
-//! batch endpoints: it waits until it has seen each sim (its batch endpoint, or every one of
-//! its landers' state topics; up to [`SIM_DISCOVERY`]), and then a grace for the batch endpoint of a sim seen by its
-//! landers alone. Waiting for the sim rather than a fixed time matters on a secured graph,
-//! whose handshakes take seconds: a fixed 1.5 s sent every secured run through each
-//! lander's own topics, at a third of the batch endpoint's speed. A sim announces its batch
-//! endpoint after its landers; on a secured graph it showed 0.1–1.9 s after the first of
-//! them and at most 0.4 s after the last (docs/benchmarks.md).
+//! batch endpoints: it waits until it has seen each sim (its batch endpoint, or every one
+//! of its landers' state topics; up to [`SIM_DISCOVERY`]), then a grace for the batch
+//! endpoint of a sim seen by its landers alone. Waiting for the sim rather than a fixed
+//! time matters on a secured graph, whose handshakes take seconds: a fixed 1.5 s sent every
+//! secured run through each lander's own topics, at a third of the batch endpoint's speed.
+//! A sim announces its batch endpoint after its landers; on a secured graph it showed
+//! 0.1–1.9 s after the first of them and at most 0.4 s after the last (docs/benchmarks.md).
 use std::time::{Duration, Instant};
 
 /// How long a sim whose landers are all seen is given to show its batch endpoint too.
