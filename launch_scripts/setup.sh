@@ -70,7 +70,7 @@ venv_wheels=('ros-kilted-rclpy[fastrtps]' ros-kilted-std-msgs ros-kilted-rosgrap
     ros-kilted-rosidl-default-generators ros-kilted-rosidl-core-generators ros-kilted-ament-cmake
     ros-kilted-ament-cmake-include-directories ros-kilted-ament-cmake-ros-core
     ros-kilted-ament-package ros-kilted-visualization-msgs ros-kilted-sensor-msgs catkin_pkg cmake rosbags safetensors
-    gymnasium==1.4.0 tensorboard pillow)
+    gymnasium==1.4.0 tensorboard pillow eclipse-zenoh==1.10.2)
 # The interpreter's exact version is part of the stamp: another interpreter rebuilds the venv.
 py_full=$("$python" -c 'import sys; print(sys.version.split()[0])')
 venv_stamp="$venv/.lander-ros-$( (printf '%s\n' "${venv_wheels[@]}"; echo "$py_full") | sha256sum | cut -c1-16)"

@@ -9,6 +9,7 @@ use cli::bench::Bench;
 use cli::imitation::{CloneArgs, DaggerArgs, ExpertArgs, RecordArgs};
 use cli::learn::{ControlArgs, EvalArgs, LearnArgs};
 use cli::pictures::{PlotArgs, RenderArgs};
+use cli::router::RouterArgs;
 use cli::sim::{FidelityArgs, ReplayArgs, SimArgs};
 
 #[derive(Parser)]
@@ -90,6 +91,11 @@ enum Command {
         lander plot runs/progress.csv --out curve.svg\n  \
         lander plot runs/*/progress.csv --y landed --smooth 5 --out landed.png")]
     Plot(PlotArgs),
+    /// A Zenoh router (rmw_zenohd's part) for nodes run with RMW_IMPLEMENTATION=rmw_zenoh_cpp.
+    #[command(after_help = "Examples:\n  \
+        lander router &   # on tcp/[::]:7447, as rmw_zenohd\n  \
+        lander router --listen tcp/0.0.0.0:7447 --connect tcp/10.0.0.2:7447")]
+    Router(RouterArgs),
     /// Benchmarks: the simulator, lock-step over DDS, the training loop in-process.
     #[command(after_help = "Examples:\n  \
         lander bench sim\n  \
@@ -127,6 +133,7 @@ fn main() -> Result<()> {
         Command::Dagger(a) => cli::imitation::dagger(a),
         Command::Render(a) => cli::pictures::render(a),
         Command::Plot(a) => cli::pictures::plot(a),
+        Command::Router(a) => cli::router::run(a),
         Command::Bench { what } => cli::bench::run(what),
     }
 }

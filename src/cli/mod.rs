@@ -4,6 +4,7 @@
 use anyhow::Result;
 use lander::learn::report::EvalReport;
 use lander::ros::graph::context::RosEnv;
+use lander::ros::graph::rmw::context::Context;
 
 /// Prints a line of the command's output. A reader that went away (`lander eval | head -1`)
 /// ends the command quietly instead of a panic about a broken pipe.
@@ -25,6 +26,7 @@ pub mod imitation;
 pub mod learn;
 pub mod pictures;
 pub mod ros_flags;
+pub mod router;
 pub mod sim;
 
 /// Completes on SIGINT (Ctrl-C) or SIGTERM (what `kill`, systemd and `ros2 launch` send):
@@ -60,13 +62,9 @@ pub fn print_report(what: &str, r: &EvalReport) -> Result<()> {
     Ok(())
 }
 
-/// A runtime and a context on the ROS environment, secured with `enclave` (`--enclave`)
-/// when the environment turns security on.
-pub fn ros_runtime(
-    enclave: Option<&str>,
-) -> Result<(tokio::runtime::Runtime, ros2_client::Context)> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()?;
-    Ok((runtime, RosEnv::from_env_in(enclave)?.context()?))
+/// A runtime and a context on the ROS environment's middleware, secured with `enclave`
+/// (`--enclave`) when the environment turns security on.
+pub fn ros_runtime(enclave: Option<&str>) -> Result<(tokio::runtime::Runtime, Context)> {
+    let env = RosEnv::from_env_in(enclave)?;
+    Ok((env.runtime()?, env.context()?))
 }

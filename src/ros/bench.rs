@@ -9,7 +9,8 @@ use crate::learn::policy::{Actor, ActorKind};
 use crate::learn::reinforce::Reinforce;
 use crate::learn::report::Finished;
 use crate::local::LocalLanders;
-use crate::ros::graph::context::{DdsError, DiscoveryRange, EnvError, RosEnv};
+use crate::ros::graph::context::{DiscoveryRange, EnvError, RosEnv, StartError};
+use crate::ros::graph::rmw::context::Context;
 use crate::ros::graph::setup::{new_node, SetupError};
 use crate::ros::learner::client::{ClientError, LanderClient, LanderTopics};
 use crate::ros::learner::collector::{CollectError, Collector};
@@ -24,7 +25,7 @@ pub enum BenchError {
     #[error(transparent)]
     Env(#[from] EnvError),
     #[error(transparent)]
-    Dds(#[from] DdsError),
+    Start(#[from] StartError),
     #[error(transparent)]
     Client(#[from] ClientError),
     #[error(transparent)]
@@ -66,16 +67,15 @@ struct SimThread {
 
 impl SimThread {
     fn start(
-        context: ros2_client::Context,
+        env: &RosEnv,
+        context: Context,
         options: Vec<SimNodeOptions>,
         namespace: String,
     ) -> Self {
         let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+        let env = env.clone();
         let thread = std::thread::spawn(move || {
-            let rt = tokio::runtime::Builder::new_current_thread()
-                .enable_all()
-                .build()
-                .map_err(BenchError::Runtime)?;
+            let rt = env.runtime().map_err(BenchError::Runtime)?;
             rt.block_on(run_process(context, options, &namespace, async {
                 let _ = stopped.await;
             }))
@@ -173,7 +173,12 @@ fn start_sims(
                 ..Default::default()
             })
             .collect();
-        threads.push(SimThread::start(env.context()?, options, namespace.clone()));
+        threads.push(SimThread::start(
+            env,
+            env.context()?,
+            options,
+            namespace.clone(),
+        ));
     }
     let fleet = Fleet {
         namespaces,
@@ -204,10 +209,7 @@ pub fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<FleetFigur
     };
     let context = env.context()?;
     let learner = Reinforce::new(ActorKind::Categorical, Default::default(), 0);
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(BenchError::Runtime)?;
+    let rt = env.runtime().map_err(BenchError::Runtime)?;
     // Steps/s and round trips of `fleet` flown through `interface`.
     let over_dds = |fleet: &Fleet, interface, name| {
         rt.block_on(async {
@@ -285,11 +287,8 @@ pub fn bench_topics(steps: u64) -> Result<TopicsFigures, BenchError> {
         namespace: "/lander_bench".into(),
         ..Default::default()
     };
-    let sim = SimThread::start(sim_context, vec![options], "/lander_bench".into());
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(BenchError::Runtime)?;
+    let sim = SimThread::start(&env, sim_context, vec![options], "/lander_bench".into());
+    let rt = env.runtime().map_err(BenchError::Runtime)?;
     let figures = rt.block_on(async {
         let mut node = new_node(
             &context,

@@ -10,7 +10,7 @@ use std::pin::Pin;
 use std::time::Duration;
 
 use futures::stream::{select_all, Stream, StreamExt};
-use ros2_client::{Context, Node, NodeOptions, Subscription};
+use ros2_client::NodeOptions;
 
 use crate::learn::policy::ActorKind;
 use crate::ros::bags::format::{BagError, BagType};
@@ -20,6 +20,9 @@ use crate::ros::graph::msgs::{
     ThrustCommands,
 };
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::rmw::context::Context;
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::pubsub::Subscription;
 use crate::ros::graph::setup::{endpoint, name, new_node, SetupError};
 use crate::ros::learner::client::LanderTopics;
 use crate::ros::learner::fleet::Fleet;
@@ -78,7 +81,7 @@ struct Readers {
 }
 
 /// A best-effort reader of `t` on `node`.
-fn reader<M: 'static>(
+fn reader<M: serde::de::DeserializeOwned + 'static>(
     node: &mut Node,
     t: &str,
     type_name: ros2_client::MessageTypeName,

@@ -1,15 +1,18 @@
-//! A ros2-client `Context` that honours the ROS 2 environment, which ros2-client does not
-//! read itself: `ROS_DOMAIN_ID`, `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`, and
-//! the `ROS_SECURITY_*` variables with the enclave (security.rs).
+//! A context that honours the ROS 2 environment, which ros2-client does not read itself:
+//! `RMW_IMPLEMENTATION` (DDS or Zenoh, rmw/middleware.rs), `ROS_DOMAIN_ID`,
+//! `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`, the `ROS_SECURITY_*` variables with
+//! the enclave (security.rs), and over Zenoh rmw_zenoh's `ZENOH_*` (rmw/zenoh_session.rs).
 use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 
-use ros2_client::Context;
 use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 
+use super::rmw::context::Context;
+use super::rmw::middleware::{Middleware, UnknownRmw};
+use super::rmw::zenoh_session::{ZenohEnv, ZenohError};
 use super::security::{Security, SecurityError};
 
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum EnvError {
     #[error("ROS_DOMAIN_ID must be an integer in 0..=232, got {0:?}")]
     DomainId(String),
@@ -19,10 +22,15 @@ pub enum EnvError {
     DiscoveryRange(String),
     #[error(transparent)]
     Security(#[from] SecurityError),
+    #[error(transparent)]
+    Rmw(#[from] UnknownRmw),
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
 }
 
+/// Why the middleware did not start.
 #[derive(Debug, thiserror::Error)]
-pub enum DdsError {
+pub enum StartError {
     #[error("cannot start a DDS participant on domain {domain}")]
     Participant {
         domain: u16,
@@ -39,6 +47,8 @@ pub enum DdsError {
     },
     #[error("cannot start ROS 2 on the DDS participant")]
     Context(#[source] ros2_client::CreateError),
+    #[error(transparent)]
+    Zenoh(#[from] ZenohError),
 }
 
 /// How far discovery and data may reach.
@@ -55,9 +65,12 @@ pub enum DiscoveryRange {
 
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RosEnv {
+    pub middleware: Middleware,
     pub domain_id: u16,
     pub range: DiscoveryRange,
     pub security: Security,
+    /// Read (and checked) whatever the middleware: a bad `ZENOH_*` is an error either way.
+    pub zenoh: ZenohEnv,
 }
 
 impl RosEnv {
@@ -99,16 +112,44 @@ impl RosEnv {
             None => DiscoveryRange::Subnet,
         };
         let security = Security::parse(&var, enclave)?;
+        let middleware = Middleware::parse(var("RMW_IMPLEMENTATION").as_deref())?;
+        if middleware == Middleware::Zenoh && security != Security::Off {
+            return Err(ZenohError::Secured.into());
+        }
         Ok(RosEnv {
+            middleware,
             domain_id,
             range,
             security,
+            zenoh: ZenohEnv::parse(&var)?,
         })
     }
 
-    /// A participant and its ROS 2 context; a Permissive fall-back warns on stderr, as rcl
-    /// does.
-    pub fn context(&self) -> Result<Context, DdsError> {
+    /// The runtime a node of this middleware runs on: one thread for DDS; for Zenoh, whose
+    /// blocking calls refuse a current-thread runtime, one worker thread beside the caller.
+    pub fn runtime(&self) -> std::io::Result<tokio::runtime::Runtime> {
+        match self.middleware {
+            Middleware::Dds => tokio::runtime::Builder::new_current_thread(),
+            Middleware::Zenoh => {
+                let mut builder = tokio::runtime::Builder::new_multi_thread();
+                builder.worker_threads(1);
+                builder
+            }
+        }
+        .enable_all()
+        .build()
+    }
+
+    /// The middleware's context: a DDS participant (a Permissive fall-back warns on
+    /// stderr, as rcl does), or a Zenoh session that has found its router.
+    pub fn context(&self) -> Result<Context, StartError> {
+        match self.middleware {
+            Middleware::Dds => self.dds_context().map(Context::Dds),
+            Middleware::Zenoh => Ok(Context::Zenoh(self.zenoh.context(self.domain_id)?)),
+        }
+    }
+
+    fn dds_context(&self) -> Result<ros2_client::dds::Context, StartError> {
         let mut builder = DomainParticipantBuilder::new(self.domain_id);
         if self.range != DiscoveryRange::Subnet {
             builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
@@ -120,7 +161,7 @@ impl RosEnv {
         let participant = match &self.security {
             Security::Off | Security::Unsecured { .. } => builder
                 .build()
-                .map_err(|source| DdsError::Participant { domain, source }),
+                .map_err(|source| StartError::Participant { domain, source }),
             Security::Enclave { name, dir } => builder
                 .builtin_security(
                     DomainParticipantSecurityConfigFiles::with_ros_default_names(
@@ -130,14 +171,14 @@ impl RosEnv {
                     ),
                 )
                 .build()
-                .map_err(|source| DdsError::SecuredParticipant {
+                .map_err(|source| StartError::SecuredParticipant {
                     domain,
                     enclave: name.clone(),
                     dir: dir.clone(),
                     source,
                 }),
         }?;
-        Context::from_domain_participant(participant).map_err(DdsError::Context)
+        ros2_client::dds::Context::from_domain_participant(participant).map_err(StartError::Context)
     }
 }
 
@@ -160,12 +201,14 @@ mod tests {
     #[test]
     fn defaults_are_domain_0_on_the_subnet() {
         assert_eq!(
-            env(&[]),
-            Ok(RosEnv {
+            env(&[]).unwrap(),
+            RosEnv {
+                middleware: Middleware::Dds,
                 domain_id: 0,
                 range: DiscoveryRange::Subnet,
                 security: Security::Off,
-            })
+                zenoh: ZenohEnv::parse(|_| None).unwrap(),
+            }
         );
     }
 
@@ -195,6 +238,23 @@ mod tests {
         assert!(matches!(
             env(&[("ROS_AUTOMATIC_DISCOVERY_RANGE", "LAN")]),
             Err(EnvError::DiscoveryRange(_))
+        ));
+    }
+
+    #[test]
+    fn rmw_implementation_chooses_the_middleware_and_zenoh_refuses_security() {
+        let e = env(&[("RMW_IMPLEMENTATION", "rmw_zenoh_cpp")]).unwrap();
+        assert_eq!(e.middleware, Middleware::Zenoh);
+        assert!(matches!(
+            env(&[("RMW_IMPLEMENTATION", "rmw_opendds_cpp")]),
+            Err(EnvError::Rmw(_))
+        ));
+        assert!(matches!(
+            env(&[
+                ("RMW_IMPLEMENTATION", "rmw_zenoh_cpp"),
+                ("ROS_SECURITY_ENABLE", "true")
+            ]),
+            Err(EnvError::Zenoh(ZenohError::Secured))
         ));
     }
 }

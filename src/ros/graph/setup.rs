@@ -1,7 +1,10 @@
 //! Creating nodes and endpoints: one error type that names what failed and keeps
 //! ros2-client's error as its cause.
 use ros2_client::names::NameError;
-use ros2_client::{Context, Name, Node, NodeCreateError, NodeName, NodeOptions};
+use ros2_client::{Name, NodeName, NodeOptions};
+
+use super::rmw::context::Context;
+use super::rmw::node::{Node, NodeError};
 
 #[derive(Debug, thiserror::Error)]
 pub enum SetupError {
@@ -15,7 +18,7 @@ pub enum SetupError {
     Node {
         name: String,
         #[source]
-        source: NodeCreateError,
+        source: NodeError,
     },
     #[error("cannot create {what}")]
     Endpoint {

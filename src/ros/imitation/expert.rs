@@ -7,14 +7,13 @@
 //! - pilot, with `--pilot`: it flies the landers, as a demonstrator with a joystick would.
 use std::path::PathBuf;
 
-use ros2_client::{Context, ServiceMapping};
-
 use crate::learn::policy::ActorKind;
 use crate::learn::report::{EpisodeRow, EvalReport, EvalTally, Finished};
 use crate::learn::rollout::{ActorAction, Decision};
 use crate::learn::run_log::{CsvLog, LogError};
 use crate::ros::graph::msgs::{label_service_type, LabelRequest, LabelResponse, LanderState};
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::rmw::context::Context;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::ros::learner::client::ClientError;
 use crate::ros::learner::collector::{CollectError, Collector, Flying};
@@ -167,7 +166,6 @@ pub async fn run(
         collector
             .node_mut()
             .create_server::<LabelRequest, LabelResponse>(
-                ServiceMapping::Enhanced,
                 &name(&o.label_service)?,
                 &label_service_type(),
                 lock_step_qos(),

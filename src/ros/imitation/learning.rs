@@ -6,8 +6,6 @@ use std::path::PathBuf;
 use std::rc::Rc;
 use std::time::{Duration, Instant};
 
-use ros2_client::service::Client;
-use ros2_client::{Context, ServiceMapping};
 use serde::Serialize;
 use tch::{Device, Kind, Tensor};
 
@@ -30,6 +28,8 @@ use crate::ros::graph::msgs::{
     label_service_type, wall_clock_nanos, LabelRequest, LabelResponse, LanderState, ThrustCommand,
 };
 use crate::ros::graph::qos::lock_step_qos;
+use crate::ros::graph::rmw::context::Context;
+use crate::ros::graph::rmw::service::Client;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::ros::learner::client::LanderTopics;
 use crate::ros::learner::collector::{CollectError, Collector, Flying};
@@ -233,11 +233,14 @@ impl Labeller {
         let asked = Instant::now();
         let mut warned = false;
         let response = loop {
+            let next = tokio::time::Instant::now() + LABEL_RETRY;
             let call =
-                tokio::time::timeout(LABEL_RETRY, self.client.async_call_service(request.clone()));
+                tokio::time::timeout_at(next, self.client.async_call_service(request.clone()));
             if let Ok(Ok(response)) = call.await {
                 break response;
             }
+            // Over Zenoh a call no server answers yet fails at once.
+            tokio::time::sleep_until(next).await;
             if !warned && asked.elapsed() >= EXPERT_SILENT {
                 warned = true;
                 self.bar.suspend(|| {
@@ -401,7 +404,6 @@ pub async fn dagger(
         collector
             .node_mut()
             .create_client::<LabelRequest, LabelResponse>(
-                ServiceMapping::Enhanced,
                 &name(&o.label_service)?,
                 &label_service_type(),
                 lock_step_qos(),

@@ -3,14 +3,16 @@
 use std::time::Duration;
 
 use futures::StreamExt;
-use ros2_client::service::Client;
-use ros2_client::{MessageTypeName, Node, Publisher, ServiceMapping, Subscription};
+use ros2_client::MessageTypeName;
 
 use crate::ros::graph::msgs::{
     reset_service_type, LanderState, LanderStates, ResetRequest, ResetResponse, SimStatus,
     ThrustCommand, ThrustCommands,
 };
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::pubsub::{Publisher, Subscription};
+use crate::ros::graph::rmw::service::Client;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 
 #[derive(Debug, thiserror::Error)]
@@ -93,7 +95,6 @@ impl LanderClient {
         let reset = endpoint(
             || format!("a client of {}", topics.reset),
             node.create_client(
-                ServiceMapping::Enhanced,
                 &name(&topics.reset)?,
                 &reset_service_type(),
                 qos.clone(),
@@ -203,13 +204,14 @@ impl LanderClient {
         };
         let deadline = tokio::time::Instant::now() + self.patience;
         while tokio::time::Instant::now() < deadline {
-            let attempt = tokio::time::timeout(
-                Duration::from_millis(300),
-                self.reset.async_call_service(request.clone()),
-            );
+            let next = tokio::time::Instant::now() + Duration::from_millis(300);
+            let attempt =
+                tokio::time::timeout_at(next, self.reset.async_call_service(request.clone()));
             if let Ok(Ok(response)) = attempt.await {
                 return Ok(response.state);
             }
+            // Over Zenoh a call no server answers yet fails at once.
+            tokio::time::sleep_until(next).await;
         }
         Err(ClientError::ResetUnanswered {
             service: self.topics.reset.clone(),

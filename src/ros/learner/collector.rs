@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use futures::future::select_all;
 use indicatif::ProgressBar;
-use ros2_client::{Context, Node, NodeOptions};
+use ros2_client::NodeOptions;
 
 use crate::learn::landers::Landers;
 use crate::learn::policy::{Actor, ActorKind};
@@ -17,6 +17,8 @@ use crate::learn::rollout::ActorAction;
 use crate::ros::graph::msgs::{
     LanderState, LanderStates, ThrustCommand, ThrustCommands, OUTCOME_CRASHED, OUTCOME_LANDED,
 };
+use crate::ros::graph::rmw::context::Context;
+use crate::ros::graph::rmw::node::Node;
 use crate::ros::graph::setup::new_node;
 use crate::ros::learner::client::{BatchClient, ClientError, LanderClient, LanderTopics};
 pub use crate::ros::learner::collect_error::CollectError;

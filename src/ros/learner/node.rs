@@ -6,8 +6,6 @@
 //! go to the CSV, the console and the statistics topic (`training_log.rs`).
 use std::path::PathBuf;
 
-use ros2_client::Context;
-
 use crate::learn::budget::{Budget, CapBelowBudget};
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
@@ -21,6 +19,7 @@ use crate::learn::tensorboard::{TensorBoardError, TensorBoardLog};
 use crate::learn::trainer::{self, best_path, RunOptions, TrainError};
 use crate::learn::validation::EvalSchedule;
 use crate::learn::warm_start::WarmStartError;
+use crate::ros::graph::rmw::context::Context;
 use crate::ros::graph::setup::SetupError;
 use crate::ros::learner::collector::{CollectError, Collector, Link};
 use crate::ros::learner::fleet::{Fleet, Interface};

@@ -1,6 +1,5 @@
 //! A training run's records on ROS: every update's `LearnerStats` on the statistics topic,
 //! beside the console and CSV of [`RunLog`]. A failed publish is reported once.
-use ros2_client::{Node, Publisher};
 
 use crate::learn::checkpoint::Progress;
 use crate::learn::report::EvalReport;
@@ -8,6 +7,8 @@ use crate::learn::run_log::RunLog;
 use crate::learn::update_record::{TrainingLog, UpdateRecord};
 use crate::ros::graph::msgs::{wall_clock_nanos, LearnerStats, Time};
 use crate::ros::graph::qos::default_qos;
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::pubsub::Publisher;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 
 fn wall_time() -> Time {

@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::ros2::LogLevel;
-use ros2_client::{rosout, NodeOptions, ServiceMapping};
+use ros2_client::NodeOptions;
 use tokio::sync::mpsc::{unbounded_channel, UnboundedReceiver, UnboundedSender};
 
 use crate::ros::graph::msgs::{
@@ -27,12 +27,14 @@ use crate::ros::graph::msgs::{
     CLAIM_GRANTED,
 };
 use crate::ros::graph::qos::{default_qos, lock_step_qos};
+use crate::ros::graph::rmw::context::Context;
 use crate::ros::graph::setup::{endpoint, name, new_node, SetupError};
 use crate::ros::sim::claims::Claims;
 use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
 use crate::ros::sim::node;
 use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
 use crate::ros::sim::session::{Mode, SimSession};
+use crate::rosout;
 
 /// The endpoint's end of one lander.
 struct LanderEnd {
@@ -171,7 +173,7 @@ impl BatchHub {
     /// the landers, whose thrust topics are `thrust_topics` (in batch-index order).
     pub async fn run(
         mut self,
-        context: ros2_client::Context,
+        context: Context,
         namespace: &str,
         mut claims: Claims,
         thrust_topics: Vec<String>,
@@ -203,7 +205,6 @@ impl BatchHub {
         let claim = endpoint(
             || "the service claim".into(),
             node.create_server::<ClaimRequest, ClaimResponse>(
-                ServiceMapping::Enhanced,
                 &name("claim")?,
                 &claim_service_type(),
                 qos.clone(),
@@ -315,7 +316,7 @@ impl BatchHub {
 /// batch endpoint in `namespace`, until `shutdown` completes or one of them fails (then
 /// the others stop too).
 pub async fn run_process(
-    context: ros2_client::Context,
+    context: Context,
     options: Vec<SimNodeOptions>,
     namespace: &str,
     shutdown: impl std::future::Future<Output = ()>,

@@ -11,10 +11,7 @@ use std::time::{Duration, Instant};
 
 use futures::StreamExt;
 use ros2_client::ros2::LogLevel;
-use ros2_client::{
-    rosout, MessageTypeName, Node, NodeOptions, ParameterValue, Publisher, QosProfile,
-    ServiceMapping,
-};
+use ros2_client::{MessageTypeName, NodeOptions, ParameterValue, QosProfile};
 
 use crate::ros::graph::context::RosEnv;
 use crate::ros::graph::msgs::{
@@ -22,6 +19,9 @@ use crate::ros::graph::msgs::{
     RenderRequest, RenderResponse, ResetRequest, ResetResponse, SimStatus, ThrustCommand,
 };
 use crate::ros::graph::qos::{clock_qos, default_qos, lock_step_qos};
+use crate::ros::graph::rmw::context::Context;
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::pubsub::Publisher;
 use crate::ros::graph::setup::{endpoint, name, new_node};
 use crate::ros::sim::link::{BatchElement, BatchLink, BatchOutlet, Reply, SharedLander};
 use crate::ros::sim::options::{SimNodeError, SimNodeOptions};
@@ -29,6 +29,7 @@ use crate::ros::sim::parameters::{self, ParamKind, ParamSpec, ParameterServices}
 use crate::ros::sim::session::{Mode, Rejection, SimSession};
 use crate::ros::sim::throttled::ThrottledWriter;
 use crate::ros::sim::{camera, markers};
+use crate::rosout;
 
 use crate::sim::config::{GRAVITY, TURBULENCE_POWER, WIND_POWER};
 use crate::sim::{LanderConfig, PhysicsProfile, FPS};
@@ -259,7 +260,7 @@ pub async fn run(
 
 /// Runs the node in `context` until `shutdown` completes.
 pub async fn run_in(
-    context: ros2_client::Context,
+    context: Context,
     options: SimNodeOptions,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> Result<(), SimNodeError> {
@@ -269,7 +270,7 @@ pub async fn run_in(
 /// Runs the node in `context` until `shutdown` completes, also commanded through `batch`
 /// (the process's batch endpoint) when given.
 pub async fn run_linked(
-    context: ros2_client::Context,
+    context: Context,
     options: SimNodeOptions,
     batch: Option<BatchLink>,
     shutdown: impl std::future::Future<Output = ()>,
@@ -366,7 +367,6 @@ pub async fn run_linked(
     let reset = endpoint(
         || format!("the service {}", options.reset_service),
         node.create_server::<ResetRequest, ResetResponse>(
-            ServiceMapping::Enhanced,
             &name(&options.reset_service)?,
             &reset_service_type(),
             qos.clone(),
@@ -376,7 +376,6 @@ pub async fn run_linked(
     let render = endpoint(
         || format!("the service {}", options.render_service),
         node.create_server::<RenderRequest, RenderResponse>(
-            ServiceMapping::Enhanced,
             &name(&options.render_service)?,
             &render_service_type(),
             qos.clone(),

@@ -126,7 +126,7 @@ pub enum SimNodeError {
     #[error(transparent)]
     Env(#[from] crate::ros::graph::context::EnvError),
     #[error(transparent)]
-    Dds(#[from] crate::ros::graph::context::DdsError),
+    Start(#[from] crate::ros::graph::context::StartError),
     #[error(transparent)]
     Setup(#[from] SetupError),
     #[error(transparent)]

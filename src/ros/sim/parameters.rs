@@ -6,12 +6,11 @@
 //! accepts is a [`ParamSpec`]: the same table declares, checks and describes it.
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor};
 use ros2_client::rcl_interfaces::*;
-use ros2_client::service::Server;
-use ros2_client::{
-    Message, Node, NodeOptions, Parameter, ParameterValue, ServiceMapping, ServiceTypeName,
-};
+use ros2_client::{Message, NodeOptions, Parameter, ParameterValue, ServiceTypeName};
 
 use crate::ros::graph::qos::default_qos;
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::service::Server;
 use crate::ros::graph::setup::{endpoint, name, SetupError};
 use crate::spec::FloatSpec;
 
@@ -128,8 +127,21 @@ pub fn declare(
     options
 }
 
+/// The six services of `rcl_interfaces`, over DDS served here (with the specs' ranges and
+/// descriptions); over Zenoh by ros2-client's parameter server, with the node's validator
+/// but plain descriptions, since its queryables and ours would answer the same keys.
 pub struct ParameterServices {
     specs: &'static [ParamSpec],
+    serving: Serving,
+}
+
+enum Serving {
+    Own(Box<Servers>),
+    /// Each spec's value when last served, to tell which ones a request set.
+    Zenoh(std::cell::RefCell<Vec<Option<ParameterValue>>>),
+}
+
+struct Servers {
     get: Server<GetParametersRequest, GetParametersResponse>,
     get_types: Server<GetParameterTypesRequest, GetParameterTypesResponse>,
     set: Server<SetParametersRequest, SetParametersResponse>,
@@ -147,7 +159,6 @@ where
     endpoint(
         || format!("the parameter service {service}"),
         node.create_server(
-            ServiceMapping::Enhanced,
             &name(&service)?,
             &ServiceTypeName::new("rcl_interfaces", ty),
             default_qos(),
@@ -171,26 +182,64 @@ where
 impl ParameterServices {
     /// The services of `node`, whose parameters were declared with [`declare`]`(specs, ..)`.
     pub fn new(node: &mut Node, specs: &'static [ParamSpec]) -> Result<Self, SetupError> {
-        Ok(ParameterServices {
-            specs,
-            get: server(node, "get_parameters", "GetParameters")?,
-            get_types: server(node, "get_parameter_types", "GetParameterTypes")?,
-            set: server(node, "set_parameters", "SetParameters")?,
-            set_atomically: server(node, "set_parameters_atomically", "SetParametersAtomically")?,
-            list: server(node, "list_parameters", "ListParameters")?,
-            describe: server(node, "describe_parameters", "DescribeParameters")?,
-        })
+        let serving = if node.zenoh_parameter_server().is_some() {
+            let values = specs.iter().map(|s| node.get_parameter(s.name)).collect();
+            Serving::Zenoh(std::cell::RefCell::new(values))
+        } else {
+            Serving::Own(Box::new(Servers {
+                get: server(node, "get_parameters", "GetParameters")?,
+                get_types: server(node, "get_parameter_types", "GetParameterTypes")?,
+                set: server(node, "set_parameters", "SetParameters")?,
+                set_atomically: server(
+                    node,
+                    "set_parameters_atomically",
+                    "SetParametersAtomically",
+                )?,
+                list: server(node, "list_parameters", "ListParameters")?,
+                describe: server(node, "describe_parameters", "DescribeParameters")?,
+            }))
+        };
+        Ok(ParameterServices { specs, serving })
     }
 
     /// Serves what has arrived; cheap when nothing has. Returns the names of the parameters
     /// set.
     pub fn serve(&self, node: &Node) -> Vec<String> {
+        match &self.serving {
+            Serving::Own(servers) => self.serve_own(servers, node),
+            Serving::Zenoh(last) => {
+                if let Some(server) = node.zenoh_parameter_server() {
+                    server.spin_once();
+                }
+                let mut last = last.borrow_mut();
+                let mut set = Vec::new();
+                for (spec, was) in self.specs.iter().zip(last.iter_mut()) {
+                    let now = node.get_parameter(spec.name);
+                    if now != *was {
+                        *was = now;
+                        set.push(spec.name.to_string());
+                    }
+                }
+                set
+            }
+        }
+    }
+
+    fn serve_own(&self, servers: &Servers, node: &Node) -> Vec<String> {
+        let Servers {
+            get,
+            get_types,
+            set,
+            set_atomically,
+            list,
+            describe,
+        } = servers;
         let set_names = std::cell::RefCell::new(Vec::new());
         let value = |name: &str| node.get_parameter(name).unwrap_or(ParameterValue::NotSet);
-        answer(&self.get, |r| GetParametersResponse {
+        answer(get, |r| GetParametersResponse {
             values: r.names.iter().map(|n| value(n).into()).collect(),
         });
-        answer(&self.get_types, |r| GetParameterTypesResponse {
+        answer(get_types, |r| GetParameterTypesResponse {
             values: r
                 .names
                 .iter()
@@ -205,10 +254,10 @@ impl ParameterServices {
             }
             result
         };
-        answer(&self.set, |r| SetParametersResponse {
+        answer(set, |r| SetParametersResponse {
             results: r.parameter.into_iter().map(|p| set_one(p).into()).collect(),
         });
-        answer(&self.set_atomically, |r| {
+        answer(set_atomically, |r| {
             // All or nothing: refuse the lot if any one is refused, before setting any.
             let params: Vec<Parameter> = r.parameter.into_iter().map(Parameter::from).collect();
             let unknown = params.iter().find(|p| !node.has_parameter(&p.name));
@@ -224,7 +273,7 @@ impl ParameterServices {
                 result: result.into(),
             }
         });
-        answer(&self.list, |r| {
+        answer(list, |r| {
             let names: Vec<String> = node
                 .list_parameters()
                 .into_iter()
@@ -237,7 +286,7 @@ impl ParameterServices {
                 },
             }
         });
-        answer(&self.describe, |r| DescribeParametersResponse {
+        answer(describe, |r| DescribeParametersResponse {
             values: r
                 .names
                 .iter()

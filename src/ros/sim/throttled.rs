@@ -3,7 +3,10 @@
 use std::cell::Cell;
 use std::time::{Duration, Instant};
 
-use ros2_client::{Message, Node, Publisher};
+use ros2_client::Message;
+
+use crate::ros::graph::rmw::node::Node;
+use crate::ros::graph::rmw::pubsub::Publisher;
 
 /// A writer of pictures at most `1 / period` a second, and none while no one subscribes.
 pub struct ThrottledWriter<M: Message> {

@@ -1,0 +1,112 @@
+"""A peer of `lander sim` over rmw_zenoh's protocol written with eclipse-zenoh and rclpy's CDR
+serializer alone, none of the project's code: it finds the sim's endpoints in the graph's
+liveliness tokens, subscribes to /lander/state on the key expression they give, calls the
+reset service and reads a parameter through Zenoh queries, and prints what it decoded.
+
+Run with a router at tcp/localhost:7447 and `lander sim` (one lander) beside it."""
+import json
+import os
+import struct
+import sys
+import time
+
+import zenoh
+from lander_msgs.msg import LanderState
+from lander_msgs.srv import Reset
+from rcl_interfaces.srv import GetParameters
+from rclpy.serialization import deserialize_message, serialize_message
+
+DOMAIN = int(os.environ.get("ROS_DOMAIN_ID", "0"))
+GID = bytes(range(16))
+
+
+def fail(why):
+    print(f"zenoh_peer: {why}", file=sys.stderr)
+    sys.exit(1)
+
+
+def tokens(session):
+    """The graph's entities: rmw_zenoh's liveliness keys, split at '/'."""
+    found = []
+    for reply in session.liveliness().get(f"@ros2_lv/{DOMAIN}/**", timeout=5.0):
+        if reply.ok is not None:
+            found.append(str(reply.ok.key_expr).split("/"))
+    return found
+
+
+def entity(session, kind, name, deadline):
+    """(type, hash) of the entity of `kind` (MP publisher, SS service server) named `name`."""
+    mangled = name.replace("/", "%")
+    while time.time() < deadline:
+        for parts in tokens(session):
+            # @ros2_lv/domain/zid/nid/eid/kind/enclave/ns/node/name/type/hash/qos
+            if len(parts) >= 12 and parts[5] == kind and parts[9] == mangled:
+                return parts[10], parts[11]
+        time.sleep(0.2)
+    fail(f"no {kind} entity {name} in the graph")
+
+
+def attachment(seq):
+    # rmw_zenoh's: sequence number, source timestamp (i64 LE), then the 16-byte gid with
+    # its length (zenoh-ext's serialization of a byte array).
+    return struct.pack("<qqB16s", seq, time.time_ns(), 16, GID)
+
+
+def call(session, key, request, response_type, seq, deadline):
+    while time.time() < deadline:
+        for reply in session.get(key, payload=serialize_message(request),
+                                 attachment=attachment(seq), timeout=2.0):
+            if reply.ok is not None:
+                return deserialize_message(reply.ok.payload.to_bytes(), response_type)
+        time.sleep(0.2)
+    fail(f"no answer on {key}")
+
+
+def observation(state):
+    return [float(getattr(state, f)) for f in
+            ("x", "y", "vx", "vy", "angle", "angular_velocity", "leg0_contact", "leg1_contact")]
+
+
+def main():
+    config = zenoh.Config()
+    config.insert_json5("mode", '"client"')
+    config.insert_json5("connect/endpoints", '["tcp/localhost:7447"]')
+    session = zenoh.open(config)
+    deadline = time.time() + 30
+
+    state_type, state_hash = entity(session, "MP", "/lander/state", deadline)
+    state_key = f"{DOMAIN}/lander/state/{state_type}/{state_hash}"
+    subscriber = session.declare_subscriber(state_key)
+    # Lock-step: the sim sends its unanswered state again every 200 ms.
+    sample = None
+    while sample is None and time.time() < deadline:
+        sample = subscriber.try_recv()
+        time.sleep(0.05)
+    if sample is None:
+        fail(f"nothing on {state_key}")
+    state = deserialize_message(sample.payload.to_bytes(), LanderState)
+    meta = sample.attachment.to_bytes() if sample.attachment is not None else b""
+
+    reset_type, reset_hash = entity(session, "SS", "/lander/reset", deadline)
+    answer = call(session, f"{DOMAIN}/lander/reset/{reset_type}/{reset_hash}",
+                  Reset.Request(use_seed=True, seed=7), Reset.Response, 1, deadline)
+
+    get_type, get_hash = entity(session, "SS", "/lander/sim/get_parameters", deadline)
+    params = call(session, f"{DOMAIN}/lander/sim/get_parameters/{get_type}/{get_hash}",
+                  GetParameters.Request(names=["gravity"]), GetParameters.Response, 2, deadline)
+
+    print("RESULT " + json.dumps({
+        "state_key": state_key,
+        "state_type": state_type,
+        "state": {"episode": state.episode, "step": state.step,
+                  "observation": observation(state)},
+        "attachment_len": len(meta),
+        "reset_state": {"episode": answer.state.episode, "step": answer.state.step,
+                        "observation": observation(answer.state)},
+        "gravity": params.values[0].double_value,
+    }))
+    session.close()
+
+
+if __name__ == "__main__":
+    main()
