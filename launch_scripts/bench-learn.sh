@@ -12,6 +12,8 @@
 # curve.svg beside the runs' CSVs, whose folder the script names.
 # Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)] [LEARN FLAGS...]
 # e.g. launch_scripts/bench-learn.sh "0" 800000 --continuous (the flag reaches the sim too).
+# The middleware is ROS 2's choice: RMW_IMPLEMENTATION=rmw_zenoh_cpp runs every process over
+# Zenoh, with a `lander router` beside them in the namespace (unset: DDS).
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -33,9 +35,13 @@ for seed in $seeds; do
     isolated bash -c '
         set -euo pipefail
         lander=target/release/lander; out=$1; seed=$2; total=$3; n=$4; sim_flags=$5; shift 5
+        router=""
+        if [ "${RMW_IMPLEMENTATION:-}" = rmw_zenoh_cpp ]; then
+            "$lander" router 2>/dev/null & router=$!
+        fi
         # shellcheck disable=SC2086
         "$lander" sim --landers "$n" $sim_flags & sim=$!
-        trap "kill $sim 2>/dev/null || true" EXIT
+        trap "kill $sim $router 2>/dev/null || true" EXIT
         start=$(date +%s%N)
         "$lander" learn --landers "$n" --seed "$seed" --total-steps "$total" \
             --policy "$out/policy-$seed" --csv "$out/progress-$seed.csv" --serve-episodes 1 --quiet "$@" >/dev/null

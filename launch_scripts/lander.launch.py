@@ -13,11 +13,15 @@ counts when the environment of `ros2 launch` turns security on:
 
     ROS_SECURITY_ENABLE=true ROS_SECURITY_STRATEGY=Enforce ROS_SECURITY_KEYSTORE=$PWD/ks \
         ros2 launch launch_scripts/lander.launch.py
+
+Over Zenoh (RMW_IMPLEMENTATION=rmw_zenoh_cpp in the environment of `ros2 launch`) it starts a
+`lander router` first, the part `ros2 run rmw_zenoh_cpp rmw_zenohd` plays for rmw_zenoh's
+nodes (one already running on port 7447 serves as well: the second one exits).
 """
 import os
 
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, ExecuteProcess
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
@@ -38,6 +42,9 @@ ARGUMENTS = [
 
 def generate_launch_description():
     arg = LaunchConfiguration
+    router = []
+    if os.environ.get("RMW_IMPLEMENTATION") == "rmw_zenoh_cpp":
+        router.append(ExecuteProcess(cmd=[LANDER, "router"], output="screen"))
     sim = Node(
         executable=LANDER,
         name="sim",
@@ -57,4 +64,4 @@ def generate_launch_description():
         output="screen",
     )
     declared = [DeclareLaunchArgument(name, default_value=value, description=text) for name, value, text in ARGUMENTS]
-    return LaunchDescription(declared + [sim, learner])
+    return LaunchDescription(declared + router + [sim, learner])

@@ -6,7 +6,8 @@ mod common;
 
 use std::process::Command;
 
-fn lines(dir: &std::path::Path) -> Vec<Vec<String>> {
+/// The command lines, `ros2 launch` run with `RMW_IMPLEMENTATION=rmw` (None: unset).
+fn lines_over(dir: &std::path::Path, rmw: Option<&str>) -> Vec<Vec<String>> {
     let root = env!("CARGO_MANIFEST_DIR");
     let compiled = Command::new(common::venv_python())
         .args([
@@ -17,11 +18,15 @@ fn lines(dir: &std::path::Path) -> Vec<Vec<String>> {
         .status()
         .unwrap();
     assert!(compiled.success(), "lander.launch.py compiles");
-    let out = Command::new(common::venv_python())
+    let mut launch = Command::new(common::venv_python());
+    launch
         .arg(format!("{root}/tests/interop/launch_lines.py"))
         .arg(dir)
-        .output()
-        .unwrap();
+        .env_remove("RMW_IMPLEMENTATION");
+    if let Some(rmw) = rmw {
+        launch.env("RMW_IMPLEMENTATION", rmw);
+    }
+    let out = launch.output().unwrap();
     assert!(
         out.status.success(),
         "{}",
@@ -32,6 +37,10 @@ fn lines(dir: &std::path::Path) -> Vec<Vec<String>> {
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
         .collect()
+}
+
+fn lines(dir: &std::path::Path) -> Vec<Vec<String>> {
+    lines_over(dir, None)
 }
 
 /// Runs a launch command line with `--help` before its `--ros-args`: the ROS arguments are
@@ -84,4 +93,19 @@ fn every_node_of_the_launch_files_is_accepted_by_the_binary() {
         !ok && stderr.contains("`lander learn` has no parameter \"gravity\""),
         "{stderr}"
     );
+}
+
+/// Over Zenoh lander.launch.py starts a router first, and the binary takes its command line.
+#[test]
+fn over_zenoh_the_launch_file_starts_a_router_the_binary_accepts() {
+    let dir = tempfile::tempdir().unwrap();
+    let lines = lines_over(dir.path(), Some("rmw_zenoh_cpp"));
+    let commands: Vec<&str> = lines.iter().map(|l| l[1].as_str()).collect();
+    assert_eq!(commands, ["router", "sim", "learn", "sim"]);
+    assert_eq!(lines[0].len(), 2, "the router is no node: {:?}", lines[0]);
+    let help = Command::new(&lines[0][0])
+        .args([&lines[0][1], "--help"])
+        .output()
+        .unwrap();
+    assert!(help.status.success(), "{help:?}");
 }

@@ -131,3 +131,88 @@ fn bad_zenoh_settings_are_clear_errors() {
         assert!(err.contains(said), "{env}: {err:?} should say {said:?}");
     }
 }
+
+/// Three hosts (network namespaces joined by veth pairs inside the test's private one): the
+/// sim on one, the learner on another, each a Zenoh client of the router on the third, the
+/// test's own. Training goes through the router; the learner's link is cut for 10 s (as
+/// long as Zenoh's lease) and restored: the learner says the landers went silent, then
+/// that they are back once the session has reconnected, training goes on, and neither
+/// process dies.
+#[test]
+fn training_through_a_router_on_a_third_host_survives_a_10_s_cut() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().display();
+    let client = |router: &str| {
+        format!("ZENOH_CONFIG_OVERRIDE='mode=\"client\";connect/endpoints=[\"tcp/{router}:7447\"]'")
+    };
+    let out = common::run_isolated(
+        &format!(
+            "if [ \"$(ip -o link | wc -l)\" != 1 ]; then echo 'RESULT \"skipped: not in a private network namespace\"'; exit 0; fi\n\
+             unshare --net sleep 600 & host_a=$!\n\
+             unshare --net sleep 600 & host_b=$!\n\
+             router='' sim='' learner=''\n\
+             trap 'kill $host_a $host_b $router $sim $learner 2>/dev/null || true' EXIT\n\
+             sleep 0.2\n\
+             ip link add r_a type veth peer name a_r; ip link set a_r netns $host_a\n\
+             ip link add r_b type veth peer name b_r; ip link set b_r netns $host_b\n\
+             ip addr add 10.78.1.1/24 dev r_a; ip link set r_a up\n\
+             ip addr add 10.78.2.1/24 dev r_b; ip link set r_b up\n\
+             nsenter -t $host_a -n sh -c 'ip link set lo up; ip addr add 10.78.1.2/24 dev a_r; ip link set a_r up'\n\
+             nsenter -t $host_b -n sh -c 'ip link set lo up; ip addr add 10.78.2.2/24 dev b_r; ip link set b_r up'\n\
+             export RMW_IMPLEMENTATION=rmw_zenoh_cpp\n\
+             \"$LANDER\" router --listen tcp/0.0.0.0:7447 2> {d}/router.txt & router=$!\n\
+             for _ in $(seq 100); do grep -q listening {d}/router.txt && break; sleep 0.05; done\n\
+             {a} nsenter -t $host_a -n \"$LANDER\" sim --landers 4 --no-markers > {d}/sim.txt 2>&1 & sim=$!\n\
+             stamp() {{ while IFS= read -r line; do echo \"$(date +%s.%N) $line\"; done; }}\n\
+             mkfifo {d}/learn.fifo; stamp < {d}/learn.fifo > {d}/learn.txt &\n\
+             {b} nsenter -t $host_b -n \"$LANDER\" learn --landers 4 --total-steps 100000000 --steps-per-batch 1000 \
+                 --eval-every 0 --quiet --policy {d}/p --csv {d}/p.csv > {d}/learn.fifo 2>&1 & learner=$!\n\
+             rows() {{ cat {d}/p.csv 2>/dev/null | wc -l; }}\n\
+             for _ in $(seq 3000); do [ $(rows) -gt 3 ] && break; sleep 0.01; done\n\
+             before_cut=$(rows)\n\
+             cut=$(date +%s.%N); ip link set r_b down\n\
+             sleep 10\n\
+             during_cut=$(rows)\n\
+             restored=$(date +%s.%N); ip link set r_b up\n\
+             for _ in $(seq 3000); do [ $(rows) -gt $((during_cut + 3)) ] && break; sleep 0.01; done\n\
+             after=$(rows)\n\
+             kill -TERM $learner; learner_status=0; wait $learner || learner_status=$?\n\
+             alive=0; kill -0 $sim && alive=1\n\
+             echo RESULT \"{{\\\"cut\\\": $cut, \\\"restored\\\": $restored, \\\"before_cut\\\": $before_cut, \
+                 \\\"during_cut\\\": $during_cut, \\\"after\\\": $after, \\\"sim_alive\\\": $alive, \\\"learner\\\": $learner_status}}\"",
+            a = client("10.78.1.1"),
+            b = client("10.78.2.1"),
+        ),
+        143,
+    );
+    let r = common::result_json(&out);
+    if r.is_string() {
+        eprintln!("{r}");
+        return;
+    }
+    let learn = std::fs::read_to_string(tmp.path().join("learn.txt")).unwrap();
+    let at = |what: &str| -> f64 {
+        learn
+            .lines()
+            .find(|l| l.contains(what))
+            .and_then(|l| l.split(' ').next())
+            .unwrap_or_else(|| panic!("no {what:?} in the learner's output:\n{learn}"))
+            .parse()
+            .unwrap()
+    };
+    let (cut, restored) = (r["cut"].as_f64().unwrap(), r["restored"].as_f64().unwrap());
+    let silent = at("went silent") - cut;
+    let back = at("are back") - restored;
+    eprintln!("went silent {silent:.2} s after the cut, back {back:.2} s after the link returned");
+    assert!((0.0..1.6).contains(&silent), "{silent} s\n{learn}");
+    // A session whose lease ran out reconnects within Zenoh's retry period (at most 4 s).
+    assert!((0.0..6.0).contains(&back), "{back} s\n{learn}");
+    let rows = |k: &str| r[k].as_u64().unwrap();
+    assert!(rows("before_cut") > 3, "training through the router: {r}");
+    assert!(
+        rows("after") > rows("during_cut") + 3,
+        "training went on: {r}"
+    );
+    assert_eq!(r["sim_alive"], 1, "{r}");
+    assert_eq!(r["learner"], 0, "{r}");
+}

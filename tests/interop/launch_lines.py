@@ -3,7 +3,7 @@ sim.launch.xml, with each launch argument at its default (PyPI has no `launch`, 
 plays launch_ros's part): the executable, the node's arguments, then `--ros-args` with the node's own ROS arguments
 (its enclave), `-r
 __node:=NAME -r __ns:=/NAMESPACE --params-file FILE`, the file holding the node's parameters
-under `/**`, as launch_ros writes it. Prints one JSON list per node; argv[1] is a folder for
+under `/**`, as launch_ros writes it; a process that is no node (ExecuteProcess) as it is. Prints one JSON list per node; argv[1] is a folder for
 the parameter files."""
 import importlib.util
 import json
@@ -49,6 +49,11 @@ def declare(name, default_value, description):
     defaults[name] = default_value
 
 
+def process(cmd, output):
+    # Not a node: run as it is, without ROS arguments.
+    pending.append({"cmd": cmd})
+
+
 def node(**kwargs):
     # Substitutions are performed when the launch runs, after every argument is declared.
     pending.append(kwargs)
@@ -59,7 +64,7 @@ pending = []
 
 stubs = {
     "launch": types.SimpleNamespace(LaunchDescription=list),
-    "launch.actions": types.SimpleNamespace(DeclareLaunchArgument=declare),
+    "launch.actions": types.SimpleNamespace(DeclareLaunchArgument=declare, ExecuteProcess=process),
     "launch.substitutions": types.SimpleNamespace(LaunchConfiguration=LaunchConfiguration),
     "launch_ros.actions": types.SimpleNamespace(Node=node),
 }
@@ -70,6 +75,9 @@ module = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(module)
 module.generate_launch_description()
 for n in pending:
+    if "cmd" in n:
+        nodes.append([text(a) for a in n["cmd"]])
+        continue
     params = {k: resolve(v) for d in n["parameters"] for k, v in d.items()}
     arguments = [text(a) for a in n["arguments"]]
     ros_arguments = [text(a) for a in n.get("ros_arguments", [])]
