@@ -22,8 +22,9 @@ pub enum Bench {
         #[arg(long, default_value_t = 200_000, value_parser = count::<u64>())]
         steps: u64,
     },
-    /// Lock-step steps/s over DDS (sim node and a Rust client in this process, loopback
-    /// only) beside the in-process figure of the same policy.
+    /// Lock-step steps/s over the middleware (DDS, or Zenoh with RMW_IMPLEMENTATION=rmw_zenoh_cpp
+    /// and a router; sim node and a Rust client in this process, loopback only) beside the
+    /// in-process figure of the same policy.
     Topics {
         #[arg(long, default_value_t = 20_000, value_parser = count::<u64>())]
         steps: u64,
@@ -140,9 +141,10 @@ fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<()> {
     tch::set_num_threads(1);
     let f = lander::ros::bench::bench_fleet(steps, landers, sims)?;
     out!(
-        "{landers} landers through the batch endpoint: {:.0} steps/s (round trip median {:.0} µs, \
+        "{landers} landers through the batch endpoint over {}: {:.0} steps/s (round trip median {:.0} µs, \
          p99 {:.0} µs); on their own topics: {:.0} steps/s; in-process with the same policy: \
          {:.0} steps/s; ratio {:.3}",
+        middleware()?,
         f.steps_per_s,
         f.round_trip_us_median,
         f.round_trip_us_p99,
@@ -166,11 +168,17 @@ fn bench_fleet(steps: u64, landers: usize, sims: usize) -> Result<()> {
     Ok(())
 }
 
+/// The middleware the topics benchmarks ran on.
+fn middleware() -> Result<lander::ros::graph::rmw::middleware::Middleware> {
+    Ok(lander::ros::graph::context::RosEnv::from_env()?.middleware)
+}
+
 fn bench_topics(steps: u64) -> Result<()> {
     let f = lander::ros::bench::bench_topics(steps)?;
     out!(
-        "lock-step over DDS: {:.0} steps/s (round trip median {:.0} µs, p99 {:.0} µs); \
+        "lock-step over {}: {:.0} steps/s (round trip median {:.0} µs, p99 {:.0} µs); \
          in-process: {:.0} steps/s; ratio {:.4}",
+        middleware()?,
         f.steps_per_s,
         f.round_trip_us_median,
         f.round_trip_us_p99,

@@ -21,6 +21,15 @@ pub const KNOWN: [&str; 4] = [
 #[error("RMW_IMPLEMENTATION={:?} is not one this build speaks: use one of {} (unset: DDS)", .0, KNOWN.join(", "))]
 pub struct UnknownRmw(pub String);
 
+impl std::fmt::Display for Middleware {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Middleware::Dds => "DDS",
+            Middleware::Zenoh => "Zenoh",
+        })
+    }
+}
+
 impl Middleware {
     /// `RMW_IMPLEMENTATION`'s value: unset, empty or a DDS implementation is DDS,
     /// `rmw_zenoh_cpp` is Zenoh.
