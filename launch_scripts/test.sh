@@ -2,14 +2,14 @@
 # Sets up a fresh machine (launch_scripts/setup.sh), then runs every check CI runs: the
 # set-up with another CPython (check-pythons.sh), formatting, clippy with warnings as
 # errors (on every target: there are no examples or benches), and all unit and integration
-# tests. The venvs (mostly downloads) are made beside the Rust build, which needs only
-# libtorch; their logs are in .build/.
+# tests. The project's venv (mostly downloads) is made beside the Rust build, which needs
+# only libtorch, the other CPython's beside the tests; their logs are in .build/.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 bash launch_scripts/setup.sh rust
 mkdir -p .build
-(bash launch_scripts/setup.sh python && bash launch_scripts/check-pythons.sh) >.build/test-venvs.log 2>&1 &
+bash launch_scripts/setup.sh python >.build/test-venvs.log 2>&1 &
 venvs=$!
 cargo fmt --check
 # Clippy with warnings as errors, as the compiler of this package's own targets in the test
@@ -23,4 +23,14 @@ if ! wait "$venvs"; then
     exit 1
 fi
 cat .build/test-venvs.log >&2
+# The set-up with another CPython builds a venv the tests do not use: beside the tests,
+# which mostly wait on their nodes, rather than beside the build, which is the long pole.
+bash launch_scripts/check-pythons.sh >.build/check-pythons.log 2>&1 &
+pythons=$!
 cargo test --release
+if ! wait "$pythons"; then
+    echo "test: the set-up with another CPython failed:" >&2
+    cat .build/check-pythons.log >&2
+    exit 1
+fi
+cat .build/check-pythons.log >&2

@@ -244,30 +244,9 @@ fn training_over_a_link_survives_a_10_s_cut() {
     }
     let dir = tmp.path();
     let learn = std::fs::read_to_string(dir.join("learn.txt")).unwrap();
-    let at = |what: &str| -> f64 {
-        learn
-            .lines()
-            .find(|l| l.contains(what))
-            .and_then(|l| l.split(' ').next())
-            .unwrap_or_else(|| panic!("no {what:?} in the learner's output:\n{learn}"))
-            .parse()
-            .unwrap()
-    };
-    let (cut, restored) = (r["cut"].as_f64().unwrap(), r["restored"].as_f64().unwrap());
-    let silent = at("went silent") - cut;
-    let back = at("are back") - restored;
-    eprintln!("went silent {silent:.2} s after the cut, back {back:.2} s after the link returned");
-    assert!((0.0..1.6).contains(&silent), "{silent} s\n{learn}");
-    assert!((0.0..2.0).contains(&back), "{back} s\n{learn}");
-    let rows = |k: &str| r[k].as_u64().unwrap();
-    assert!(rows("before_cut") > 3, "training over the link: {r}");
-    assert!(
-        rows("after") > rows("during_cut") + 3,
-        "training went on: {r}"
-    );
-    assert_eq!(r["sim_alive"], 1, "{r}");
+    common::assert_survived_cut(&learn, &r, 2.0);
     assert_eq!(r["sim"], 0, "{r}");
-    assert_eq!(r["learner"], 0, "{r}");
+    let rows = |k: &str| r[k].as_u64().unwrap();
     let (_, saved) = checkpoint::load(&dir.join("p")).unwrap();
     assert!(
         saved.progress.updates >= rows("after") - 1,

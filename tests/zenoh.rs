@@ -191,28 +191,6 @@ fn training_through_a_router_on_a_third_host_survives_a_10_s_cut() {
         return;
     }
     let learn = std::fs::read_to_string(tmp.path().join("learn.txt")).unwrap();
-    let at = |what: &str| -> f64 {
-        learn
-            .lines()
-            .find(|l| l.contains(what))
-            .and_then(|l| l.split(' ').next())
-            .unwrap_or_else(|| panic!("no {what:?} in the learner's output:\n{learn}"))
-            .parse()
-            .unwrap()
-    };
-    let (cut, restored) = (r["cut"].as_f64().unwrap(), r["restored"].as_f64().unwrap());
-    let silent = at("went silent") - cut;
-    let back = at("are back") - restored;
-    eprintln!("went silent {silent:.2} s after the cut, back {back:.2} s after the link returned");
-    assert!((0.0..1.6).contains(&silent), "{silent} s\n{learn}");
     // A session whose lease ran out reconnects within Zenoh's retry period (at most 4 s).
-    assert!((0.0..6.0).contains(&back), "{back} s\n{learn}");
-    let rows = |k: &str| r[k].as_u64().unwrap();
-    assert!(rows("before_cut") > 3, "training through the router: {r}");
-    assert!(
-        rows("after") > rows("during_cut") + 3,
-        "training went on: {r}"
-    );
-    assert_eq!(r["sim_alive"], 1, "{r}");
-    assert_eq!(r["learner"], 0, "{r}");
+    common::assert_survived_cut(&learn, &r, 6.0);
 }

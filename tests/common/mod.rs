@@ -137,3 +137,34 @@ pub fn obs(v: &serde_json::Value) -> Vec<f32> {
         .map(|x| x.as_f64().unwrap() as f32)
         .collect()
 }
+
+/// The checks of a link-cut test: the learner's time-stamped output (`stamp` in the
+/// scripts) says the landers went silent within 1.6 s of the RESULT's `cut` and back within
+/// `back_within` s of `restored`; training went on across it (`before_cut`, `during_cut`,
+/// `after`: CSV rows), the sim lived and SIGTERM ended the learner with 0.
+#[allow(dead_code)]
+pub fn assert_survived_cut(learn: &str, r: &serde_json::Value, back_within: f64) {
+    let at = |what: &str| -> f64 {
+        learn
+            .lines()
+            .find(|l| l.contains(what))
+            .and_then(|l| l.split(' ').next())
+            .unwrap_or_else(|| panic!("no {what:?} in the learner's output:\n{learn}"))
+            .parse()
+            .unwrap()
+    };
+    let (cut, restored) = (r["cut"].as_f64().unwrap(), r["restored"].as_f64().unwrap());
+    let silent = at("went silent") - cut;
+    let back = at("are back") - restored;
+    eprintln!("went silent {silent:.2} s after the cut, back {back:.2} s after the link returned");
+    assert!((0.0..1.6).contains(&silent), "{silent} s\n{learn}");
+    assert!((0.0..back_within).contains(&back), "{back} s\n{learn}");
+    let rows = |k: &str| r[k].as_u64().unwrap();
+    assert!(rows("before_cut") > 3, "training over the link: {r}");
+    assert!(
+        rows("after") > rows("during_cut") + 3,
+        "training went on: {r}"
+    );
+    assert_eq!(r["sim_alive"], 1, "{r}");
+    assert_eq!(r["learner"], 0, "{r}");
+}
