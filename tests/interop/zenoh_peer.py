@@ -62,6 +62,18 @@ def call(session, key, request, response_type, seq, deadline):
     fail(f"no answer on {key}")
 
 
+def open_session(config, deadline):
+    """The session, once the router listens: it starts beside this script, and a client's
+    open fails at once while nothing answers on the port."""
+    while True:
+        try:
+            return zenoh.open(config)
+        except zenoh.ZError as error:
+            if time.time() > deadline:
+                fail(f"no router: {error}")
+            time.sleep(0.2)
+
+
 def observation(state):
     return [float(getattr(state, f)) for f in
             ("x", "y", "vx", "vy", "angle", "angular_velocity", "leg0_contact", "leg1_contact")]
@@ -71,8 +83,8 @@ def main():
     config = zenoh.Config()
     config.insert_json5("mode", '"client"')
     config.insert_json5("connect/endpoints", '["tcp/localhost:7447"]')
-    session = zenoh.open(config)
     deadline = time.time() + 30
+    session = open_session(config, deadline)
 
     state_type, state_hash = entity(session, "MP", "/lander/state", deadline)
     state_key = f"{DOMAIN}/lander/state/{state_type}/{state_hash}"
