@@ -141,6 +141,7 @@ fn main() -> Result<()> {
 #[cfg(test)]
 mod tests {
     use clap::CommandFactory;
+    use lander::learn::budget::GoOnFrom;
     use lander::learn::config::{ClipAround, ReinforceConfig};
     use lander::learn::policy::ActorKind;
 
@@ -181,6 +182,20 @@ mod tests {
             Some(0.5)
         );
         assert_eq!(restart(&["--restart-schedules", "false"]), None);
+    }
+
+    /// Below the bar at --total-steps, the continuous lander goes on from its best policy,
+    /// the discrete one from its last, unless a flag says otherwise.
+    #[test]
+    fn the_continuous_lander_goes_on_from_its_best_policy_by_default() {
+        let from = |flags: &[&str]| learn_args(flags).train.go_on_from();
+        assert_eq!(from(&[]), GoOnFrom::Last);
+        assert_eq!(from(&["--continuous"]), GoOnFrom::Best);
+        assert_eq!(from(&["--go-on-from", "best"]), GoOnFrom::Best);
+        assert_eq!(
+            from(&["--continuous", "--go-on-from", "last"]),
+            GoOnFrom::Last
+        );
     }
 
     /// `--target-kl` had no default on the command line, so `lander learn` ran without the

@@ -203,6 +203,7 @@ fn bench_learn(a: BenchLearnArgs) -> Result<()> {
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
         restart: t.restart(),
+        go_on_from: t.go_on_from(),
         checkpoint_every: t.checkpoint_every,
         overlap: t.overlap_updates,
         eval: t.eval(),

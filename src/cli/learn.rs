@@ -4,7 +4,9 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use lander::learn::budget::{default_max_steps, default_restart_rate, RESTART_RATE};
+use lander::learn::budget::{
+    default_go_on_from, default_max_steps, default_restart_rate, GoOnFrom, RESTART_RATE,
+};
 use lander::learn::checkpoint;
 use lander::learn::config::{
     Baseline, ClipAround, LrSchedule, ReinforceConfig, CLIP_RATIO, ENTROPY_COEF, ENTROPY_UNTIL,
@@ -45,6 +47,11 @@ pub struct TrainArgs {
     pub restart_schedules: bool,
     #[arg(long, value_parser = float(&RESTART_RATE), help = RESTART_RATE.to_string())]
     pub restart_rate: Option<f64>,
+    /// Past --total-steps, below the bar: training goes on from the last update's policy
+    /// (last) or from the best validated one, its weights and Adam's moments (best)
+    /// [default: last for the discrete lander, best for the continuous]
+    #[arg(long, value_parser = choice::<GoOnFrom>())]
+    pub go_on_from: Option<GoOnFrom>,
     /// Whole episodes are collected until a batch holds at least this many steps.
     #[arg(long, default_value_t = ReinforceConfig::default().steps_per_batch,
           value_parser = count::<usize>())]
@@ -222,6 +229,12 @@ impl TrainArgs {
         })
     }
 
+    /// The policy a run below the bar at --total-steps goes on from.
+    pub fn go_on_from(&self) -> GoOnFrom {
+        self.go_on_from
+            .unwrap_or_else(|| default_go_on_from(ActorKind::for_continuous(self.continuous)))
+    }
+
     /// The cap of the stopping rule.
     pub fn max_steps(&self) -> u64 {
         self.max_steps
@@ -327,6 +340,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
         total_steps: t.total_steps,
         max_steps: t.max_steps(),
         restart: t.restart(),
+        go_on_from: t.go_on_from(),
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),

@@ -3,7 +3,7 @@
 //! stopping at the first validation that passes.
 use super::policy::ActorKind;
 use super::report::EvalReport;
-use crate::spec::{FloatSpec, Range};
+use crate::spec::{Choice, FloatSpec, Range};
 
 /// What a served policy must do on its validation episodes: a mean greedy return of at
 /// least `min_return` with at least `min_landed` of them landed (Gymnasium calls 200
@@ -73,6 +73,39 @@ pub fn default_restart_rate(kind: ActorKind) -> f64 {
     }
 }
 
+/// Which policy a run below the bar at `total_steps` goes on training.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GoOnFrom {
+    /// The last update's, where the run is.
+    Last,
+    /// The best validated one (its weights and Adam's moments as they were saved): a run
+    /// that drifted down from its best does not start the extension from the drift.
+    Best,
+}
+
+impl Choice for GoOnFrom {
+    const ALL: &'static [Self] = &[GoOnFrom::Last, GoOnFrom::Best];
+
+    fn name(self) -> &'static str {
+        match self {
+            GoOnFrom::Last => "last",
+            GoOnFrom::Best => "best",
+        }
+    }
+}
+
+/// [`GoOnFrom`] by default for `kind`. The continuous lander goes on from its best policy:
+/// of the 12 in-process seeds that train past 800k, 11 then pass against 10, and over the
+/// topics seed 5, its one miss, lands. The discrete lander goes on from its last: from its
+/// best (at the full rate or a quarter) it passed no more seeds over the topics, and served
+/// policies with a wider spread (docs/benchmarks.md).
+pub fn default_go_on_from(kind: ActorKind) -> GoOnFrom {
+    match kind {
+        ActorKind::Categorical => GoOnFrom::Last,
+        ActorKind::Gaussian => GoOnFrom::Best,
+    }
+}
+
 /// `max_steps` by default: 1.5M for the tutorial's 800k.
 pub fn default_max_steps(total_steps: u64) -> u64 {
     total_steps.saturating_mul(15) / 8
@@ -99,6 +132,8 @@ pub struct Budget {
     /// again over what is left up to the cap, the rate's from this fraction of its start
     /// (None: they stay where they ended).
     pub restart: Option<f64>,
+    /// The policy a run still below the bar at `total_steps` goes on from.
+    pub go_on_from: GoOnFrom,
 }
 
 /// Where an update stands in the learning rate's and the entropy bonus's schedules: `done`
@@ -134,6 +169,7 @@ impl Budget {
             },
             bar: bar.unwrap_or(LandingBar::DEFAULT),
             restart: None,
+            go_on_from: GoOnFrom::Last,
         })
     }
 
@@ -141,6 +177,11 @@ impl Budget {
     /// its start) or not.
     pub fn restarting_schedules(self, restart: Option<f64>) -> Self {
         Budget { restart, ..self }
+    }
+
+    /// The same, going on past `total_steps` from `go_on_from`.
+    pub fn going_on_from(self, go_on_from: GoOnFrom) -> Self {
+        Budget { go_on_from, ..self }
     }
 
     /// Where the update after `env_steps` stands in the schedules: the run's own up to
@@ -174,6 +215,7 @@ impl Budget {
             max_steps: total_steps,
             bar: LandingBar::DEFAULT,
             restart: None,
+            go_on_from: GoOnFrom::Last,
         }
     }
 
@@ -290,6 +332,7 @@ mod tests {
             max_steps: 1_500_000,
             bar: LandingBar::DEFAULT,
             restart: None,
+            go_on_from: GoOnFrom::Last,
         };
         let (below, passing) = (report(180.0, 0.7), report(250.0, 0.95));
         // Before total_steps it always goes on, passing or not.
@@ -355,6 +398,7 @@ mod tests {
             max_steps: 200,
             bar: LandingBar::DEFAULT,
             restart: None,
+            go_on_from: GoOnFrom::Last,
         };
         assert!(!budget.must_validate(90, false));
         assert!(budget.must_validate(104, false));
@@ -373,6 +417,7 @@ mod tests {
             max_steps: 200,
             bar: LandingBar::DEFAULT,
             restart: None,
+            go_on_from: GoOnFrom::Last,
         };
         assert!(budget
             .verdict(120, Some(110))

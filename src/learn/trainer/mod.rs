@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use super::actor_copy::ActorCopy;
-use super::budget::Budget;
+use super::budget::{Budget, GoOnFrom};
 use super::checkpoint::{self, CheckpointError, Progress};
 use super::episode::Episode;
 use super::landers::Landers;
@@ -256,6 +256,15 @@ pub async fn train<L: Landers>(
                 sidecar.eval.as_ref(),
                 &best_at_budget_path(&o.policy),
             )?;
+            // The batch flown during the last update is the drifted policy's: dropped, so
+            // that the extension learns from the kept policy's own flights.
+            if budget.go_on_from == GoOnFrom::Best {
+                learner = kept;
+                if let Some(acting) = &mut acting {
+                    acting.sync(&learner);
+                }
+                flown = None;
+            }
         }
         if progress.updates.is_multiple_of(o.checkpoint_every) {
             checkpoint::save(&learner, o.seed, progress, &o.policy)?;

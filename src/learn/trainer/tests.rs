@@ -260,6 +260,36 @@ fn past_the_budget_the_run_goes_on_until_a_validation_passes_or_the_cap() {
     assert_eq!((progress.updates, result.landed_at), (4, None));
 }
 
+/// Below the bar at the budget, `GoOnFrom::Best` goes on from the best validated policy
+/// (update 2's, 150) rather than the one the run drifted to (update 4's, 50); the batch
+/// flown meanwhile by the drifted policy is not learnt from.
+#[test]
+fn past_the_budget_a_run_can_go_on_from_its_best_policy() {
+    use crate::learn::budget::{GoOnFrom, LandingBar};
+    for overlap in [false, true] {
+        for from in [GoOnFrom::Last, GoOnFrom::Best] {
+            let dir = tempfile::tempdir().unwrap();
+            let budget = Budget::new(40, 60, Some(LandingBar::DEFAULT))
+                .unwrap()
+                .going_on_from(from);
+            let o = RunOptions {
+                budget,
+                ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), overlap)
+            };
+            let (progress, _, landers, _) = run_script(&o, &[150.0, 50.0, 60.0]);
+            assert_eq!(progress.updates, 6);
+            let [best, drifted] = [landers.evaluated_by[0], landers.evaluated_by[1]];
+            assert_ne!(best, drifted);
+            // Flights: updates 1..4, then (overlapped: one flown during update 4) 5 and 6.
+            let after_budget = landers.flown_by[if overlap { 5 } else { 4 }];
+            match from {
+                GoOnFrom::Best => assert_eq!(after_budget, best, "overlap {overlap}"),
+                GoOnFrom::Last => assert_eq!(after_budget, drifted, "overlap {overlap}"),
+            }
+        }
+    }
+}
+
 /// The winner's curse: a validation that passes on its seeds is flown again on fresh
 /// seeds, and that confirmation is the policy's evaluation; only one that meets the
 /// confirmation's bar stops the run (one lucky validation used to stop it and be served).

@@ -6,7 +6,7 @@
 //! go to the CSV, the console and the statistics topic (`training_log.rs`).
 use std::path::PathBuf;
 
-use crate::learn::budget::{Budget, CapBelowBudget};
+use crate::learn::budget::{Budget, CapBelowBudget, GoOnFrom};
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::landers::Landers;
@@ -73,6 +73,8 @@ pub struct LearnOptions {
     pub max_steps: u64,
     /// `Budget::restart`.
     pub restart: Option<f64>,
+    /// `Budget::go_on_from`.
+    pub go_on_from: GoOnFrom,
     pub seed: i64,
     pub continuous: bool,
     pub fleet: Fleet,
@@ -102,8 +104,10 @@ pub struct LearnOptions {
 impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
-        Budget::new(self.total_steps, self.max_steps, self.eval.bar())
-            .map(|b| b.restarting_schedules(self.restart))
+        Budget::new(self.total_steps, self.max_steps, self.eval.bar()).map(|b| {
+            b.restarting_schedules(self.restart)
+                .going_on_from(self.go_on_from)
+        })
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
@@ -353,6 +357,7 @@ mod tests {
             total_steps: 1000,
             max_steps: 1000,
             restart: None,
+            go_on_from: GoOnFrom::Last,
             seed: 0,
             continuous: false,
             fleet: Fleet::new("/lander", 1),
