@@ -2,9 +2,8 @@
 # Sets up a fresh machine (launch_scripts/setup.sh), then runs every check CI runs: the
 # set-up with another CPython (check-pythons.sh), formatting, clippy with warnings as
 # errors (on every target: there are no examples or benches), and all unit and integration
-# tests, built with Cargo.toml's `ci` profile (release at opt-level 1). The project's venv
-# (mostly downloads) is made beside the Rust build, which needs only libtorch, the other
-# CPython's beside the tests; their logs are in .build/.
+# tests. The project's venv (mostly downloads) is made beside the Rust build, which needs
+# only libtorch, the other CPython's beside the tests; their logs are in .build/.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
@@ -17,7 +16,7 @@ cargo fmt --check
 # build (what `cargo clippy` does in a check build): the dependencies are compiled once,
 # where `cargo clippy` before the build type-checked all of them a second time.
 export RUSTC_WORKSPACE_WRAPPER=clippy-driver CLIPPY_ARGS=-D__CLIPPY_HACKERY__warnings__CLIPPY_HACKERY__
-cargo test --profile ci --no-run
+cargo test --release --no-run
 if ! wait "$venvs"; then
     echo "test: setting up the venvs failed:" >&2
     cat .build/test-venvs.log >&2
@@ -28,7 +27,7 @@ cat .build/test-venvs.log >&2
 # which mostly wait on their nodes, rather than beside the build, which is the long pole.
 bash launch_scripts/check-pythons.sh >.build/check-pythons.log 2>&1 &
 pythons=$!
-cargo test --profile ci
+cargo test --release
 if ! wait "$pythons"; then
     echo "test: the set-up with another CPython failed:" >&2
     cat .build/check-pythons.log >&2
