@@ -103,7 +103,13 @@ fn over_zenoh_the_launch_file_starts_a_router_the_binary_accepts() {
     let commands: Vec<&str> = lines.iter().map(|l| l[1].as_str()).collect();
     assert_eq!(commands, ["router", "sim", "learn", "sim"]);
     assert_eq!(lines[0].len(), 2, "the router is no node: {:?}", lines[0]);
-    let help = Command::new(&lines[0][0])
+    assert!(
+        lines[0][0].ends_with("target/release/lander"),
+        "{:?}",
+        lines[0]
+    );
+    // The binary under test (the launch file's may be another build's, or none).
+    let help = Command::new(env!("CARGO_BIN_EXE_lander"))
         .args([&lines[0][1], "--help"])
         .output()
         .unwrap();

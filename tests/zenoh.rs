@@ -11,9 +11,10 @@ fn with_zenoh_sim(sim_args: &str, then: &str, domain: u16) -> String {
     common::run_isolated(
         &format!(
             "export RMW_IMPLEMENTATION=rmw_zenoh_cpp\n\
-             \"$LANDER\" router 2>router.err & router=$!\n\
-             \"$LANDER\" sim {sim_args} 2>sim.err & sim=$!\n\
-             trap 'kill $sim $router 2>/dev/null || true' EXIT\n\
+             logs=$(mktemp -d)\n\
+             \"$LANDER\" router 2>\"$logs/router.err\" & router=$!\n\
+             \"$LANDER\" sim {sim_args} 2>\"$logs/sim.err\" & sim=$!\n\
+             trap 'kill $sim $router 2>/dev/null || true; rm -rf \"$logs\"' EXIT\n\
              {then}"
         ),
         domain,
