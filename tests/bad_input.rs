@@ -136,6 +136,7 @@ fn unknown_options_and_bad_flag_values_are_refused_before_anything_starts() {
         "learn --restart-schedules maybe",
         "learn --restart-rate 1.5",
         "learn --restart-rate nan",
+        "learn --go-on-from sideways",
         "bench learn --total-steps 2000 --max-steps 1000 --seeds 1",
         "bench learn --eval-episodes 0",
         "sim --command-timeout 0",
