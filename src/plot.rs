@@ -213,6 +213,30 @@ fn draw_on<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, f: &Figure) -> Resu
     root.present().map_err(e)
 }
 
+/// Draws `f` into a PNG at `path`: plotters draws the RGB pixels, the `png` crate (the
+/// camera's) encodes them, so plotters' own encoder and the image crate behind it are not
+/// built.
+fn draw_png(f: &Figure, path: &Path) -> Result<(), String> {
+    let (width, height) = SIZE;
+    let mut rgb = vec![0u8; 3 * width as usize * height as usize];
+    draw_on(
+        BitMapBackend::with_buffer(&mut rgb, SIZE).into_drawing_area(),
+        f,
+    )?;
+    let mut data = Vec::new();
+    let mut encoder = png::Encoder::new(&mut data, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder
+        .write_header()
+        .and_then(|mut w| {
+            w.write_image_data(&rgb)?;
+            w.finish()
+        })
+        .map_err(|e| e.to_string())?;
+    std::fs::write(path, data).map_err(|e| e.to_string())
+}
+
 /// Draws `f` into `out` (.svg or .png), through a temporary file beside it.
 pub fn draw(f: &Figure, out: &Path) -> Result<(), PlotError> {
     let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
@@ -228,7 +252,7 @@ pub fn draw(f: &Figure, out: &Path) -> Result<(), PlotError> {
     let drawn = if ext == "svg" {
         draw_on(SVGBackend::new(&tmp, SIZE).into_drawing_area(), f)
     } else {
-        draw_on(BitMapBackend::new(&tmp, SIZE).into_drawing_area(), f)
+        draw_png(f, &tmp)
     };
     if let Err(reason) = drawn {
         let _ = std::fs::remove_file(&tmp);
@@ -303,7 +327,18 @@ mod tests {
         );
         let png = dir.path().join("c.png");
         draw(&f, &png).unwrap();
-        assert_eq!(&std::fs::read(&png).unwrap()[1..4], b"PNG");
+        // A whole 900 × 560 RGB picture with something drawn on its white.
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+        let frame = reader.next_frame(&mut pixels).unwrap();
+        assert_eq!((frame.width, frame.height), SIZE);
+        assert_eq!(frame.color_type, png::ColorType::Rgb);
+        assert!(
+            pixels.iter().any(|&p| p < 128),
+            "lines and labels are drawn"
+        );
         let names: Vec<_> = std::fs::read_dir(dir.path())
             .unwrap()
             .map(|e| e.unwrap().file_name())
