@@ -9,7 +9,7 @@ use std::time::Instant;
 
 use serde::Serialize;
 
-use crate::learn::budget::{Budget, CapBelowBudget, GoOnFrom, LandingBar};
+use crate::learn::budget::{Budget, CapBelowBudget, Extension, LandingBar};
 use crate::learn::checkpoint::{self, CheckpointError, Progress};
 use crate::learn::config::ReinforceConfig;
 use crate::learn::landers::Landers;
@@ -191,13 +191,8 @@ pub struct BenchOptions {
     pub lander: LanderConfig,
     pub landers: usize,
     pub total_steps: u64,
-    /// `LearnOptions::max_steps`: past `total_steps`, on while the best validation is
-    /// below the landing bar, up to this.
-    pub max_steps: u64,
-    /// `Budget::restart`.
-    pub restart: Option<f64>,
-    /// `Budget::go_on_from`.
-    pub go_on_from: GoOnFrom,
+    /// Past `total_steps`, while the best validation is below the landing bar.
+    pub extension: Extension,
     pub checkpoint_every: u64,
     /// `RunOptions::overlap`.
     pub overlap: bool,
@@ -344,9 +339,7 @@ fn around(batches: &[(u64, f64, f64)], mark: u64, value: impl Fn(&(u64, f64, f64
 /// Trains from scratch with `seed` on in-process landers (checkpoints and CSV in `dir`),
 /// then reports the served policy on the report seeds.
 pub fn bench_run(o: &BenchOptions, seed: i64, dir: &Path) -> Result<BenchRun, BenchError> {
-    let budget = Budget::new(o.total_steps, o.max_steps, o.eval.bar())?
-        .restarting_schedules(o.restart)
-        .going_on_from(o.go_on_from);
+    let budget = Budget::new(o.total_steps, o.extension, o.eval.bar())?;
     let kind = ActorKind::for_continuous(o.lander.continuous);
     let learner = Reinforce::new(kind, o.reinforce.clone(), seed);
     let mut progress = Progress::default();

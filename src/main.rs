@@ -174,7 +174,7 @@ mod tests {
     /// quarter of its start, unless a flag says otherwise.
     #[test]
     fn the_schedules_restart_by_default_the_continuous_rate_at_a_quarter() {
-        let restart = |flags: &[&str]| learn_args(flags).train.restart();
+        let restart = |flags: &[&str]| learn_args(flags).train.extension().restart;
         assert_eq!(restart(&[]), Some(1.0));
         assert_eq!(restart(&["--continuous"]), Some(0.25));
         assert_eq!(
@@ -188,7 +188,7 @@ mod tests {
     /// the discrete one from its last, unless a flag says otherwise.
     #[test]
     fn the_continuous_lander_goes_on_from_its_best_policy_by_default() {
-        let from = |flags: &[&str]| learn_args(flags).train.go_on_from();
+        let from = |flags: &[&str]| learn_args(flags).train.extension().go_on_from;
         assert_eq!(from(&[]), GoOnFrom::Last);
         assert_eq!(from(&["--continuous"]), GoOnFrom::Best);
         assert_eq!(from(&["--go-on-from", "best"]), GoOnFrom::Best);

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use lander::learn::budget::{
-    default_go_on_from, default_max_steps, default_restart_rate, GoOnFrom, RESTART_RATE,
+    default_go_on_from, default_max_steps, default_restart_rate, Extension, GoOnFrom, RESTART_RATE,
 };
 use lander::learn::checkpoint;
 use lander::learn::config::{
@@ -219,26 +219,20 @@ impl TrainArgs {
         }
     }
 
-    /// Where the schedules start again past --total-steps, as a fraction of the rate (None:
-    /// they do not).
-    pub fn restart(&self) -> Option<f64> {
+    /// What a run below the bar at --total-steps does: its cap, where its schedules start
+    /// again (as a fraction of the rate; None: they do not), and the policy it goes on from.
+    pub fn extension(&self) -> Extension {
         let kind = ActorKind::for_continuous(self.continuous);
-        self.restart_schedules.then(|| {
-            self.restart_rate
-                .unwrap_or_else(|| default_restart_rate(kind))
-        })
-    }
-
-    /// The policy a run below the bar at --total-steps goes on from.
-    pub fn go_on_from(&self) -> GoOnFrom {
-        self.go_on_from
-            .unwrap_or_else(|| default_go_on_from(ActorKind::for_continuous(self.continuous)))
-    }
-
-    /// The cap of the stopping rule.
-    pub fn max_steps(&self) -> u64 {
-        self.max_steps
-            .unwrap_or_else(|| default_max_steps(self.total_steps))
+        Extension {
+            max_steps: self
+                .max_steps
+                .unwrap_or_else(|| default_max_steps(self.total_steps)),
+            restart: self.restart_schedules.then(|| {
+                self.restart_rate
+                    .unwrap_or_else(|| default_restart_rate(kind))
+            }),
+            go_on_from: self.go_on_from.unwrap_or_else(|| default_go_on_from(kind)),
+        }
     }
 
     pub fn eval(&self) -> EvalSchedule {
@@ -338,9 +332,7 @@ pub fn learn(a: LearnArgs) -> Result<()> {
     let options = LearnOptions {
         reinforce: t.reinforce(),
         total_steps: t.total_steps,
-        max_steps: t.max_steps(),
-        restart: t.restart(),
-        go_on_from: t.go_on_from(),
+        extension: t.extension(),
         seed: a.seed,
         continuous: t.continuous,
         node_name: a.landers.node_name("learner"),

@@ -119,21 +119,40 @@ pub struct CapBelowBudget {
     pub max_steps: u64,
 }
 
+/// What a run still below the landing bar at `total_steps` does: how far it may go on,
+/// with which schedules, and from which policy.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Extension {
+    /// The cap (≥ `total_steps`; equal: no extension).
+    pub max_steps: u64,
+    /// The learning rate's and the entropy bonus's schedules start again over what is left
+    /// up to the cap, the rate's from this fraction of its start (None: they stay where
+    /// they ended).
+    pub restart: Option<f64>,
+    /// The policy it goes on from.
+    pub go_on_from: GoOnFrom,
+}
+
+impl Extension {
+    /// On up to `max_steps` at the schedules' end, from the last policy (`total_steps`:
+    /// no extension).
+    pub fn up_to(max_steps: u64) -> Self {
+        Extension {
+            max_steps,
+            restart: None,
+            go_on_from: GoOnFrom::Last,
+        }
+    }
+}
+
 /// The stopping rule of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Budget {
     /// Steps every run learns from (the figure benchmarks report at exactly this).
     pub total_steps: u64,
-    /// The cap while the best validated policy is below `bar` (≥ `total_steps`; equal: no
-    /// extension).
-    pub max_steps: u64,
     pub bar: LandingBar,
-    /// Past `total_steps`, the learning rate's and the entropy bonus's schedules start
-    /// again over what is left up to the cap, the rate's from this fraction of its start
-    /// (None: they stay where they ended).
-    pub restart: Option<f64>,
-    /// The policy a run still below the bar at `total_steps` goes on from.
-    pub go_on_from: GoOnFrom,
+    /// Past `total_steps`, while the best validated policy is below `bar`.
+    pub extension: Extension,
 }
 
 /// Where an update stands in the learning rate's and the entropy bonus's schedules: `done`
@@ -147,41 +166,27 @@ pub struct SchedulePoint {
 }
 
 impl Budget {
-    /// `total_steps`, then on up to `max_steps` while the best validation is below `bar`;
+    /// `total_steps`, then on as `extension` says while the best validation is below `bar`;
     /// without a bar (no validations to decide by), exactly `total_steps`.
     pub fn new(
         total_steps: u64,
-        max_steps: u64,
+        extension: Extension,
         bar: Option<LandingBar>,
     ) -> Result<Self, CapBelowBudget> {
-        if max_steps < total_steps {
+        if extension.max_steps < total_steps {
             return Err(CapBelowBudget {
                 total_steps,
-                max_steps,
+                max_steps: extension.max_steps,
             });
         }
-        Ok(Budget {
-            total_steps,
-            max_steps: if bar.is_some() {
-                max_steps
-            } else {
-                total_steps
+        Ok(match bar {
+            Some(bar) => Budget {
+                total_steps,
+                bar,
+                extension,
             },
-            bar: bar.unwrap_or(LandingBar::DEFAULT),
-            restart: None,
-            go_on_from: GoOnFrom::Last,
+            None => Budget::fixed(total_steps),
         })
-    }
-
-    /// The same, its schedules restarted past `total_steps` (the rate's from `restart` of
-    /// its start) or not.
-    pub fn restarting_schedules(self, restart: Option<f64>) -> Self {
-        Budget { restart, ..self }
-    }
-
-    /// The same, going on past `total_steps` from `go_on_from`.
-    pub fn going_on_from(self, go_on_from: GoOnFrom) -> Self {
-        Budget { go_on_from, ..self }
     }
 
     /// Where the update after `env_steps` stands in the schedules: the run's own up to
@@ -190,13 +195,12 @@ impl Budget {
     /// `total_steps` otherwise goes on at 5% of the rate and without the bonus, and learns
     /// little more.
     pub fn schedule_point(&self, env_steps: u64) -> SchedulePoint {
-        match self.restart {
-            Some(rate_scale)
-                if env_steps >= self.total_steps && self.max_steps > self.total_steps =>
-            {
+        let max_steps = self.extension.max_steps;
+        match self.extension.restart {
+            Some(rate_scale) if env_steps >= self.total_steps && max_steps > self.total_steps => {
                 SchedulePoint {
                     done: env_steps - self.total_steps,
-                    of: self.max_steps - self.total_steps,
+                    of: max_steps - self.total_steps,
                     rate_scale,
                 }
             }
@@ -212,10 +216,8 @@ impl Budget {
     pub fn fixed(total_steps: u64) -> Self {
         Budget {
             total_steps,
-            max_steps: total_steps,
             bar: LandingBar::DEFAULT,
-            restart: None,
-            go_on_from: GoOnFrom::Last,
+            extension: Extension::up_to(total_steps),
         }
     }
 
@@ -224,7 +226,7 @@ impl Budget {
     /// is not reached.
     pub fn goes_on(&self, env_steps: u64, best: Option<&EvalReport>) -> bool {
         env_steps < self.total_steps
-            || (env_steps < self.max_steps && !best.is_some_and(|b| self.bar.passes(b)))
+            || (env_steps < self.extension.max_steps && !best.is_some_and(|b| self.bar.passes(b)))
     }
 
     /// What the run's end says of the bar, for the console.
@@ -241,7 +243,9 @@ impl Budget {
         );
         match landed_at {
             Some(at) => format!("{bar} was met at {at} env steps"),
-            None if env_steps >= self.max_steps && self.max_steps > self.total_steps => {
+            None if env_steps >= self.extension.max_steps
+                && self.extension.max_steps > self.total_steps =>
+            {
                 format!("{bar} was not met by {env_steps} env steps (--max-steps)")
             }
             None => format!("{bar} was not met in {env_steps} env steps"),
@@ -252,13 +256,24 @@ impl Budget {
     /// says: the first one at or past `total_steps` (where a fixed run ends, and where the
     /// rule first looks at the bar) and the one at the cap (the run's last).
     pub fn must_validate(&self, env_steps: u64, validated_past_total: bool) -> bool {
-        (env_steps >= self.total_steps && !validated_past_total) || env_steps >= self.max_steps
+        (env_steps >= self.total_steps && !validated_past_total)
+            || env_steps >= self.extension.max_steps
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `total_steps`, on to `max_steps` below the default bar, from the last policy.
+    fn extending(total_steps: u64, max_steps: u64, restart: Option<f64>) -> Budget {
+        let extension = Extension {
+            max_steps,
+            restart,
+            go_on_from: GoOnFrom::Last,
+        };
+        Budget::new(total_steps, extension, Some(LandingBar::DEFAULT)).unwrap()
+    }
 
     fn report(mean_return: f64, landed: f64) -> EvalReport {
         EvalReport {
@@ -327,13 +342,7 @@ mod tests {
 
     #[test]
     fn the_rule_stops_at_the_bar_goes_on_below_it_and_never_past_the_cap() {
-        let budget = Budget {
-            total_steps: 800_000,
-            max_steps: 1_500_000,
-            bar: LandingBar::DEFAULT,
-            restart: None,
-            go_on_from: GoOnFrom::Last,
-        };
+        let budget = extending(800_000, 1_500_000, None);
         let (below, passing) = (report(180.0, 0.7), report(250.0, 0.95));
         // Before total_steps it always goes on, passing or not.
         assert!(budget.goes_on(600_000, Some(&passing)));
@@ -349,11 +358,15 @@ mod tests {
         assert!(!Budget::fixed(800_000).goes_on(800_000, Some(&below)));
         // Without validations there is nothing to decide by: exactly total_steps.
         assert_eq!(
-            Budget::new(800_000, 1_500_000, None),
+            Budget::new(800_000, extending(800_000, 1_500_000, None).extension, None),
             Ok(Budget::fixed(800_000))
         );
         assert_eq!(
-            Budget::new(800_000, 700_000, Some(LandingBar::DEFAULT)),
+            Budget::new(
+                800_000,
+                Extension::up_to(700_000),
+                Some(LandingBar::DEFAULT)
+            ),
             Err(CapBelowBudget {
                 total_steps: 800_000,
                 max_steps: 700_000
@@ -371,9 +384,9 @@ mod tests {
             of,
             rate_scale,
         };
-        let budget = Budget::new(800_000, 1_500_000, Some(LandingBar::DEFAULT)).unwrap();
+        let budget = extending(800_000, 1_500_000, None);
         assert_eq!(budget.schedule_point(900_000), point(900_000, 800_000, 1.0));
-        let restarting = budget.restarting_schedules(Some(0.25));
+        let restarting = extending(800_000, 1_500_000, Some(0.25));
         assert_eq!(
             restarting.schedule_point(400_000),
             point(400_000, 800_000, 1.0)
@@ -383,7 +396,7 @@ mod tests {
             restarting.schedule_point(1_150_000),
             point(350_000, 700_000, 0.25)
         );
-        let fixed = Budget::fixed(800_000).restarting_schedules(Some(1.0));
+        let fixed = extending(800_000, 800_000, Some(1.0));
         assert_eq!(
             fixed.schedule_point(800_000),
             point(800_000, 800_000, 1.0),
@@ -393,13 +406,7 @@ mod tests {
 
     #[test]
     fn the_first_update_past_total_steps_and_the_one_at_the_cap_are_validated() {
-        let budget = Budget {
-            total_steps: 100,
-            max_steps: 200,
-            bar: LandingBar::DEFAULT,
-            restart: None,
-            go_on_from: GoOnFrom::Last,
-        };
+        let budget = extending(100, 200, None);
         assert!(!budget.must_validate(90, false));
         assert!(budget.must_validate(104, false));
         assert!(
@@ -412,13 +419,7 @@ mod tests {
 
     #[test]
     fn the_verdict_says_when_the_bar_was_met_or_that_it_was_not() {
-        let budget = Budget {
-            total_steps: 100,
-            max_steps: 200,
-            bar: LandingBar::DEFAULT,
-            restart: None,
-            go_on_from: GoOnFrom::Last,
-        };
+        let budget = extending(100, 200, None);
         assert!(budget
             .verdict(120, Some(110))
             .ends_with("was met at 110 env steps"));

@@ -258,7 +258,7 @@ pub async fn train<L: Landers>(
             )?;
             // The batch flown during the last update is the drifted policy's: dropped, so
             // that the extension learns from the kept policy's own flights.
-            if budget.go_on_from == GoOnFrom::Best {
+            if budget.extension.go_on_from == GoOnFrom::Best {
                 learner = kept;
                 if let Some(acting) = &mut acting {
                     acting.sync(&learner);

@@ -1,5 +1,6 @@
 //! The trainer's tests: a whole run on scripted landers.
 use super::*;
+use crate::learn::budget::Extension;
 use crate::learn::config::ReinforceConfig;
 use crate::learn::episode::Actions;
 use crate::learn::policy::{Actor, ActorKind};
@@ -227,7 +228,7 @@ fn past_the_budget_the_run_goes_on_until_a_validation_passes_or_the_cap() {
     ] {
         let dir = tempfile::tempdir().unwrap();
         let o = RunOptions {
-            budget: Budget::new(40, 100, Some(LandingBar::DEFAULT)).unwrap(),
+            budget: Budget::new(40, Extension::up_to(100), Some(LandingBar::DEFAULT)).unwrap(),
             ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), true)
         };
         let (progress, log, landers, result) = run_script(&o, &script);
@@ -269,9 +270,11 @@ fn past_the_budget_a_run_can_go_on_from_its_best_policy() {
     for overlap in [false, true] {
         for from in [GoOnFrom::Last, GoOnFrom::Best] {
             let dir = tempfile::tempdir().unwrap();
-            let budget = Budget::new(40, 60, Some(LandingBar::DEFAULT))
-                .unwrap()
-                .going_on_from(from);
+            let extension = Extension {
+                go_on_from: from,
+                ..Extension::up_to(60)
+            };
+            let budget = Budget::new(40, extension, Some(LandingBar::DEFAULT)).unwrap();
             let o = RunOptions {
                 budget,
                 ..options(dir.path(), 40, EvalSchedule::new(2, 20_000, 2, 0), overlap)
@@ -302,7 +305,7 @@ fn regression_a_lucky_validation_neither_stops_the_run_nor_is_served_unconfirmed
         let dir = tempfile::tempdir().unwrap();
         let eval = EvalSchedule::new(2, 20_000, 2, confirm);
         let o = RunOptions {
-            budget: Budget::new(40, 100, eval.bar()).unwrap(),
+            budget: Budget::new(40, Extension::up_to(100), eval.bar()).unwrap(),
             ..options(dir.path(), 40, eval, true)
         };
         let (progress, log, landers, result) = run_script(&o, &script);

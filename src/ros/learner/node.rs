@@ -6,7 +6,7 @@
 //! go to the CSV, the console and the statistics topic (`training_log.rs`).
 use std::path::PathBuf;
 
-use crate::learn::budget::{Budget, CapBelowBudget, GoOnFrom};
+use crate::learn::budget::{Budget, CapBelowBudget, Extension};
 use crate::learn::checkpoint::{self, CheckpointError, Progress, Sidecar};
 use crate::learn::config::{ConfigError, ReinforceConfig, INIT_TEMPERATURE};
 use crate::learn::landers::Landers;
@@ -68,13 +68,8 @@ pub struct InitFrom {
 pub struct LearnOptions {
     pub reinforce: ReinforceConfig,
     pub total_steps: u64,
-    /// Past `total_steps`, training goes on while the best validated policy is below the
-    /// landing bar, up to this (≥ `total_steps`; equal: exactly `total_steps`).
-    pub max_steps: u64,
-    /// `Budget::restart`.
-    pub restart: Option<f64>,
-    /// `Budget::go_on_from`.
-    pub go_on_from: GoOnFrom,
+    /// Past `total_steps`, while the best validated policy is below the landing bar.
+    pub extension: Extension,
     pub seed: i64,
     pub continuous: bool,
     pub fleet: Fleet,
@@ -104,10 +99,7 @@ pub struct LearnOptions {
 impl LearnOptions {
     /// How long the run trains: the cap applies only with validations to decide by.
     pub fn budget(&self) -> Result<Budget, CapBelowBudget> {
-        Budget::new(self.total_steps, self.max_steps, self.eval.bar()).map(|b| {
-            b.restarting_schedules(self.restart)
-                .going_on_from(self.go_on_from)
-        })
+        Budget::new(self.total_steps, self.extension, self.eval.bar())
     }
 
     /// Refuses what would panic or never finish, before DDS starts.
@@ -355,9 +347,7 @@ mod tests {
         LearnOptions {
             reinforce: ReinforceConfig::default(),
             total_steps: 1000,
-            max_steps: 1000,
-            restart: None,
-            go_on_from: GoOnFrom::Last,
+            extension: Extension::up_to(1000),
             seed: 0,
             continuous: false,
             fleet: Fleet::new("/lander", 1),
@@ -391,7 +381,7 @@ mod tests {
         bad[5].reinforce.epochs = 0;
         bad[6].eval = EvalSchedule::new(5, 20_000, 0, 32);
         // A cap below the budget.
-        bad[7].max_steps = 999;
+        bad[7].extension.max_steps = 999;
         for o in bad {
             assert!(o.validate().is_err(), "{o:?}");
         }
