@@ -12,6 +12,7 @@
 # curve.svg beside the runs' CSVs, whose folder the script names.
 # Usage: launch_scripts/bench-learn.sh [SEEDS (default "0 1 2")] [TOTAL_STEPS (800000)] [LEARN FLAGS...]
 # e.g. launch_scripts/bench-learn.sh "0" 800000 --continuous (the flag reaches the sim too).
+# LANDERS=N sets the landers in the sim process and the learner (default 16).
 # The middleware is ROS 2's choice: RMW_IMPLEMENTATION=rmw_zenoh_cpp runs every process over
 # Zenoh, with a `lander router` beside them in the namespace (unset: DDS).
 set -euo pipefail

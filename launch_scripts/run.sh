@@ -2,7 +2,7 @@
 # The main job: set up, start the sim node (16 landers) and the learner on loopback only,
 # learn to land with REINFORCE over the topics (past 800k steps while the best validation is
 # below the landing bar, up to 1.5M), then serve the greedy policy for 50 episodes and print
-# the result. Flags go to `lander learn` (e.g. --total-steps).
+# the result. Flags go to `lander learn` (e.g. --total-steps); LANDERS=N sets the landers.
 set -euo pipefail
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
