@@ -1,7 +1,7 @@
 //! The graph over Zenoh (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`), each test in a private network
 //! namespace with a `lander router` at rmw_zenoh's tcp/localhost:7447: the learner trains
 //! through the batch endpoint, a peer written with eclipse-zenoh and rclpy's CDR alone reads
-//! the state, calls reset and reads a parameter, and bad settings are clear errors.
+//! the state, calls reset and reads, describes and sets a parameter, and bad settings are clear errors.
 mod common;
 
 use lander::sim::{LanderConfig, LunarLander};
@@ -49,7 +49,7 @@ fn the_learner_trains_over_zenoh_through_a_router_and_the_batch_endpoint() {
 /// rmw_zenoh's wire format, checked from outside the project's code: key expressions from
 /// the liveliness tokens, CDR payloads, the attachment, service queries.
 #[test]
-fn an_eclipse_zenoh_peer_decodes_the_state_calls_reset_and_reads_a_parameter() {
+fn an_eclipse_zenoh_peer_decodes_the_state_calls_reset_and_reads_describes_and_sets_a_parameter() {
     let out = with_zenoh_sim(
         "",
         "cd \"$INTEROP\" && timeout 60 env -u RMW_IMPLEMENTATION \"$PY\" zenoh_peer.py",
@@ -74,6 +74,23 @@ fn an_eclipse_zenoh_peer_decodes_the_state_calls_reset_and_reads_a_parameter() {
     );
     assert_eq!(r["reset_state"]["step"], 0);
     assert_eq!(r["gravity"], -10.0);
+    // The node's own parameter services, as over DDS: the spec's range and text.
+    assert_eq!(r["gravity_range"], serde_json::json!([[-12.0, 0.0]]));
+    assert!(
+        r["gravity_description"]
+            .as_str()
+            .unwrap()
+            .contains("ravity"),
+        "{r}"
+    );
+    assert_eq!(r["set_out_of_range"]["successful"], false);
+    assert!(
+        r["set_out_of_range"]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("gravity"),
+        "{r}"
+    );
 }
 
 /// Each a clear error before anything runs, naming what is wrong; none panics or hangs.

@@ -1,7 +1,8 @@
 """A peer of `lander sim` over rmw_zenoh's protocol written with eclipse-zenoh and rclpy's CDR
 serializer alone, none of the project's code: it finds the sim's endpoints in the graph's
 liveliness tokens, subscribes to /lander/state on the key expression they give, calls the
-reset service and reads a parameter through Zenoh queries, and prints what it decoded.
+reset service, reads, describes and sets a parameter through Zenoh queries, and prints what
+it decoded.
 
 Run with a router at tcp/localhost:7447 and `lander sim` (one lander) beside it."""
 import json
@@ -13,7 +14,8 @@ import time
 import zenoh
 from lander_msgs.msg import LanderState
 from lander_msgs.srv import Reset
-from rcl_interfaces.srv import GetParameters
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
 from rclpy.serialization import deserialize_message, serialize_message
 
 DOMAIN = int(os.environ.get("ROS_DOMAIN_ID", "0"))
@@ -106,6 +108,18 @@ def main():
     get_type, get_hash = entity(session, "SS", "/lander/sim/get_parameters", deadline)
     params = call(session, f"{DOMAIN}/lander/sim/get_parameters/{get_type}/{get_hash}",
                   GetParameters.Request(names=["gravity"]), GetParameters.Response, 2, deadline)
+    describe_type, describe_hash = entity(session, "SS", "/lander/sim/describe_parameters",
+                                          deadline)
+    described = call(session,
+                     f"{DOMAIN}/lander/sim/describe_parameters/{describe_type}/{describe_hash}",
+                     DescribeParameters.Request(names=["gravity"]),
+                     DescribeParameters.Response, 3, deadline).descriptors[0]
+    set_type, set_hash = entity(session, "SS", "/lander/sim/set_parameters", deadline)
+    too_weak = Parameter(name="gravity", value=ParameterValue(
+        type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))
+    refused = call(session, f"{DOMAIN}/lander/sim/set_parameters/{set_type}/{set_hash}",
+                   SetParameters.Request(parameters=[too_weak]), SetParameters.Response, 4,
+                   deadline).results[0]
 
     print("RESULT " + json.dumps({
         "state_key": state_key,
@@ -116,6 +130,9 @@ def main():
         "reset_state": {"episode": answer.state.episode, "step": answer.state.step,
                         "observation": observation(answer.state)},
         "gravity": params.values[0].double_value,
+        "gravity_description": described.description,
+        "gravity_range": [[r.from_value, r.to_value] for r in described.floating_point_range],
+        "set_out_of_range": {"successful": refused.successful, "reason": refused.reason},
     }))
     session.close()
 

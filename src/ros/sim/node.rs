@@ -84,8 +84,13 @@ pub static PARAMETERS: [ParamSpec; 8] = [
 
 /// The node's parameters, declared with the values the options give.
 fn declare_parameters(o: &SimNodeOptions) -> NodeOptions {
+    parameters::declare(&PARAMETERS, |spec| initial_value(o, spec)).enable_rosout(true)
+}
+
+/// What the options give parameter `spec` at the start.
+fn initial_value(o: &SimNodeOptions, spec: &ParamSpec) -> ParameterValue {
     let l = &o.lander;
-    parameters::declare(&PARAMETERS, |spec| match spec.name {
+    match spec.name {
         "continuous" => ParameterValue::Boolean(l.continuous),
         "gravity" => ParameterValue::Double(l.gravity),
         "enable_wind" => ParameterValue::Boolean(l.enable_wind),
@@ -95,8 +100,7 @@ fn declare_parameters(o: &SimNodeOptions) -> NodeOptions {
         "mode" => ParameterValue::String(o.mode.name().into()),
         "seed" => ParameterValue::Integer(o.seed as i64),
         other => unreachable!("{other} is in PARAMETERS but has no value"),
-    })
-    .enable_rosout(true)
+    }
 }
 
 /// The lander options as the parameters say now (they apply from the next episode on).
@@ -382,7 +386,8 @@ pub async fn run_linked(
             qos.clone(),
         ),
     )?;
-    let parameters = ParameterServices::new(&mut node, &PARAMETERS)?;
+    let parameters =
+        ParameterServices::new(&mut node, &PARAMETERS, |spec| initial_value(&options, spec))?;
 
     shared.mode.set(choice(&node, "mode"));
     rosout!(

@@ -1,9 +1,10 @@
 //! ROS 2 parameter services (`ros2 param list/get/set/describe`) for a node that runs no
 //! ros2-client spinner. The spinner would serve these, but it also subscribes `/clock` as
 //! `builtin_interfaces/msg/Time`, which clashes with the `rosgraph_msgs/msg/Clock` the sim
-//! node publishes there. Values live in the node (ros2-client's `Node` parameter API, which
-//! runs the node's validator and publishes `/parameter_events`). What each parameter
-//! accepts is a [`ParamSpec`]: the same table declares, checks and describes it.
+//! node publishes there. Values live in the node (over DDS ros2-client's `Node` parameter
+//! API, over Zenoh the node's own store; either runs the node's validator and publishes
+//! `/parameter_events`). What each parameter accepts is a [`ParamSpec`]: the same table
+//! declares, checks and describes it.
 use ros2_client::parameters::{raw, NumericRange, ParameterDescriptor};
 use ros2_client::rcl_interfaces::*;
 use ros2_client::{Message, NodeOptions, Parameter, ParameterValue, ServiceTypeName};
@@ -102,43 +103,53 @@ impl ParamSpec {
     }
 }
 
+/// Holds `value` of parameter `name` to its spec in `specs`.
+fn check(specs: &[ParamSpec], name: &str, value: &ParameterValue) -> Result<(), String> {
+    match specs.iter().find(|s| s.name == name) {
+        Some(spec) => spec.check(value),
+        // Declared by ros2-client itself (and by the Zenoh node's store, as it does).
+        None if name == "use_sim_time" => match value {
+            ParameterValue::Boolean(_) => Ok(()),
+            _ => Err("use_sim_time must be a boolean".into()),
+        },
+        None => Err(format!("{name} is not a parameter of this node")),
+    }
+}
+
+/// Every parameter of `specs` with the value `initial` gives it.
+fn initial_values(
+    specs: &[ParamSpec],
+    initial: impl Fn(&ParamSpec) -> ParameterValue,
+) -> Vec<Parameter> {
+    specs
+        .iter()
+        .map(|spec| Parameter {
+            name: spec.name.into(),
+            value: initial(spec),
+        })
+        .collect()
+}
+
 /// Node options declaring every parameter of `specs` with the value `initial` gives it, and
-/// a validator that holds each to its spec.
+/// a validator that holds each to its spec (over DDS; over Zenoh [`ParameterServices::new`]
+/// declares them).
 pub fn declare(
     specs: &'static [ParamSpec],
     initial: impl Fn(&ParamSpec) -> ParameterValue,
 ) -> NodeOptions {
-    let options = specs
-        .iter()
-        .fold(NodeOptions::new(), |o, spec| {
-            o.declare_parameter(spec.name, initial(spec))
+    initial_values(specs, initial)
+        .into_iter()
+        .fold(NodeOptions::new(), |o, p| {
+            o.declare_parameter(&p.name, p.value)
         })
-        .parameter_validator(Box::new(move |name, value| {
-            match specs.iter().find(|s| s.name == name) {
-                Some(spec) => spec.check(value),
-                // Declared by ros2-client itself.
-                None if name == "use_sim_time" => match value {
-                    ParameterValue::Boolean(_) => Ok(()),
-                    _ => Err("use_sim_time must be a boolean".into()),
-                },
-                None => Err(format!("{name} is not a parameter of this node")),
-            }
-        }));
-    options
+        .parameter_validator(Box::new(move |name, value| check(specs, name, value)))
 }
 
-/// The six services of `rcl_interfaces`, over DDS served here (with the specs' ranges and
-/// descriptions); over Zenoh by ros2-client's parameter server, with the node's validator
-/// but plain descriptions, since its queryables and ours would answer the same keys.
+/// The six services of `rcl_interfaces`, served here with the specs' ranges and
+/// descriptions, over either middleware.
 pub struct ParameterServices {
     specs: &'static [ParamSpec],
-    serving: Serving,
-}
-
-enum Serving {
-    Own(Box<Servers>),
-    /// Each spec's value when last served, to tell which ones a request set.
-    Zenoh(std::cell::RefCell<Vec<Option<ParameterValue>>>),
+    servers: Servers,
 }
 
 struct Servers {
@@ -180,52 +191,35 @@ where
 }
 
 impl ParameterServices {
-    /// The services of `node`, whose parameters were declared with [`declare`]`(specs, ..)`.
-    pub fn new(node: &mut Node, specs: &'static [ParamSpec]) -> Result<Self, SetupError> {
-        let serving = if node.zenoh_parameter_server().is_some() {
-            let values = specs.iter().map(|s| node.get_parameter(s.name)).collect();
-            Serving::Zenoh(std::cell::RefCell::new(values))
-        } else {
-            Serving::Own(Box::new(Servers {
-                get: server(node, "get_parameters", "GetParameters")?,
-                get_types: server(node, "get_parameter_types", "GetParameterTypes")?,
-                set: server(node, "set_parameters", "SetParameters")?,
-                set_atomically: server(
-                    node,
-                    "set_parameters_atomically",
-                    "SetParametersAtomically",
-                )?,
-                list: server(node, "list_parameters", "ListParameters")?,
-                describe: server(node, "describe_parameters", "DescribeParameters")?,
-            }))
+    /// The services of `node`, whose options were [`declare`]`(specs, initial)`; over Zenoh
+    /// the node keeps the same values from here on.
+    pub fn new(
+        node: &mut Node,
+        specs: &'static [ParamSpec],
+        initial: impl Fn(&ParamSpec) -> ParameterValue,
+    ) -> Result<Self, SetupError> {
+        let node_name = node.fully_qualified_name();
+        endpoint(
+            || format!("the parameters of {node_name}"),
+            node.keep_parameters(
+                initial_values(specs, initial),
+                Box::new(move |name, value| check(specs, name, value)),
+            ),
+        )?;
+        let servers = Servers {
+            get: server(node, "get_parameters", "GetParameters")?,
+            get_types: server(node, "get_parameter_types", "GetParameterTypes")?,
+            set: server(node, "set_parameters", "SetParameters")?,
+            set_atomically: server(node, "set_parameters_atomically", "SetParametersAtomically")?,
+            list: server(node, "list_parameters", "ListParameters")?,
+            describe: server(node, "describe_parameters", "DescribeParameters")?,
         };
-        Ok(ParameterServices { specs, serving })
+        Ok(ParameterServices { specs, servers })
     }
 
     /// Serves what has arrived; cheap when nothing has. Returns the names of the parameters
     /// set.
     pub fn serve(&self, node: &Node) -> Vec<String> {
-        match &self.serving {
-            Serving::Own(servers) => self.serve_own(servers, node),
-            Serving::Zenoh(last) => {
-                if let Some(server) = node.zenoh_parameter_server() {
-                    server.spin_once();
-                }
-                let mut last = last.borrow_mut();
-                let mut set = Vec::new();
-                for (spec, was) in self.specs.iter().zip(last.iter_mut()) {
-                    let now = node.get_parameter(spec.name);
-                    if now != *was {
-                        *was = now;
-                        set.push(spec.name.to_string());
-                    }
-                }
-                set
-            }
-        }
-    }
-
-    fn serve_own(&self, servers: &Servers, node: &Node) -> Vec<String> {
         let Servers {
             get,
             get_types,
@@ -233,7 +227,7 @@ impl ParameterServices {
             set_atomically,
             list,
             describe,
-        } = servers;
+        } = &self.servers;
         let set_names = std::cell::RefCell::new(Vec::new());
         let value = |name: &str| node.get_parameter(name).unwrap_or(ParameterValue::NotSet);
         answer(get, |r| GetParametersResponse {

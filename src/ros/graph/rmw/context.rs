@@ -22,7 +22,12 @@ impl Context {
     pub fn new_node(&self, name: NodeName, options: NodeOptions) -> Result<Node, NodeError> {
         Ok(match self {
             Context::Dds(c) => Node::Dds(c.new_node(name, options)?),
-            Context::Zenoh(c) => Node::Zenoh(c.new_node(name, options)?),
+            // Not ros2-client's parameter server: its queryables would answer the keys of the
+            // node's own parameter services (`Node::keep_parameters`).
+            Context::Zenoh(c) => Node::Zenoh(
+                c.new_node(name, options.start_parameter_services(false))?,
+                None,
+            ),
         })
     }
 }

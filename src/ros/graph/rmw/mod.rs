@@ -6,6 +6,7 @@
 pub mod context;
 pub mod middleware;
 pub mod node;
+pub mod parameters;
 pub mod pubsub;
 pub mod service;
 pub mod zenoh_session;

@@ -3,12 +3,13 @@
 use ros2_client::dds::RosoutRaw;
 use ros2_client::ros2::LogLevel;
 use ros2_client::{
-    CreateError, CreateResult, Message, MessageTypeName, Name, ParameterValue, QosProfile,
-    ServiceTypeName,
+    CreateError, CreateResult, Message, MessageTypeName, Name, Parameter, ParameterValue,
+    QosProfile, ServiceTypeName,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use super::parameters::{Check, ZenohParameters};
 use super::pubsub::{Publisher, Subscription};
 use super::service::{Client, Server, DDS_MAPPING};
 
@@ -25,7 +26,9 @@ pub enum NodeError {
 #[allow(clippy::large_enum_variant)]
 pub enum Node {
     Dds(ros2_client::dds::Node),
-    Zenoh(ros2_client::zenoh::Node),
+    /// Over Zenoh the node keeps its parameters itself, once it has any
+    /// ([`Node::keep_parameters`]).
+    Zenoh(ros2_client::zenoh::Node, Option<ZenohParameters>),
 }
 
 /// A topic's name, type and QoS, as the node's middleware knows it.
@@ -50,7 +53,7 @@ impl Node {
     ) -> CreateResult<Topic> {
         match self {
             Node::Dds(n) => n.create_topic(name, type_name, qos).map(Topic::Dds),
-            Node::Zenoh(n) => Ok(Topic::Zenoh(n.create_topic(name, type_name, qos))),
+            Node::Zenoh(n, _) => Ok(Topic::Zenoh(n.create_topic(name, type_name, qos))),
         }
     }
 
@@ -61,7 +64,9 @@ impl Node {
     ) -> CreateResult<Publisher<M>> {
         match (self, topic) {
             (Node::Dds(n), Topic::Dds(t)) => n.create_publisher(t, qos).map(Publisher::Dds),
-            (Node::Zenoh(n), Topic::Zenoh(t)) => n.create_publisher(t, qos).map(Publisher::Zenoh),
+            (Node::Zenoh(n, _), Topic::Zenoh(t)) => {
+                n.create_publisher(t, qos).map(Publisher::Zenoh)
+            }
             _ => Err(foreign()),
         }
     }
@@ -73,7 +78,7 @@ impl Node {
     ) -> CreateResult<Subscription<M>> {
         match (self, topic) {
             (Node::Dds(n), Topic::Dds(t)) => n.create_subscription(t, qos).map(Subscription::Dds),
-            (Node::Zenoh(n), Topic::Zenoh(t)) => {
+            (Node::Zenoh(n, _), Topic::Zenoh(t)) => {
                 n.create_subscription(t, qos).map(Subscription::Zenoh)
             }
             _ => Err(foreign()),
@@ -96,7 +101,7 @@ impl Node {
             Node::Dds(n) => n
                 .create_client(DDS_MAPPING, name, type_name, request_qos, response_qos)
                 .map(Client::Dds),
-            Node::Zenoh(n) => n.create_client(name, type_name).map(Client::Zenoh),
+            Node::Zenoh(n, _) => n.create_client(name, type_name).map(Client::Zenoh),
         }
     }
 
@@ -116,7 +121,7 @@ impl Node {
             Node::Dds(n) => n
                 .create_server(DDS_MAPPING, name, type_name, request_qos, response_qos)
                 .map(Server::Dds),
-            Node::Zenoh(n) => n.create_server(name, type_name).map(Server::Zenoh),
+            Node::Zenoh(n, _) => n.create_server(name, type_name).map(Server::Zenoh),
         }
     }
 
@@ -124,7 +129,7 @@ impl Node {
     pub fn publisher_count(&self, topic: &str) -> usize {
         match self {
             Node::Dds(n) => n.publisher_count(topic),
-            Node::Zenoh(n) => n.publisher_count(topic),
+            Node::Zenoh(n, _) => n.publisher_count(topic),
         }
     }
 
@@ -132,22 +137,36 @@ impl Node {
     pub fn subscription_count(&self, topic: &str) -> usize {
         match self {
             Node::Dds(n) => n.subscription_count(topic),
-            Node::Zenoh(n) => n.subscription_count(topic),
+            Node::Zenoh(n, _) => n.subscription_count(topic),
         }
     }
 
     pub fn fully_qualified_name(&self) -> String {
         match self {
             Node::Dds(n) => n.fully_qualified_name(),
-            Node::Zenoh(n) => n.fully_qualified_name(),
+            Node::Zenoh(n, _) => n.fully_qualified_name(),
         }
     }
 
-    /// A parameter declared in the node's options.
+    /// Over Zenoh, the node's parameters from now on: `values`, each set held to `check` and
+    /// announced on `/parameter_events`. Over DDS they were declared in the node's options
+    /// (ros2-client keeps them there), and this does nothing.
+    pub fn keep_parameters(
+        &mut self,
+        values: Vec<Parameter>,
+        check: Box<Check>,
+    ) -> CreateResult<()> {
+        if let Node::Zenoh(n, kept) = self {
+            *kept = Some(ZenohParameters::new(n, values, check)?);
+        }
+        Ok(())
+    }
+
+    /// A parameter the node declared.
     pub fn get_parameter(&self, name: &str) -> Option<ParameterValue> {
         match self {
             Node::Dds(n) => n.get_parameter(name),
-            Node::Zenoh(n) => n.parameter_server()?.get_parameter(name),
+            Node::Zenoh(_, kept) => kept.as_ref()?.get(name),
         }
     }
 
@@ -155,13 +174,11 @@ impl Node {
         self.get_parameter(name).is_some()
     }
 
-    /// The parameters declared in the node's options.
+    /// The parameters the node declared.
     pub fn list_parameters(&self) -> Vec<String> {
         match self {
             Node::Dds(n) => n.list_parameters(),
-            Node::Zenoh(n) => n
-                .parameter_server()
-                .map_or_else(Vec::new, |s| s.parameter_names()),
+            Node::Zenoh(_, kept) => kept.as_ref().map_or_else(Vec::new, ZenohParameters::names),
         }
     }
 
@@ -170,19 +187,10 @@ impl Node {
     pub fn set_parameter(&self, name: &str, value: ParameterValue) -> Result<(), String> {
         match self {
             Node::Dds(n) => n.set_parameter(name, value),
-            Node::Zenoh(n) => match n.parameter_server() {
-                Some(server) => server.set_parameter(name, value),
-                None => Err(format!("{name}: the node serves no parameters")),
+            Node::Zenoh(_, kept) => match kept {
+                Some(kept) => kept.set(name, value),
+                None => Err(format!("{name}: the node has no parameters")),
             },
-        }
-    }
-
-    /// The parameter services ros2-client's Zenoh backend runs for the node (DDS: none; the
-    /// node serves its own, see `ros/sim/parameters.rs`).
-    pub fn zenoh_parameter_server(&self) -> Option<&ros2_client::zenoh::ParameterServer> {
-        match self {
-            Node::Dds(_) => None,
-            Node::Zenoh(n) => n.parameter_server(),
         }
     }
 
@@ -198,7 +206,7 @@ impl Node {
                 "",
                 line,
             ),
-            Node::Zenoh(n) => {
+            Node::Zenoh(n, _) => {
                 if let Some(logger) = n.logger() {
                     logger.log_at(level, message, file, "", line);
                 }
