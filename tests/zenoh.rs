@@ -1,10 +1,39 @@
 //! The graph over Zenoh (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`), each test in a private network
 //! namespace with a `lander router` at rmw_zenoh's tcp/localhost:7447: the learner trains
 //! through the batch endpoint, a peer written with eclipse-zenoh and rclpy's CDR alone reads
-//! the state, calls reset and reads, describes and sets a parameter, and bad settings are clear errors.
+//! the state, calls reset and reads, describes and sets a parameter under the type hashes rosidl
+//! generated, and bad settings are clear errors.
 mod common;
 
+use lander::ros::graph::rmw::type_hash::TYPE_HASHES;
 use lander::sim::{LanderConfig, LunarLander};
+
+/// The hashes the nodes name in their key expressions and tokens are rosidl's, as the
+/// interface packages install them in the venv (`lander_msgs` built from msgs/, the others
+/// from ROS 2's wheels): a `.msg` changed without its row fails here.
+#[test]
+fn every_type_hash_is_the_one_rosidl_generated() {
+    let python = common::venv_python();
+    let share = python.parent().unwrap().parent().unwrap().join("share");
+    for (ros_type, hash) in TYPE_HASHES {
+        let path = share.join(format!("{ros_type}.json"));
+        let text =
+            std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let description: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let generated = description["type_hashes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|h| h["type_name"] == *ros_type)
+            .map(|h| h["hash_string"].as_str().unwrap().to_owned());
+        assert_eq!(
+            generated.as_deref(),
+            Some(*hash),
+            "{ros_type} in {}",
+            path.display()
+        );
+    }
+}
 
 /// Starts a router and `lander sim SIM_ARGS` over Zenoh, then runs `then`.
 fn with_zenoh_sim(sim_args: &str, then: &str, domain: u16) -> String {
@@ -61,6 +90,15 @@ fn an_eclipse_zenoh_peer_decodes_the_state_calls_reset_and_reads_describes_and_s
     assert!(
         key.starts_with("141/lander/state/lander_msgs::msg::dds_::LanderState_/RIHS01_"),
         "{key}"
+    );
+    // Taken on the key an rmw_zenoh node builds from rosidl's hash, which the token names too.
+    assert_eq!(
+        r["state_hash"]["announced"], r["state_hash"]["rosidl"],
+        "{r}"
+    );
+    assert_eq!(
+        r["reset_hash"]["announced"], r["reset_hash"]["rosidl"],
+        "{r}"
     );
     assert_eq!(r["state"]["step"], 0);
     // Sequence number, timestamp, length-prefixed 16-byte gid.

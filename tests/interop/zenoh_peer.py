@@ -1,8 +1,9 @@
 """A peer of `lander sim` over rmw_zenoh's protocol written with eclipse-zenoh and rclpy's CDR
-serializer alone, none of the project's code: it finds the sim's endpoints in the graph's
-liveliness tokens, subscribes to /lander/state on the key expression they give, calls the
-reset service, reads, describes and sets a parameter through Zenoh queries, and prints what
-it decoded.
+serializer alone, none of the project's code. As an rmw_zenoh node does, it builds every key
+expression from the interface's type hash as rosidl installed it (share/<package>/.../*.json),
+not from what the sim announces: it subscribes to /lander/state, calls the reset service,
+reads, describes and sets a parameter through Zenoh queries, and prints what it decoded, with
+the hashes the sim's liveliness tokens name.
 
 Run with a router at tcp/localhost:7447 and `lander sim` (one lander) beside it."""
 import json
@@ -36,14 +37,34 @@ def tokens(session):
     return found
 
 
+def rosidl_hash(ros_type):
+    """The RIHS01 hash rosidl generated for `package/msg|srv/Name`, as installed."""
+    path = os.path.join(sys.prefix, "share", *ros_type.split("/")) + ".json"
+    with open(path) as f:
+        hashes = json.load(f)["type_hashes"]
+    return next(h["hash_string"] for h in hashes if h["type_name"] == ros_type)
+
+
+def key(name, ros_type):
+    """rmw_zenoh's key expression of a topic or service: domain/name/DDS type/hash."""
+    package, kind, leaf = ros_type.split("/")
+    return f"{DOMAIN}{name}/{package}::{kind}::dds_::{leaf}_/{rosidl_hash(ros_type)}"
+
+
 def entity(session, kind, name, deadline):
-    """(type, hash) of the entity of `kind` (MP publisher, SS service server) named `name`."""
+    """(type, hash, node) the token of the entity of `kind` (MP publisher, SS service server)
+    named `name` announces; node is the fully qualified name of the node token (NN) of the
+    same session and node id, as `ros2 node info` pairs them."""
     mangled = name.replace("/", "%")
     while time.time() < deadline:
-        for parts in tokens(session):
+        found = tokens(session)
+        # @ros2_lv/domain/zid/nid/eid/NN/enclave/ns/node
+        nodes = {(p[2], p[3]): p[7].replace("%", "/").rstrip("/") + "/" + p[8]
+                 for p in found if len(p) == 9 and p[5] == "NN"}
+        for parts in found:
             # @ros2_lv/domain/zid/nid/eid/kind/enclave/ns/node/name/type/hash/qos
             if len(parts) >= 12 and parts[5] == kind and parts[9] == mangled:
-                return parts[10], parts[11]
+                return parts[10], parts[11], nodes.get((parts[2], parts[3]))
         time.sleep(0.2)
     fail(f"no {kind} entity {name} in the graph")
 
@@ -88,8 +109,9 @@ def main():
     deadline = time.time() + 30
     session = open_session(config, deadline)
 
-    state_type, state_hash = entity(session, "MP", "/lander/state", deadline)
-    state_key = f"{DOMAIN}/lander/state/{state_type}/{state_hash}"
+    # The graph must hold the sim before a sample can be awaited.
+    state_type, announced, publisher_node = entity(session, "MP", "/lander/state", deadline)
+    state_key = key("/lander/state", "lander_msgs/msg/LanderState")
     subscriber = session.declare_subscriber(state_key)
     # Lock-step: the sim sends its unanswered state again every 200 ms.
     sample = None
@@ -101,29 +123,31 @@ def main():
     state = deserialize_message(sample.payload.to_bytes(), LanderState)
     meta = sample.attachment.to_bytes() if sample.attachment is not None else b""
 
-    reset_type, reset_hash = entity(session, "SS", "/lander/reset", deadline)
-    answer = call(session, f"{DOMAIN}/lander/reset/{reset_type}/{reset_hash}",
-                  Reset.Request(use_seed=True, seed=7), Reset.Response, 1, deadline)
+    reset_key = key("/lander/reset", "lander_msgs/srv/Reset")
+    _, reset_announced, server_node = entity(session, "SS", "/lander/reset", deadline)
+    answer = call(session, reset_key, Reset.Request(use_seed=True, seed=7), Reset.Response, 1,
+                  deadline)
 
-    get_type, get_hash = entity(session, "SS", "/lander/sim/get_parameters", deadline)
-    params = call(session, f"{DOMAIN}/lander/sim/get_parameters/{get_type}/{get_hash}",
+    params = call(session, key("/lander/sim/get_parameters", "rcl_interfaces/srv/GetParameters"),
                   GetParameters.Request(names=["gravity"]), GetParameters.Response, 2, deadline)
-    describe_type, describe_hash = entity(session, "SS", "/lander/sim/describe_parameters",
-                                          deadline)
-    described = call(session,
-                     f"{DOMAIN}/lander/sim/describe_parameters/{describe_type}/{describe_hash}",
+    described = call(session, key("/lander/sim/describe_parameters",
+                                  "rcl_interfaces/srv/DescribeParameters"),
                      DescribeParameters.Request(names=["gravity"]),
                      DescribeParameters.Response, 3, deadline).descriptors[0]
-    set_type, set_hash = entity(session, "SS", "/lander/sim/set_parameters", deadline)
     too_weak = Parameter(name="gravity", value=ParameterValue(
         type=ParameterType.PARAMETER_DOUBLE, double_value=5.0))
-    refused = call(session, f"{DOMAIN}/lander/sim/set_parameters/{set_type}/{set_hash}",
+    refused = call(session, key("/lander/sim/set_parameters", "rcl_interfaces/srv/SetParameters"),
                    SetParameters.Request(parameters=[too_weak]), SetParameters.Response, 4,
                    deadline).results[0]
 
     print("RESULT " + json.dumps({
         "state_key": state_key,
         "state_type": state_type,
+        "state_hash": {"announced": announced,
+                       "rosidl": rosidl_hash("lander_msgs/msg/LanderState")},
+        "reset_hash": {"announced": reset_announced,
+                       "rosidl": rosidl_hash("lander_msgs/srv/Reset")},
+        "nodes": {"state_publisher": publisher_node, "reset_server": server_node},
         "state": {"episode": state.episode, "step": state.step,
                   "observation": observation(state)},
         "attachment_len": len(meta),

@@ -11,10 +11,8 @@
 //! `action_space`), falling back to the `SimStatus` messages of bags recorded by other tools.
 use std::path::{Path, PathBuf};
 
-use serde::de::DeserializeOwned;
-use serde::Serialize;
-
 use crate::learn::policy::ActorKind;
+use crate::ros::graph::cdr::CdrError;
 
 pub(super) const STORAGE_FILE: &str = "bag_0.mcap";
 const TIME_MSG: &str = "int32 sec\nuint32 nanosec\n";
@@ -173,12 +171,13 @@ pub enum BagError {
         path: PathBuf,
         source: mcap::McapError,
     },
-    #[error("{path}: a {ty} message on {topic} does not decode: {reason}")]
+    #[error("{path}: a {ty} message on {topic} does not decode")]
     BadMessage {
         path: PathBuf,
         topic: String,
         ty: String,
-        reason: String,
+        #[source]
+        source: CdrError,
     },
     #[error("{path} has no demonstrations: it needs a lander_msgs/msg/LanderState topic NS/state and a ThrustCommand topic NS/thrust or NS/expert_label beside it (topics: {topics})")]
     NoDemos { path: PathBuf, topics: String },
@@ -217,29 +216,5 @@ pub(super) fn space_name(kind: ActorKind) -> &'static str {
     match kind {
         ActorKind::Categorical => "discrete",
         ActorKind::Gaussian => "continuous",
-    }
-}
-
-/// CDR as RustDDS and rosbag2 store it: the encapsulation header (little endian), then
-/// the message.
-pub(super) fn cdr<T: Serialize>(message: &T) -> Vec<u8> {
-    let mut bytes = vec![0x00, 0x01, 0x00, 0x00];
-    bytes.extend(
-        cdr_encoding::to_vec::<T, byteorder::LittleEndian>(message).expect("lander_msgs serialise"),
-    );
-    bytes
-}
-
-pub(super) fn from_cdr<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, String> {
-    match bytes {
-        [0x00, 0x01, _, _, body @ ..] => {
-            cdr_encoding::from_bytes::<T, byteorder::LittleEndian>(body)
-                .map(|(m, _)| m)
-                .map_err(|e| e.to_string())
-        }
-        [0x00, 0x00, _, _, body @ ..] => cdr_encoding::from_bytes::<T, byteorder::BigEndian>(body)
-            .map(|(m, _)| m)
-            .map_err(|e| e.to_string()),
-        _ => Err("no CDR encapsulation header".into()),
     }
 }

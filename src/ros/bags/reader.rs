@@ -5,7 +5,8 @@ use std::path::{Path, PathBuf};
 
 use crate::learn::imitation::{Demos, Label};
 use crate::learn::policy::ActorKind;
-use crate::ros::bags::format::{from_cdr, io, space_name, BagError, BagType};
+use crate::ros::bags::format::{io, space_name, BagError, BagType};
+use crate::ros::graph::cdr::{from_cdr, CdrError};
 use crate::ros::graph::msgs::{LanderState, MarkerArray, SimStatus, ThrustCommand};
 
 /// Where one bag's MCAP file is: `bag/metadata.yaml` beside `bag/*.mcap`, or an `.mcap`
@@ -103,11 +104,11 @@ pub fn read_demos(path: &Path, kind: ActorKind) -> Result<Demos, BagError> {
         if !topics.contains(&topic) {
             topics.push(topic.clone());
         }
-        let bad = |reason: String| BagError::BadMessage {
+        let bad = |source: CdrError| BagError::BadMessage {
             path: file.clone(),
             topic: topic.clone(),
             ty: ty.clone(),
-            reason,
+            source,
         };
         let (namespace, leaf) = topic.rsplit_once('/').unwrap_or(("", topic.as_str()));
         match (ty.as_str(), leaf) {
@@ -214,11 +215,11 @@ pub fn read_markers(path: &Path, namespace: &str) -> Result<Vec<(u64, MarkerArra
         }
         if message.channel.topic == topic {
             let m: MarkerArray =
-                from_cdr(&message.data).map_err(|reason| BagError::BadMessage {
+                from_cdr(&message.data).map_err(|source| BagError::BadMessage {
                     path: file.clone(),
                     topic: topic.clone(),
                     ty: BagType::Markers.name().into(),
-                    reason,
+                    source,
                 })?;
             out.push((message.log_time, m));
         }

@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::learn::policy::ActorKind;
-use crate::ros::bags::format::{cdr, io, mcap_err, space_name, BagError, BagType, STORAGE_FILE};
+use crate::ros::bags::format::{io, mcap_err, space_name, BagError, BagType, STORAGE_FILE};
+use crate::ros::graph::cdr::to_cdr;
 
 struct Channel {
     id: u16,
@@ -122,7 +123,7 @@ impl BagWriter {
             None => (time_ns, time_ns),
             Some((a, b)) => (a.min(time_ns), b.max(time_ns)),
         });
-        let data = cdr(message);
+        let data = to_cdr(message).expect("the messages a bag holds serialise");
         let result = self.mcap.write_to_known_channel(&header, &data);
         result.map_err(mcap_err(&self.file))
     }

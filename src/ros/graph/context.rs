@@ -145,7 +145,10 @@ impl RosEnv {
     pub fn context(&self) -> Result<Context, StartError> {
         match self.middleware {
             Middleware::Dds => self.dds_context().map(Context::Dds),
-            Middleware::Zenoh => Ok(Context::Zenoh(self.zenoh.context(self.domain_id)?)),
+            Middleware::Zenoh => Ok(Context::Zenoh(
+                self.zenoh.context(self.domain_id)?,
+                Default::default(),
+            )),
         }
     }
 

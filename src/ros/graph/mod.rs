@@ -3,6 +3,7 @@
 //! `--ros-args`, the message types, and creating nodes and endpoints. Uses no other room of
 //! `ros`, and of the cores only their plain types.
 
+pub mod cdr;
 pub mod context;
 pub mod msgs;
 pub mod qos;

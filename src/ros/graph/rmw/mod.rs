@@ -9,4 +9,8 @@ pub mod node;
 pub mod parameters;
 pub mod pubsub;
 pub mod service;
+pub mod type_hash;
+pub mod zenoh_entity;
+pub mod zenoh_publisher;
+pub mod zenoh_server;
 pub mod zenoh_session;

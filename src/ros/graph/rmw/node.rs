@@ -12,6 +12,9 @@ use serde::Serialize;
 use super::parameters::{Check, ZenohParameters};
 use super::pubsub::{Publisher, Subscription};
 use super::service::{Client, Server, DDS_MAPPING};
+use super::zenoh_entity::EntityOwner;
+use super::zenoh_publisher::ZenohPublisher;
+use super::zenoh_server::ZenohServer;
 
 /// Why a node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -26,9 +29,16 @@ pub enum NodeError {
 #[allow(clippy::large_enum_variant)]
 pub enum Node {
     Dds(ros2_client::dds::Node),
-    /// Over Zenoh the node keeps its parameters itself, once it has any
-    /// ([`Node::keep_parameters`]).
-    Zenoh(ros2_client::zenoh::Node, Option<ZenohParameters>),
+    Zenoh(ZenohNode),
+}
+
+/// A node over Zenoh: ros2-client's, with the publishers and servers of its own that name
+/// their types' real hashes (zenoh_entity.rs).
+pub struct ZenohNode {
+    pub node: ros2_client::zenoh::Node,
+    pub owner: EntityOwner,
+    /// The node keeps its parameters itself, once it has any ([`Node::keep_parameters`]).
+    pub parameters: Option<ZenohParameters>,
 }
 
 /// A topic's name, type and QoS, as the node's middleware knows it.
@@ -53,7 +63,7 @@ impl Node {
     ) -> CreateResult<Topic> {
         match self {
             Node::Dds(n) => n.create_topic(name, type_name, qos).map(Topic::Dds),
-            Node::Zenoh(n, _) => Ok(Topic::Zenoh(n.create_topic(name, type_name, qos))),
+            Node::Zenoh(z) => Ok(Topic::Zenoh(z.node.create_topic(name, type_name, qos))),
         }
     }
 
@@ -64,8 +74,8 @@ impl Node {
     ) -> CreateResult<Publisher<M>> {
         match (self, topic) {
             (Node::Dds(n), Topic::Dds(t)) => n.create_publisher(t, qos).map(Publisher::Dds),
-            (Node::Zenoh(n, _), Topic::Zenoh(t)) => {
-                n.create_publisher(t, qos).map(Publisher::Zenoh)
+            (Node::Zenoh(z), Topic::Zenoh(t)) => {
+                ZenohPublisher::new(&z.owner, t, qos).map(Publisher::Zenoh)
             }
             _ => Err(foreign()),
         }
@@ -78,8 +88,8 @@ impl Node {
     ) -> CreateResult<Subscription<M>> {
         match (self, topic) {
             (Node::Dds(n), Topic::Dds(t)) => n.create_subscription(t, qos).map(Subscription::Dds),
-            (Node::Zenoh(n, _), Topic::Zenoh(t)) => {
-                n.create_subscription(t, qos).map(Subscription::Zenoh)
+            (Node::Zenoh(z), Topic::Zenoh(t)) => {
+                z.node.create_subscription(t, qos).map(Subscription::Zenoh)
             }
             _ => Err(foreign()),
         }
@@ -101,7 +111,7 @@ impl Node {
             Node::Dds(n) => n
                 .create_client(DDS_MAPPING, name, type_name, request_qos, response_qos)
                 .map(Client::Dds),
-            Node::Zenoh(n, _) => n.create_client(name, type_name).map(Client::Zenoh),
+            Node::Zenoh(z) => z.node.create_client(name, type_name).map(Client::Zenoh),
         }
     }
 
@@ -121,7 +131,7 @@ impl Node {
             Node::Dds(n) => n
                 .create_server(DDS_MAPPING, name, type_name, request_qos, response_qos)
                 .map(Server::Dds),
-            Node::Zenoh(n, _) => n.create_server(name, type_name).map(Server::Zenoh),
+            Node::Zenoh(z) => ZenohServer::new(&z.owner, name, type_name).map(Server::Zenoh),
         }
     }
 
@@ -129,7 +139,7 @@ impl Node {
     pub fn publisher_count(&self, topic: &str) -> usize {
         match self {
             Node::Dds(n) => n.publisher_count(topic),
-            Node::Zenoh(n, _) => n.publisher_count(topic),
+            Node::Zenoh(z) => z.node.publisher_count(topic),
         }
     }
 
@@ -137,14 +147,14 @@ impl Node {
     pub fn subscription_count(&self, topic: &str) -> usize {
         match self {
             Node::Dds(n) => n.subscription_count(topic),
-            Node::Zenoh(n, _) => n.subscription_count(topic),
+            Node::Zenoh(z) => z.node.subscription_count(topic),
         }
     }
 
     pub fn fully_qualified_name(&self) -> String {
         match self {
             Node::Dds(n) => n.fully_qualified_name(),
-            Node::Zenoh(n, _) => n.fully_qualified_name(),
+            Node::Zenoh(z) => z.node.fully_qualified_name(),
         }
     }
 
@@ -156,8 +166,8 @@ impl Node {
         values: Vec<Parameter>,
         check: Box<Check>,
     ) -> CreateResult<()> {
-        if let Node::Zenoh(n, kept) = self {
-            *kept = Some(ZenohParameters::new(n, values, check)?);
+        if let Node::Zenoh(z) = self {
+            z.parameters = Some(ZenohParameters::new(&z.node, values, check)?);
         }
         Ok(())
     }
@@ -166,7 +176,7 @@ impl Node {
     pub fn get_parameter(&self, name: &str) -> Option<ParameterValue> {
         match self {
             Node::Dds(n) => n.get_parameter(name),
-            Node::Zenoh(_, kept) => kept.as_ref()?.get(name),
+            Node::Zenoh(z) => z.parameters.as_ref()?.get(name),
         }
     }
 
@@ -178,7 +188,10 @@ impl Node {
     pub fn list_parameters(&self) -> Vec<String> {
         match self {
             Node::Dds(n) => n.list_parameters(),
-            Node::Zenoh(_, kept) => kept.as_ref().map_or_else(Vec::new, ZenohParameters::names),
+            Node::Zenoh(z) => z
+                .parameters
+                .as_ref()
+                .map_or_else(Vec::new, ZenohParameters::names),
         }
     }
 
@@ -187,7 +200,7 @@ impl Node {
     pub fn set_parameter(&self, name: &str, value: ParameterValue) -> Result<(), String> {
         match self {
             Node::Dds(n) => n.set_parameter(name, value),
-            Node::Zenoh(_, kept) => match kept {
+            Node::Zenoh(z) => match &z.parameters {
                 Some(kept) => kept.set(name, value),
                 None => Err(format!("{name}: the node has no parameters")),
             },
@@ -206,8 +219,8 @@ impl Node {
                 "",
                 line,
             ),
-            Node::Zenoh(n, _) => {
-                if let Some(logger) = n.logger() {
+            Node::Zenoh(z) => {
+                if let Some(logger) = z.node.logger() {
                     logger.log_at(level, message, file, "", line);
                 }
             }

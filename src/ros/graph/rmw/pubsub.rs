@@ -5,12 +5,14 @@ use ros2_client::{MessageInfo, ReadResult, WriteResult};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
+use super::zenoh_publisher::ZenohPublisher;
+
 /// A writer of `M` messages.
 // Few and long-lived (one per endpoint): their size does not matter, a box would only add a hop.
 #[allow(clippy::large_enum_variant)]
 pub enum Publisher<M: Serialize> {
     Dds(ros2_client::dds::Publisher<M>),
-    Zenoh(ros2_client::zenoh::Publisher<M>),
+    Zenoh(ZenohPublisher<M>),
 }
 
 impl<M: Serialize> Publisher<M> {

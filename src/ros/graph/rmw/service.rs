@@ -4,6 +4,8 @@ use futures::stream::{self, FusedStream, StreamExt};
 use ros2_client::dds::ServiceMapping;
 use ros2_client::{Message, ReadError, RmwRequestId, ServiceError, WriteError};
 
+use super::zenoh_server::ZenohServer;
+
 /// Why a call or an answer did not go through, with the middleware's own error as its cause.
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceFailure {
@@ -47,7 +49,7 @@ impl<Req: Message + 'static, Resp: Message + 'static> Client<Req, Resp> {
 #[allow(clippy::large_enum_variant)]
 pub enum Server<Req: Message, Resp: Message> {
     Dds(ros2_client::dds::Server<Req, Resp>),
-    Zenoh(ros2_client::zenoh::Server<Req, Resp>),
+    Zenoh(ZenohServer<Req, Resp>),
 }
 
 impl<Req: Message + 'static, Resp: Message + 'static> Server<Req, Resp> {
