@@ -1,8 +1,8 @@
 //! The graph over Zenoh (`RMW_IMPLEMENTATION=rmw_zenoh_cpp`), each test in a private network
 //! namespace with a `lander router` at rmw_zenoh's tcp/localhost:7447: the learner trains
 //! through the batch endpoint, a peer written with eclipse-zenoh and rclpy's CDR alone reads
-//! the state, calls reset and reads, describes and sets a parameter under the type hashes rosidl
-//! generated, and bad settings are clear errors.
+//! the state, steps the lander, calls reset and reads, describes and sets a parameter under the
+//! type hashes rosidl generated, and bad settings are clear errors.
 mod common;
 
 use lander::ros::graph::rmw::type_hash::TYPE_HASHES;
@@ -78,7 +78,7 @@ fn the_learner_trains_over_zenoh_through_a_router_and_the_batch_endpoint() {
 /// rmw_zenoh's wire format, checked from outside the project's code: key expressions from
 /// the liveliness tokens, CDR payloads, the attachment, service queries.
 #[test]
-fn an_eclipse_zenoh_peer_decodes_the_state_calls_reset_and_reads_describes_and_sets_a_parameter() {
+fn an_eclipse_zenoh_peer_on_rosidls_hashes_reads_steps_and_resets_the_sim_and_sets_a_parameter() {
     let out = with_zenoh_sim(
         "",
         "cd \"$INTEROP\" && timeout 60 env -u RMW_IMPLEMENTATION \"$PY\" zenoh_peer.py",

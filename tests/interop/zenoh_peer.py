@@ -1,8 +1,8 @@
 """A peer of `lander sim` over rmw_zenoh's protocol written with eclipse-zenoh and rclpy's CDR
 serializer alone, none of the project's code. As an rmw_zenoh node does, it builds every key
 expression from the interface's type hash as rosidl installed it (share/<package>/.../*.json),
-not from what the sim announces: it subscribes to /lander/state, calls the reset service,
-reads, describes and sets a parameter through Zenoh queries, and prints what it decoded, with
+not from what the sim announces: it subscribes to /lander/state, calls the reset service, steps the
+lander with a command on /lander/thrust, reads, describes and sets a parameter through Zenoh queries, and prints what it decoded, with
 the hashes the sim's liveliness tokens name.
 
 Run with a router at tcp/localhost:7447 and `lander sim` (one lander) beside it."""
@@ -13,7 +13,7 @@ import sys
 import time
 
 import zenoh
-from lander_msgs.msg import LanderState
+from lander_msgs.msg import LanderState, ThrustCommand
 from lander_msgs.srv import Reset
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import DescribeParameters, GetParameters, SetParameters
@@ -128,6 +128,27 @@ def main():
     answer = call(session, reset_key, Reset.Request(use_seed=True, seed=7), Reset.Response, 1,
                   deadline)
 
+    # A command put where an rmw_zenoh publisher puts it steps the lander reset above.
+    _, thrust_announced, _ = entity(session, "MS", "/lander/thrust", deadline)
+    thrust_key = key("/lander/thrust", "lander_msgs/msg/ThrustCommand")
+    command = ThrustCommand(episode=answer.state.episode, step=answer.state.step, action=2)
+    # Bytes that are no command first: the sim counts them and flies on.
+    session.put(thrust_key, b"\x00\x01\x00\x00\x07", attachment=attachment(0))
+    session.put(thrust_key, b"garbage")
+    stepped = None
+    while stepped is None and time.time() < deadline:
+        session.put(thrust_key, serialize_message(command), attachment=attachment(1))
+        for _ in range(20):
+            sample = subscriber.try_recv()
+            if sample is not None:
+                s = deserialize_message(sample.payload.to_bytes(), LanderState)
+                if s.episode == command.episode and s.step == command.step + 1:
+                    stepped = s
+                    break
+            time.sleep(0.05)
+    if stepped is None:
+        fail(f"no step after a command on {thrust_key}")
+
     params = call(session, key("/lander/sim/get_parameters", "rcl_interfaces/srv/GetParameters"),
                   GetParameters.Request(names=["gravity"]), GetParameters.Response, 2, deadline)
     described = call(session, key("/lander/sim/describe_parameters",
@@ -147,6 +168,10 @@ def main():
                        "rosidl": rosidl_hash("lander_msgs/msg/LanderState")},
         "reset_hash": {"announced": reset_announced,
                        "rosidl": rosidl_hash("lander_msgs/srv/Reset")},
+        "thrust_hash": {"announced": thrust_announced,
+                        "rosidl": rosidl_hash("lander_msgs/msg/ThrustCommand")},
+        "stepped": {"episode": stepped.episode, "step": stepped.step,
+                    "main_engine": stepped.main_engine},
         "nodes": {"state_publisher": publisher_node, "reset_server": server_node},
         "state": {"episode": state.episode, "step": state.step,
                   "observation": observation(state)},

@@ -12,9 +12,11 @@ use serde::Serialize;
 use super::parameters::{Check, ZenohParameters};
 use super::pubsub::{Publisher, Subscription};
 use super::service::{Client, Server, DDS_MAPPING};
+use super::zenoh_client::ZenohClient;
 use super::zenoh_entity::EntityOwner;
 use super::zenoh_publisher::ZenohPublisher;
 use super::zenoh_server::ZenohServer;
+use super::zenoh_subscription::ZenohSubscription;
 
 /// Why a node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -89,7 +91,7 @@ impl Node {
         match (self, topic) {
             (Node::Dds(n), Topic::Dds(t)) => n.create_subscription(t, qos).map(Subscription::Dds),
             (Node::Zenoh(z), Topic::Zenoh(t)) => {
-                z.node.create_subscription(t, qos).map(Subscription::Zenoh)
+                ZenohSubscription::new(&z.owner, t, qos).map(Subscription::Zenoh)
             }
             _ => Err(foreign()),
         }
@@ -111,7 +113,7 @@ impl Node {
             Node::Dds(n) => n
                 .create_client(DDS_MAPPING, name, type_name, request_qos, response_qos)
                 .map(Client::Dds),
-            Node::Zenoh(z) => z.node.create_client(name, type_name).map(Client::Zenoh),
+            Node::Zenoh(z) => ZenohClient::new(&z.owner, name, type_name).map(Client::Zenoh),
         }
     }
 

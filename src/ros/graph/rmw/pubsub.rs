@@ -6,6 +6,7 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 
 use super::zenoh_publisher::ZenohPublisher;
+use super::zenoh_subscription::ZenohSubscription;
 
 /// A writer of `M` messages.
 // Few and long-lived (one per endpoint): their size does not matter, a box would only add a hop.
@@ -29,7 +30,7 @@ impl<M: Serialize> Publisher<M> {
 #[allow(clippy::large_enum_variant)]
 pub enum Subscription<M> {
     Dds(ros2_client::dds::Subscription<M>),
-    Zenoh(ros2_client::zenoh::Subscription<M>),
+    Zenoh(ZenohSubscription<M>),
 }
 
 impl<M: DeserializeOwned + 'static> Subscription<M> {

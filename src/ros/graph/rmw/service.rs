@@ -4,6 +4,7 @@ use futures::stream::{self, FusedStream, StreamExt};
 use ros2_client::dds::ServiceMapping;
 use ros2_client::{Message, ReadError, RmwRequestId, ServiceError, WriteError};
 
+use super::zenoh_client::ZenohClient;
 use super::zenoh_server::ZenohServer;
 
 /// Why a call or an answer did not go through, with the middleware's own error as its cause.
@@ -27,7 +28,7 @@ pub const DDS_MAPPING: ServiceMapping = ServiceMapping::Enhanced;
 #[allow(clippy::large_enum_variant)]
 pub enum Client<Req: Message, Resp: Message> {
     Dds(ros2_client::dds::Client<Req, Resp>),
-    Zenoh(ros2_client::zenoh::Client<Req, Resp>),
+    Zenoh(ZenohClient<Req, Resp>),
 }
 
 impl<Req: Message + 'static, Resp: Message + 'static> Client<Req, Resp> {
