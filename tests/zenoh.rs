@@ -5,7 +5,7 @@
 //! type hashes rosidl generated, and bad settings are clear errors.
 mod common;
 
-use lander::ros::graph::rmw::type_hash::TYPE_HASHES;
+use lander::ros::graph::rmw::zenoh::type_hash::TYPE_HASHES;
 use lander::sim::{LanderConfig, LunarLander};
 
 /// The hashes the nodes name in their key expressions and tokens are rosidl's, as the

@@ -2,7 +2,7 @@
 //! nodes run with `RMW_IMPLEMENTATION=rmw_zenoh_cpp` to find each other through.
 use anyhow::{Context as _, Result};
 use clap::Args;
-use lander::ros::graph::rmw::zenoh_session::ZenohEnv;
+use lander::ros::graph::rmw::zenoh::session::ZenohEnv;
 
 #[derive(Args)]
 pub struct RouterArgs {

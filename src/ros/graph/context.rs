@@ -1,7 +1,7 @@
 //! A context that honours the ROS 2 environment, which ros2-client does not read itself:
 //! `RMW_IMPLEMENTATION` (DDS or Zenoh, rmw/middleware.rs), `ROS_DOMAIN_ID`,
 //! `ROS_AUTOMATIC_DISCOVERY_RANGE`, `ROS_LOCALHOST_ONLY`, the `ROS_SECURITY_*` variables with
-//! the enclave (security.rs), and over Zenoh rmw_zenoh's `ZENOH_*` (rmw/zenoh_session.rs).
+//! the enclave (security.rs), and over Zenoh rmw_zenoh's `ZENOH_*` (rmw/zenoh/session.rs).
 use std::net::{IpAddr, Ipv4Addr};
 use std::path::PathBuf;
 
@@ -9,7 +9,7 @@ use rustdds::{DomainParticipantBuilder, DomainParticipantSecurityConfigFiles};
 
 use super::rmw::context::Context;
 use super::rmw::middleware::{Middleware, UnknownRmw};
-use super::rmw::zenoh_session::{ZenohEnv, ZenohError};
+use super::rmw::zenoh::session::{ZenohEnv, ZenohError};
 use super::security::{Security, SecurityError};
 
 #[derive(Debug, thiserror::Error)]

@@ -5,7 +5,7 @@ use std::sync::Arc;
 use ros2_client::{NodeName, NodeOptions};
 
 use super::node::{Node, NodeError, ZenohNode};
-use super::zenoh_entity::EntityOwner;
+use super::zenoh::entity::EntityOwner;
 
 /// Cheap to clone: every clone shares the participant or the session.
 #[derive(Clone)]

@@ -1,18 +1,13 @@
 //! The middleware under the graph, as ROS 2's rmw layer is: one set of types — context,
 //! node, topic, publisher, subscription, service client and server — over DDS (RustDDS) or
-//! Zenoh (rmw_zenoh's protocol), ros2-client's two backends. `RMW_IMPLEMENTATION` chooses
-//! (middleware.rs); every node of the project is written once against these types.
+//! Zenoh (rmw_zenoh's protocol), ros2-client's two backends; over Zenoh the endpoints are
+//! the node's own (zenoh/), which name their types' real hashes.
+//! `RMW_IMPLEMENTATION` chooses (middleware.rs); every node of the project is written once
+//! against these types.
 
 pub mod context;
 pub mod middleware;
 pub mod node;
-pub mod parameters;
 pub mod pubsub;
 pub mod service;
-pub mod type_hash;
-pub mod zenoh_client;
-pub mod zenoh_entity;
-pub mod zenoh_publisher;
-pub mod zenoh_server;
-pub mod zenoh_session;
-pub mod zenoh_subscription;
+pub mod zenoh;

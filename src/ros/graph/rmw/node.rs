@@ -9,14 +9,14 @@ use ros2_client::{
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use super::parameters::{Check, ZenohParameters};
 use super::pubsub::{Publisher, Subscription};
 use super::service::{Client, Server, DDS_MAPPING};
-use super::zenoh_client::ZenohClient;
-use super::zenoh_entity::EntityOwner;
-use super::zenoh_publisher::ZenohPublisher;
-use super::zenoh_server::ZenohServer;
-use super::zenoh_subscription::ZenohSubscription;
+use super::zenoh::client::ZenohClient;
+use super::zenoh::entity::EntityOwner;
+use super::zenoh::parameters::{Check, ZenohParameters};
+use super::zenoh::publisher::ZenohPublisher;
+use super::zenoh::server::ZenohServer;
+use super::zenoh::subscription::ZenohSubscription;
 
 /// Why a node could not start.
 #[derive(Debug, thiserror::Error)]
@@ -35,7 +35,7 @@ pub enum Node {
 }
 
 /// A node over Zenoh: ros2-client's, with the publishers and servers of its own that name
-/// their types' real hashes (zenoh_entity.rs).
+/// their types' real hashes (zenoh/entity.rs).
 pub struct ZenohNode {
     pub node: ros2_client::zenoh::Node,
     pub owner: EntityOwner,

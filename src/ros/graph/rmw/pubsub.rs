@@ -5,8 +5,8 @@ use ros2_client::{MessageInfo, ReadResult, WriteResult};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use super::zenoh_publisher::ZenohPublisher;
-use super::zenoh_subscription::ZenohSubscription;
+use super::zenoh::publisher::ZenohPublisher;
+use super::zenoh::subscription::ZenohSubscription;
 
 /// A writer of `M` messages.
 // Few and long-lived (one per endpoint): their size does not matter, a box would only add a hop.

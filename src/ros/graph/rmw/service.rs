@@ -4,8 +4,8 @@ use futures::stream::{self, FusedStream, StreamExt};
 use ros2_client::dds::ServiceMapping;
 use ros2_client::{Message, ReadError, RmwRequestId, ServiceError, WriteError};
 
-use super::zenoh_client::ZenohClient;
-use super::zenoh_server::ZenohServer;
+use super::zenoh::client::ZenohClient;
+use super::zenoh::server::ZenohServer;
 
 /// Why a call or an answer did not go through, with the middleware's own error as its cause.
 #[derive(Debug, thiserror::Error)]

@@ -1,11 +1,12 @@
-//! What the node's own Zenoh publishers and servers share with rmw_zenoh's: the data key
-//! expression and the liveliness token, both carrying the type's real hash (type_hash.rs),
-//! the entity's gid, and the 33-byte attachment every sample, query and reply carries.
+//! What the node's own Zenoh endpoints (publishers, subscriptions, clients, servers) share
+//! with rmw_zenoh's: the data key expression and the liveliness token, both carrying the
+//! type's real hash (type_hash.rs), the entity's gid, and the 33-byte attachment every
+//! sample, query and reply carries.
 //!
-//! ros2-client's Zenoh backend names the hash of the few ROS interfaces it knows and an
+//! ros2-client's Zenoh endpoints name the hash of the few ROS interfaces it knows and an
 //! all-zero one for the rest, so an rmw_zenoh node would neither receive the project's
-//! topics nor reach its services. Its subscriptions and clients stay in use: they listen
-//! with a wildcard in the hash's place, and the servers here answer any hash.
+//! topics nor reach its services. Its session, graph cache, node token and logger stay in
+//! use.
 use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 
 use ros2_client::qos::{Durability, History, Liveliness, Reliability};

@@ -1,5 +1,5 @@
 //! A topic's reader over Zenoh whose liveliness token names its type's real hash
-//! (zenoh_entity.rs says why not ros2-client's). It takes samples under any hash: an
+//! (entity.rs says why not ros2-client's). It takes samples under any hash: an
 //! rmw_zenoh publisher's real one, or the all-zero one of a ros2-client node's.
 use std::marker::PhantomData;
 
@@ -14,8 +14,8 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 use zenoh::Wait;
 
+use super::entity::{data_key, Attachment, Entity, EntityOwner};
 use super::type_hash::type_hash;
-use super::zenoh_entity::{data_key, Attachment, Entity, EntityOwner};
 use crate::ros::graph::cdr::from_cdr;
 
 /// A reader of `M` messages on one topic.

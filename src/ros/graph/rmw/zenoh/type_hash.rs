@@ -92,7 +92,7 @@ pub const TYPE_HASHES: &[(&str, &str)] = &[
 
 /// The interface has no row in [`TYPE_HASHES`].
 #[derive(Debug, thiserror::Error)]
-#[error("no type hash for {0}: add its row to src/ros/graph/rmw/type_hash.rs from share/<package>/<msg|srv>/<Name>.json")]
+#[error("no type hash for {0}: add its row to src/ros/graph/rmw/zenoh/type_hash.rs from share/<package>/<msg|srv>/<Name>.json")]
 pub struct UnknownType(pub String);
 
 /// The hash of a type by its DDS name, `package::msg::dds_::Name_` (or `srv`).

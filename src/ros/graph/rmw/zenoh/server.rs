@@ -1,5 +1,5 @@
 //! A service's server over Zenoh whose liveliness token names its type's real hash
-//! (zenoh_entity.rs says why not ros2-client's). It answers queries under any hash: an
+//! (entity.rs says why not ros2-client's). It answers queries under any hash: an
 //! rmw_zenoh client asks under the real one, ros2-client's under its all-zero one.
 use std::collections::HashMap;
 use std::marker::PhantomData;
@@ -15,8 +15,8 @@ use zenoh::handlers::FifoChannelHandler;
 use zenoh::query::{Query, Queryable};
 use zenoh::Wait;
 
+use super::entity::{data_key, resolve, Attachment, Entity, EntityOwner};
 use super::type_hash::{dds_service_type, type_hash};
-use super::zenoh_entity::{data_key, resolve, Attachment, Entity, EntityOwner};
 use crate::ros::graph::cdr::{from_cdr, to_cdr};
 
 /// The server of one service taking `Req` and answering `Resp`.

@@ -1,5 +1,5 @@
 //! A topic's writer over Zenoh that names its type's real hash, in its key expression and
-//! its liveliness token, so rmw_zenoh's subscribers receive it (zenoh_entity.rs says why
+//! its liveliness token, so rmw_zenoh's subscribers receive it (entity.rs says why
 //! not ros2-client's).
 use std::marker::PhantomData;
 use std::sync::atomic::AtomicI64;
@@ -8,8 +8,8 @@ use ros2_client::{CreateError, CreateResult, EntityKind, QosProfile, WriteError,
 use serde::Serialize;
 use zenoh::Wait;
 
+use super::entity::{data_key, Attachment, Entity, EntityOwner};
 use super::type_hash::type_hash;
-use super::zenoh_entity::{data_key, Attachment, Entity, EntityOwner};
 use crate::ros::graph::cdr::to_cdr;
 
 /// A writer of `M` messages on one topic.

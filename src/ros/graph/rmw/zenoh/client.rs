@@ -1,5 +1,5 @@
 //! A service's client over Zenoh that asks under its type's real hash and names it in its
-//! liveliness token, as rmw_zenoh's clients do (zenoh_entity.rs says why not ros2-client's).
+//! liveliness token, as rmw_zenoh's clients do (entity.rs says why not ros2-client's).
 use std::marker::PhantomData;
 use std::sync::atomic::AtomicI64;
 
@@ -10,8 +10,8 @@ use serde::de::DeserializeOwned;
 use serde::Serialize;
 use zenoh::query::{ConsolidationMode, QueryTarget};
 
+use super::entity::{data_key, resolve, Attachment, Entity, EntityOwner};
 use super::type_hash::{dds_service_type, type_hash};
-use super::zenoh_entity::{data_key, resolve, Attachment, Entity, EntityOwner};
 use crate::ros::graph::cdr::{from_cdr, to_cdr};
 
 /// A client of one service taking `Req` and answering `Resp`.
