@@ -3,15 +3,12 @@
 use std::marker::PhantomData;
 use std::sync::atomic::AtomicI64;
 
-use ros2_client::{
-    CreateError, CreateResult, EntityKind, Name, QosProfile, ServiceError, ServiceTypeName,
-};
+use ros2_client::{CreateResult, EntityKind, Name, QosProfile, ServiceError, ServiceTypeName};
 use serde::de::DeserializeOwned;
 use serde::Serialize;
 use zenoh::query::{ConsolidationMode, QueryTarget};
 
-use super::entity::{data_key, resolve, Attachment, Entity, EntityOwner};
-use super::type_hash::{dds_service_type, type_hash};
+use super::entity::{Attachment, Endpoint, Entity, EntityOwner};
 use crate::ros::graph::cdr::{from_cdr, to_cdr};
 
 /// A client of one service taking `Req` and answering `Resp`.
@@ -30,21 +27,11 @@ impl<Req: Serialize, Resp: DeserializeOwned> ZenohClient<Req, Resp> {
         name: &Name,
         type_name: &ServiceTypeName,
     ) -> CreateResult<Self> {
-        let service = resolve(name, owner.node_name());
-        let dds_type = dds_service_type(type_name);
-        let hash = type_hash(&dds_type).map_err(|e| CreateError::BadParameter {
-            reason: e.to_string(),
-        })?;
-        let entity = owner.declare(
-            EntityKind::ServiceClient,
-            &service,
-            &dds_type,
-            hash,
-            &QosProfile::default(),
-        )?;
+        let endpoint = Endpoint::service(owner, name, type_name)?;
+        let entity = owner.declare(EntityKind::ServiceClient, &endpoint, &QosProfile::default())?;
         Ok(ZenohClient {
             session: owner.session().clone(),
-            key: data_key(owner.domain(), &service, &dds_type, hash),
+            key: owner.data_key(&endpoint, false),
             sequence: AtomicI64::new(0),
             entity,
             types: PhantomData,

@@ -10,11 +10,15 @@
 use std::sync::atomic::{AtomicI64, AtomicU64, Ordering};
 
 use ros2_client::qos::{Durability, History, Liveliness, Reliability};
-use ros2_client::{EntityKind, Name, NodeName, QosProfile};
+use ros2_client::{
+    CreateError, CreateResult, EntityKind, Name, NodeName, QosProfile, ServiceTypeName,
+};
 use zenoh::bytes::ZBytes;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::{Session, Wait};
 use zenoh_ext::{ZDeserializer, ZSerializer};
+
+use super::type_hash::{dds_service_type, type_hash};
 
 /// rmw_zenoh's admin space, under which every liveliness token lives.
 const ADMIN_SPACE: &str = "@ros2_lv";
@@ -63,14 +67,12 @@ impl EntityOwner {
         &self.node_name
     }
 
-    /// Declares the endpoint's liveliness token; its gid is the token key's XXH3-128, as
+    /// Declares `endpoint`'s liveliness token; its gid is the token key's XXH3-128, as
     /// rmw_zenoh derives it.
     pub fn declare(
         &self,
         kind: EntityKind,
-        fully_qualified: &str,
-        dds_type: &str,
-        hash: &str,
+        endpoint: &Endpoint,
         qos: &QosProfile,
     ) -> zenoh::Result<Entity> {
         let key = format!(
@@ -82,17 +84,62 @@ impl EntityOwner {
             kind = kind.code(),
             namespace = mangle(self.node_name.namespace()),
             name = mangle(self.node_name.base_name()),
-            topic = mangle(fully_qualified),
+            topic = mangle(&endpoint.name),
+            dds_type = endpoint.dds_type,
+            hash = endpoint.hash,
             qos = encode_qos(qos),
         );
         let gid = xxhash_rust::xxh3::xxh3_128(key.as_bytes()).to_le_bytes();
         let token = self.session.liveliness().declare_token(key).wait()?;
         Ok(Entity { gid, token })
     }
+
+    /// `<domain>/<name>/<type>/<hash>`: where `endpoint`'s samples and queries go, under its
+    /// own hash, or under any (`*`) for a receiver.
+    pub fn data_key(&self, endpoint: &Endpoint, any_hash: bool) -> String {
+        let hash = if any_hash { "*" } else { endpoint.hash };
+        data_key(self.domain, &endpoint.name, &endpoint.dds_type, hash)
+    }
+}
+
+/// A topic or service as its keys name it: fully qualified name, DDS type, type hash.
+pub struct Endpoint {
+    pub name: String,
+    pub dds_type: String,
+    pub hash: &'static str,
+}
+
+impl Endpoint {
+    pub fn topic(topic: &ros2_client::zenoh::Topic) -> CreateResult<Self> {
+        Endpoint::new(topic.name().to_owned(), topic.type_name().to_owned())
+    }
+
+    /// The service `name` of `owner`'s node.
+    pub fn service(
+        owner: &EntityOwner,
+        name: &Name,
+        type_name: &ServiceTypeName,
+    ) -> CreateResult<Self> {
+        Endpoint::new(
+            resolve(name, owner.node_name()),
+            dds_service_type(type_name),
+        )
+    }
+
+    fn new(name: String, dds_type: String) -> CreateResult<Self> {
+        let hash = type_hash(&dds_type).map_err(|e| CreateError::BadParameter {
+            reason: e.to_string(),
+        })?;
+        Ok(Endpoint {
+            name,
+            dds_type,
+            hash,
+        })
+    }
 }
 
 /// The fully qualified name of `name`, relative ones under `node`'s namespace.
-pub fn resolve(name: &Name, node: &NodeName) -> String {
+fn resolve(name: &Name, node: &NodeName) -> String {
     match node.namespace() {
         _ if name.is_absolute() => name.to_string(),
         "/" => format!("/{name}"),
@@ -100,8 +147,8 @@ pub fn resolve(name: &Name, node: &NodeName) -> String {
     }
 }
 
-/// `<domain>/<name>/<type>/<hash>`: where an endpoint's samples and queries go.
-pub fn data_key(domain: u16, fully_qualified: &str, dds_type: &str, hash: &str) -> String {
+/// `<domain>/<name>/<type>/<hash>`.
+fn data_key(domain: u16, fully_qualified: &str, dds_type: &str, hash: &str) -> String {
     format!(
         "{domain}/{}/{dds_type}/{hash}",
         fully_qualified.trim_matches('/')

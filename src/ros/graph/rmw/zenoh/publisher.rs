@@ -4,12 +4,11 @@
 use std::marker::PhantomData;
 use std::sync::atomic::AtomicI64;
 
-use ros2_client::{CreateError, CreateResult, EntityKind, QosProfile, WriteError, WriteResult};
+use ros2_client::{CreateResult, EntityKind, QosProfile, WriteError, WriteResult};
 use serde::Serialize;
 use zenoh::Wait;
 
-use super::entity::{data_key, Attachment, Entity, EntityOwner};
-use super::type_hash::type_hash;
+use super::entity::{Attachment, Endpoint, Entity, EntityOwner};
 use crate::ros::graph::cdr::to_cdr;
 
 /// A writer of `M` messages on one topic.
@@ -27,19 +26,13 @@ impl<M: Serialize> ZenohPublisher<M> {
         topic: &ros2_client::zenoh::Topic,
         qos: Option<QosProfile>,
     ) -> CreateResult<Self> {
-        let hash = type_hash(topic.type_name()).map_err(|e| CreateError::BadParameter {
-            reason: e.to_string(),
-        })?;
-        let key = data_key(owner.domain(), topic.name(), topic.type_name(), hash);
+        let endpoint = Endpoint::topic(topic)?;
         let qos = qos.unwrap_or_else(|| topic.qos().clone());
-        let publisher = owner.session().declare_publisher(key).wait()?;
-        let entity = owner.declare(
-            EntityKind::Publisher,
-            topic.name(),
-            topic.type_name(),
-            hash,
-            &qos,
-        )?;
+        let publisher = owner
+            .session()
+            .declare_publisher(owner.data_key(&endpoint, false))
+            .wait()?;
+        let entity = owner.declare(EntityKind::Publisher, &endpoint, &qos)?;
         Ok(ZenohPublisher {
             publisher,
             sequence: AtomicI64::new(0),

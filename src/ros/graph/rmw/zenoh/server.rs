@@ -6,8 +6,7 @@ use std::marker::PhantomData;
 use std::sync::Mutex;
 
 use ros2_client::{
-    CreateError, CreateResult, EntityKind, Gid, Name, QosProfile, RmwRequestId, ServiceError,
-    ServiceTypeName,
+    CreateResult, EntityKind, Gid, Name, QosProfile, RmwRequestId, ServiceError, ServiceTypeName,
 };
 use serde::de::DeserializeOwned;
 use serde::Serialize;
@@ -15,8 +14,7 @@ use zenoh::handlers::FifoChannelHandler;
 use zenoh::query::{Query, Queryable};
 use zenoh::Wait;
 
-use super::entity::{data_key, resolve, Attachment, Entity, EntityOwner};
-use super::type_hash::{dds_service_type, type_hash};
+use super::entity::{Attachment, Endpoint, Entity, EntityOwner};
 use crate::ros::graph::cdr::{from_cdr, to_cdr};
 
 /// The server of one service taking `Req` and answering `Resp`.
@@ -35,23 +33,13 @@ impl<Req: DeserializeOwned, Resp: Serialize> ZenohServer<Req, Resp> {
         name: &Name,
         type_name: &ServiceTypeName,
     ) -> CreateResult<Self> {
-        let service = resolve(name, owner.node_name());
-        let dds_type = dds_service_type(type_name);
-        let hash = type_hash(&dds_type).map_err(|e| CreateError::BadParameter {
-            reason: e.to_string(),
-        })?;
+        let endpoint = Endpoint::service(owner, name, type_name)?;
         let queryable = owner
             .session()
-            .declare_queryable(data_key(owner.domain(), &service, &dds_type, "*"))
+            .declare_queryable(owner.data_key(&endpoint, true))
             .complete(true)
             .wait()?;
-        let entity = owner.declare(
-            EntityKind::ServiceServer,
-            &service,
-            &dds_type,
-            hash,
-            &QosProfile::default(),
-        )?;
+        let entity = owner.declare(EntityKind::ServiceServer, &endpoint, &QosProfile::default())?;
         Ok(ZenohServer {
             queryable,
             pending: Mutex::new(HashMap::new()),

@@ -5,8 +5,7 @@ use std::marker::PhantomData;
 
 use futures::stream::{self, FusedStream, StreamExt};
 use ros2_client::{
-    CreateError, CreateResult, EntityKind, Gid, MessageInfo, QosProfile, ROSTime, ReadError,
-    ReadResult,
+    CreateResult, EntityKind, Gid, MessageInfo, QosProfile, ROSTime, ReadError, ReadResult,
 };
 use serde::de::DeserializeOwned;
 use zenoh::handlers::FifoChannelHandler;
@@ -14,8 +13,7 @@ use zenoh::pubsub::Subscriber;
 use zenoh::sample::Sample;
 use zenoh::Wait;
 
-use super::entity::{data_key, Attachment, Entity, EntityOwner};
-use super::type_hash::type_hash;
+use super::entity::{Attachment, Endpoint, Entity, EntityOwner};
 use crate::ros::graph::cdr::from_cdr;
 
 /// A reader of `M` messages on one topic.
@@ -32,19 +30,13 @@ impl<M: DeserializeOwned> ZenohSubscription<M> {
         topic: &ros2_client::zenoh::Topic,
         qos: Option<QosProfile>,
     ) -> CreateResult<Self> {
-        let hash = type_hash(topic.type_name()).map_err(|e| CreateError::BadParameter {
-            reason: e.to_string(),
-        })?;
-        let key = data_key(owner.domain(), topic.name(), topic.type_name(), "*");
-        let subscriber = owner.session().declare_subscriber(key).wait()?;
+        let endpoint = Endpoint::topic(topic)?;
+        let subscriber = owner
+            .session()
+            .declare_subscriber(owner.data_key(&endpoint, true))
+            .wait()?;
         let qos = qos.unwrap_or_else(|| topic.qos().clone());
-        let entity = owner.declare(
-            EntityKind::Subscription,
-            topic.name(),
-            topic.type_name(),
-            hash,
-            &qos,
-        )?;
+        let entity = owner.declare(EntityKind::Subscription, &endpoint, &qos)?;
         Ok(ZenohSubscription {
             subscriber,
             _entity: entity,
