@@ -34,8 +34,8 @@ pub enum Node {
     Zenoh(ZenohNode),
 }
 
-/// A node over Zenoh: ros2-client's, with the publishers and servers of its own that name
-/// their types' real hashes (zenoh/entity.rs).
+/// A node over Zenoh: ros2-client's, with endpoints of its own (publishers, subscriptions,
+/// clients, servers) that name their types' real hashes (zenoh/entity.rs).
 pub struct ZenohNode {
     pub node: ros2_client::zenoh::Node,
     pub owner: EntityOwner,

@@ -59,14 +59,6 @@ impl EntityOwner {
         &self.session
     }
 
-    pub fn domain(&self) -> u16 {
-        self.domain
-    }
-
-    pub fn node_name(&self) -> &NodeName {
-        &self.node_name
-    }
-
     /// Declares `endpoint`'s liveliness token; its gid is the token key's XXH3-128, as
     /// rmw_zenoh derives it.
     pub fn declare(
@@ -120,10 +112,7 @@ impl Endpoint {
         name: &Name,
         type_name: &ServiceTypeName,
     ) -> CreateResult<Self> {
-        Endpoint::new(
-            resolve(name, owner.node_name()),
-            dds_service_type(type_name),
-        )
+        Endpoint::new(resolve(name, &owner.node_name), dds_service_type(type_name))
     }
 
     fn new(name: String, dds_type: String) -> CreateResult<Self> {
