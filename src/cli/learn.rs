@@ -78,6 +78,12 @@ pub struct TrainArgs {
     /// true]
     #[arg(long, action = clap::ArgAction::Set)]
     pub state_dependent_std: Option<bool>,
+    /// The learned value also sees how many steps into its episode each state is (the time
+    /// limit ends every episode at 1000 steps), with --baseline value; the time limit then
+    /// ends an episode as any ending does, not bootstrapped [default: true for the discrete
+    /// lander with the value baseline, false otherwise]
+    #[arg(long, action = clap::ArgAction::Set)]
+    pub time_aware_critic: Option<bool>,
     #[arg(long, value_parser = float(&GAMMA), help = GAMMA.to_string())]
     pub gamma: Option<f64>,
     /// Passes over the batch, each in --minibatches gradient steps (off-policy reuse of the
@@ -138,7 +144,8 @@ pub struct TrainArgs {
     /// An episode the time limit (1000 steps) cut off is worth, past its last step, the
     /// learned value of where it was cut, as if the lander flew on (with --baseline value);
     /// false: nothing, as if the episode had ended there [default: true with the value
-    /// baseline, false otherwise]
+    /// baseline and a critic that does not know the time (--time-aware-critic false, the
+    /// continuous lander's), false otherwise]
     #[arg(long, action = clap::ArgAction::Set)]
     pub bootstrap_truncated: Option<bool>,
     /// Greedy evaluation on the validation seeds every this many updates, and after the
@@ -184,6 +191,10 @@ pub struct TrainArgs {
 impl TrainArgs {
     pub fn reinforce(&self) -> ReinforceConfig {
         let defaults = ReinforceConfig::defaults_for(ActorKind::for_continuous(self.continuous));
+        // The defaults that need the value baseline go with it.
+        let time_aware_critic = self
+            .time_aware_critic
+            .unwrap_or(defaults.time_aware_critic && self.baseline == Baseline::Value);
         ReinforceConfig {
             gamma: self.gamma.unwrap_or(defaults.gamma),
             learning_rate: self.lr.unwrap_or(defaults.learning_rate),
@@ -195,6 +206,7 @@ impl TrainArgs {
             state_dependent_std: self
                 .state_dependent_std
                 .unwrap_or(defaults.state_dependent_std),
+            time_aware_critic,
             epochs: self.epochs,
             minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,
@@ -212,10 +224,10 @@ impl TrainArgs {
                 None if self.baseline == Baseline::Value => defaults.gae_lambda,
                 None => None,
             },
-            // The default goes with the value baseline it needs, as λ's does.
+            // A critic that does not know the time bootstraps where the limit cut off.
             bootstrap_truncated: self
                 .bootstrap_truncated
-                .unwrap_or(defaults.bootstrap_truncated && self.baseline == Baseline::Value),
+                .unwrap_or(self.baseline == Baseline::Value && !time_aware_critic),
         }
     }
 

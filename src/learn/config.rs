@@ -17,6 +17,10 @@ pub enum ConfigError {
     GaeWithoutValue,
     #[error("bootstrap_truncated takes the learned value of where the time limit cut an episode off; it needs baseline value")]
     BootstrapWithoutValue,
+    #[error("time_aware_critic gives the learned value the time into the episode; it needs baseline value")]
+    TimeAwareWithoutValue,
+    #[error("a time-aware critic sees the time limit coming, and the limit ends an episode as any ending does; set bootstrap_truncated false")]
+    TimeAwareWithBootstrap,
 }
 
 /// The discrete lander's default; the continuous one's is 0.002 ([`ReinforceConfig::defaults_for`]).
@@ -157,6 +161,10 @@ pub struct ReinforceConfig {
     /// one learnable number per throttle).
     #[serde(default)]
     pub state_dependent_std: bool,
+    /// The critic also sees how many steps into its episode each state is; the time limit
+    /// then ends an episode as any ending does (no bootstrap).
+    #[serde(default)]
+    pub time_aware_critic: bool,
 }
 
 /// The policy whose probabilities PPO's clipped ratio is taken against.
@@ -256,10 +264,11 @@ impl Default for ReinforceConfig {
             clip_ratio: Some(0.2),
             clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
-            bootstrap_truncated: true,
+            bootstrap_truncated: false,
             bounded_mean: false,
             log_std_init: LOG_STD_INIT.default,
             state_dependent_std: false,
+            time_aware_critic: true,
         }
     }
 }
@@ -294,6 +303,8 @@ impl ReinforceConfig {
             c.gae_lambda = Some(0.98);
             c.bounded_mean = true;
             c.state_dependent_std = true;
+            c.time_aware_critic = false;
+            c.bootstrap_truncated = true;
         }
         c
     }
@@ -364,6 +375,14 @@ impl ReinforceConfig {
         }
         if self.bootstrap_truncated && self.baseline != Baseline::Value {
             return Err(ConfigError::BootstrapWithoutValue);
+        }
+        if self.time_aware_critic {
+            if self.baseline != Baseline::Value {
+                return Err(ConfigError::TimeAwareWithoutValue);
+            }
+            if self.bootstrap_truncated {
+                return Err(ConfigError::TimeAwareWithBootstrap);
+            }
         }
         ENTROPY_COEF.check(self.entropy_coef)?;
         ENTROPY_UNTIL.check(self.entropy_until)?;
@@ -481,12 +500,14 @@ mod tests {
             ReinforceConfig {
                 gae_lambda: Some(0.95),
                 baseline: Baseline::Mean,
+                time_aware_critic: false,
                 ..Default::default()
             },
             // Bootstrapping needs V(s) too.
             ReinforceConfig {
                 bootstrap_truncated: true,
                 baseline: Baseline::Mean,
+                time_aware_critic: false,
                 ..Default::default()
             },
             // Truncation of a loss the clip replaces would be silently ignored.
@@ -499,5 +520,33 @@ mod tests {
             assert!(c.validate().is_err(), "{c:?}");
         }
         assert!(ReinforceConfig::default().validate().is_ok());
+    }
+
+    /// A time-aware critic needs a critic, and ends truncated episodes where the limit cut
+    /// them: either mistake is a clear error before anything starts.
+    #[test]
+    fn a_time_aware_critic_needs_the_value_baseline_and_no_bootstrap() {
+        let aware = ReinforceConfig {
+            time_aware_critic: true,
+            bootstrap_truncated: false,
+            ..ReinforceConfig::default()
+        };
+        assert!(aware.validate().is_ok());
+        let bootstrapped = ReinforceConfig {
+            bootstrap_truncated: true,
+            ..aware.clone()
+        };
+        assert!(matches!(
+            bootstrapped.validate(),
+            Err(ConfigError::TimeAwareWithBootstrap)
+        ));
+        let mean = ReinforceConfig {
+            baseline: Baseline::Mean,
+            ..aware
+        };
+        assert!(matches!(
+            mean.validate(),
+            Err(ConfigError::TimeAwareWithoutValue)
+        ));
     }
 }

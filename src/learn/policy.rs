@@ -46,10 +46,10 @@ impl ActorKind {
     }
 }
 
-/// obs → 64 → 64 → `out` with tanh: layers `l0`, `l1`, `l2` under `vs`.
-fn mlp(vs: &nn::Path, out: i64) -> nn::Sequential {
+/// `input` → 64 → 64 → `out` with tanh: layers `l0`, `l1`, `l2` under `vs`.
+fn mlp(vs: &nn::Path, input: i64, out: i64) -> nn::Sequential {
     nn::seq()
-        .add(nn::linear(vs / "l0", OBS_DIM, HIDDEN, Default::default()))
+        .add(nn::linear(vs / "l0", input, HIDDEN, Default::default()))
         .add_fn(|x| x.tanh())
         .add(nn::linear(vs / "l1", HIDDEN, HIDDEN, Default::default()))
         .add_fn(|x| x.tanh())
@@ -103,7 +103,7 @@ impl Actor {
         let is_gaussian = kind == ActorKind::Gaussian;
         let state_std = is_gaussian && gaussian.state_std;
         let out = kind.out_dim() * if state_std { 2 } else { 1 };
-        let net = mlp(vs, out);
+        let net = mlp(vs, OBS_DIM, out);
         let log_std = (is_gaussian && !state_std).then(|| {
             vs.var(
                 "log_std",
@@ -280,23 +280,39 @@ fn gaussian_log_prob(mean: &Tensor, log_std: &Tensor, actions: &Tensor) -> Tenso
 }
 
 /// A state-value network for the learned baseline: obs → 64 → 64 → 1 with tanh, in units of
-/// [`VALUE_SCALE`] (returns are in the hundreds; the net learns them in hundreds).
-/// Tensor names: `critic.l0.weight` [64, 8] ... `critic.l2.bias` [1].
+/// [`VALUE_SCALE`] (returns are in the hundreds; the net learns them in hundreds). A
+/// time-aware critic also sees how far into its episode each state is (the steps flown over
+/// [`TIME_LIMIT`]): the time limit ends every episode at 1000 steps, and a value of the
+/// state alone cannot tell a lander with 900 steps left from one with 10.
+/// Tensor names: `critic.l0.weight` [64, 8] (time-aware: [64, 9]) ... `critic.l2.bias` [1].
 pub struct Critic {
     net: nn::Sequential,
+    time_aware: bool,
 }
 
 pub const VALUE_SCALE: f64 = 100.0;
+/// LunarLander-v3's time limit, in steps: a time-aware critic's unit of time.
+pub const TIME_LIMIT: f64 = 1000.0;
 
 impl Critic {
     /// Creates the critic's variables under `vs` (use `vs.root() / "critic"`).
-    pub fn new(vs: &nn::Path) -> Self {
-        Critic { net: mlp(vs, 1) }
+    pub fn new(vs: &nn::Path, time_aware: bool) -> Self {
+        Critic {
+            net: mlp(vs, OBS_DIM + i64::from(time_aware), 1),
+            time_aware,
+        }
     }
 
-    /// V(s) / VALUE_SCALE per observation, [N].
-    pub fn scaled_value(&self, obs: &Tensor) -> Tensor {
-        self.net.forward(obs).squeeze_dim(1)
+    /// V(s) / VALUE_SCALE per observation [N, 8], `elapsed` [N] the steps each was into its
+    /// episode (read by a time-aware critic only), [N].
+    pub fn scaled_value(&self, obs: &Tensor, elapsed: &Tensor) -> Tensor {
+        let value = if self.time_aware {
+            let input = Tensor::cat(&[obs, &(elapsed / TIME_LIMIT).unsqueeze(1)], 1);
+            self.net.forward(&input)
+        } else {
+            self.net.forward(obs)
+        };
+        value.squeeze_dim(1)
     }
 }
 
@@ -423,6 +439,27 @@ mod tests {
         let (greedy, lp) = g.greedy(&obs);
         assert!(lp.allclose(&g.log_prob(&obs, &greedy), 1e-6, 1e-6, false));
         assert!((lp.double_value(&[0]) as f32 - (-by_hand(&log_std[0..2]) + 1.0)).abs() < 1e-4);
+    }
+
+    /// A time-aware critic reads the steps into the episode (its first layer one input
+    /// wider); the critic of the state alone gives one state one value at any time.
+    #[test]
+    fn a_time_aware_critic_reads_the_time_into_the_episode() {
+        let vs = nn::VarStore::new(Device::Cpu);
+        let aware = Critic::new(&(vs.root() / "aware"), true);
+        let plain = Critic::new(&(vs.root() / "plain"), false);
+        let variables = vs.variables();
+        assert_eq!(
+            variables["aware.l0.weight"].size(),
+            vec![HIDDEN, OBS_DIM + 1]
+        );
+        assert_eq!(variables["plain.l0.weight"].size(), vec![HIDDEN, OBS_DIM]);
+        let obs = Tensor::from_slice(&[0.2f32; 16]).view([2, 8]);
+        let elapsed = Tensor::from_slice(&[10.0f32, 990.0]);
+        let values = |c: &Critic| Vec::<f32>::try_from(c.scaled_value(&obs, &elapsed)).unwrap();
+        let (aware, plain) = (values(&aware), values(&plain));
+        assert!((aware[0] - aware[1]).abs() > 1e-4, "{aware:?}");
+        assert!((plain[0] - plain[1]).abs() < 1e-6, "{plain:?}");
     }
 
     #[test]

@@ -89,8 +89,8 @@ impl Reinforce {
         tch::manual_seed(seed);
         let vs = nn::VarStore::new(Device::Cpu);
         let actor = Actor::with_head(&(vs.root() / "actor"), kind, config.gaussian_head());
-        let critic =
-            (config.baseline == Baseline::Value).then(|| Critic::new(&(vs.root() / "critic")));
+        let critic = (config.baseline == Baseline::Value)
+            .then(|| Critic::new(&(vs.root() / "critic"), config.time_aware_critic));
         let mut optimizer = Adam::new(&vs, config.learning_rate);
         optimizer.max_grad_norm = config.max_grad_norm;
         Reinforce {
@@ -180,7 +180,8 @@ impl Reinforce {
                 all.returns.shallow_clone(),
             ),
             Some(critic) => {
-                let baseline = tch::no_grad(|| critic.scaled_value(&all.obs) * VALUE_SCALE);
+                let baseline =
+                    tch::no_grad(|| critic.scaled_value(&all.obs, &all.elapsed) * VALUE_SCALE);
                 match self.config.gae_lambda {
                     None => (
                         normalized_advantages(&(&all.returns - &baseline)),
@@ -214,8 +215,12 @@ impl Reinforce {
                     Some(order) => t.index_select(0, &order.narrow(0, lo, hi - lo)),
                     None => t.shallow_clone(),
                 };
-                let (obs, actions, returns) =
-                    (pick(&all.obs), pick(&all.actions), pick(&value_targets));
+                let (obs, elapsed, actions, returns) = (
+                    pick(&all.obs),
+                    pick(&all.elapsed),
+                    pick(&all.actions),
+                    pick(&value_targets),
+                );
                 let (start, behaviour, adv) = (pick(&start), pick(&all.behaviour), pick(&adv));
                 let (log_prob, entropy) = if self.entropy_coef > 0.0 {
                     let (log_prob, entropy) = self.actor.log_prob_and_entropy(&obs, &actions);
@@ -269,7 +274,7 @@ impl Reinforce {
                     None => policy_loss,
                     Some(critic) => {
                         let target = &returns / VALUE_SCALE;
-                        let value_loss = (critic.scaled_value(&obs) - target).square();
+                        let value_loss = (critic.scaled_value(&obs, &elapsed) - target).square();
                         policy_loss + value_loss.mean(Kind::Float)
                     }
                 };
@@ -345,6 +350,51 @@ mod tests {
         let lp: Vec<f32> = Vec::try_from(learner.actor.log_prob(&obs, &acts)).unwrap();
         ep.log_probs = lp.iter().map(|l| l + shift.ln()).collect();
         ep
+    }
+
+    /// The bug the time-aware critic fixes: a lander sitting on the pad with an engine
+    /// firing until the time limit was valued, from its state alone, as one about to come
+    /// to rest and land (the state is the same; only the time left differs), so the update
+    /// saw little wrong with firing there, and on some seeds the policy never stopped
+    /// (docs/benchmarks.md, "A critic that knows the time"). Two episodes through one state:
+    /// early, 30 steps before a landing's +100; late, 30 steps before the time limit cuts
+    /// the episode off with nothing. The time-aware critic learns them apart.
+    #[test]
+    fn a_time_aware_critic_tells_a_landing_ahead_from_the_time_limit_ahead() {
+        let (flying, sitting) = ([0.5f32; 8], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);
+        let through_the_pad = |before: usize, last_reward: f32, truncated: bool| {
+            let mut ep = episode(ActorKind::Categorical, vec![0.0; before + 30]);
+            ep.observations = [vec![flying; before], vec![sitting; 30]].concat();
+            *ep.rewards.last_mut().unwrap() = last_reward;
+            ep.cut_at = truncated.then_some(sitting);
+            ep
+        };
+        let config = ReinforceConfig {
+            baseline: Baseline::Value,
+            time_aware_critic: true,
+            bootstrap_truncated: false,
+            minibatches: 1,
+            ..ReinforceConfig::default()
+        };
+        config.validate().unwrap();
+        let mut l = Reinforce::new(ActorKind::Categorical, config, 3);
+        for _ in 0..40 {
+            let batch = [
+                acted_by(&l, through_the_pad(10, 100.0, false), 1.0),
+                acted_by(&l, through_the_pad(970, 0.0, true), 1.0),
+            ];
+            l.update(&batch).unwrap();
+        }
+        let obs = Tensor::from_slice(&[sitting, sitting].concat()).view([2, 8]);
+        let value = l
+            .critic
+            .as_ref()
+            .unwrap()
+            .scaled_value(&obs, &Tensor::from_slice(&[25.0f32, 985.0]))
+            * VALUE_SCALE;
+        let value = Vec::<f32>::try_from(value).unwrap();
+        // Targets: 100 γ^(39 − t) ≈ 86 early, 0 late.
+        assert!(value[0] - value[1] > 40.0, "{value:?}");
     }
 
     #[test]
@@ -582,7 +632,9 @@ mod tests {
         );
         let obs = Tensor::from_slice(&[0.1f32; 8]).view([1, 8]);
         let critic = l.critic.as_ref().unwrap();
-        let before = critic.scaled_value(&obs).double_value(&[0]);
+        let before = critic
+            .scaled_value(&obs, &Tensor::from_slice(&[0.0f32]))
+            .double_value(&[0]);
         for i in 0..3 {
             let ep = acted_by(&l, episode(kind, vec![50.0, 50.0, 50.0]), 1.0);
             let stats = l.update(&[ep]).unwrap();
@@ -593,7 +645,7 @@ mod tests {
             .critic
             .as_ref()
             .unwrap()
-            .scaled_value(&obs)
+            .scaled_value(&obs, &Tensor::from_slice(&[0.0f32]))
             .double_value(&[0]);
         assert!(
             after > before,

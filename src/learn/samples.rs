@@ -29,6 +29,8 @@ pub enum BatchError {
 /// A set of episodes as tensors.
 pub struct Samples {
     pub obs: Tensor,
+    /// How many steps into its episode each observation was, [N] floats.
+    pub elapsed: Tensor,
     pub actions: Tensor,
     pub returns: Tensor,
     /// log π_b(a|s) of the policy that acted.
@@ -50,6 +52,7 @@ pub fn stack(
     tails: Vec<f32>,
 ) -> Result<Samples, BatchError> {
     let mut obs = Vec::new();
+    let mut elapsed = Vec::new();
     let mut returns = Vec::new();
     let mut discrete = Vec::new();
     let mut continuous = Vec::new();
@@ -83,6 +86,7 @@ pub fn stack(
             }
         }
         obs.extend(ep.observations.iter().flatten().copied());
+        elapsed.extend((0..ep.len()).map(|t| t as f32));
         returns.extend(reward_to_go(&ep.rewards, gamma, tail));
         rewards.extend_from_slice(&ep.rewards);
         lengths.push(ep.len());
@@ -93,6 +97,7 @@ pub fn stack(
     }
     Ok(Samples {
         obs: Tensor::from_slice(&obs).view([steps, OBS_DIM]),
+        elapsed: Tensor::from_slice(&elapsed),
         actions: match kind {
             ActorKind::Categorical => Tensor::from_slice(&discrete),
             ActorKind::Gaussian => Tensor::from_slice(&continuous).view([steps, 2]),
@@ -123,7 +128,9 @@ pub fn tails(episodes: &[&Episode], critic: Option<&Critic>) -> Vec<f32> {
     }
     let obs: Vec<f32> = cut.iter().flat_map(|(_, o)| *o).collect();
     let obs = Tensor::from_slice(&obs).view([cut.len() as i64, OBS_DIM]);
-    let values = tch::no_grad(|| critic.scaled_value(&obs) * VALUE_SCALE);
+    let elapsed: Vec<f32> = cut.iter().map(|(i, _)| episodes[*i].len() as f32).collect();
+    let elapsed = Tensor::from_slice(&elapsed);
+    let values = tch::no_grad(|| critic.scaled_value(&obs, &elapsed) * VALUE_SCALE);
     let values = Vec::<f32>::try_from(values.flatten(0, -1)).expect("float values");
     for ((i, _), v) in cut.iter().zip(values) {
         tails[*i] = v;
@@ -154,14 +161,17 @@ mod tests {
         cut.cut_at = Some([0.3; 8]);
         let ended = two_steps();
         let vs = tch::nn::VarStore::new(tch::Device::Cpu);
-        let critic = Critic::new(&(vs.root() / "critic"));
+        let critic = Critic::new(&(vs.root() / "critic"), false);
         let obs = Tensor::from_slice(&[0.3f32; 8]).view([1, OBS_DIM]);
-        let v = (critic.scaled_value(&obs) * VALUE_SCALE).double_value(&[0]) as f32;
+        let v = (critic.scaled_value(&obs, &Tensor::from_slice(&[2.0f32])) * VALUE_SCALE)
+            .double_value(&[0]) as f32;
         let returns = |bootstrapping: bool| {
             let episodes = [&cut, &ended];
             let on = bootstrapping.then_some(&critic);
             let tails = tails(&episodes, on);
             let s = stack(&episodes, ActorKind::Categorical, 0.99, tails).unwrap();
+            let elapsed = Vec::<f32>::try_from(s.elapsed).unwrap();
+            assert_eq!(elapsed, vec![0.0, 1.0, 0.0, 1.0], "steps into each episode");
             (Vec::<f32>::try_from(s.returns).unwrap(), s.tails, v)
         };
         let (plain, tails, _) = returns(false);

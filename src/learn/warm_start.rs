@@ -119,7 +119,10 @@ mod tests {
         for kind in [ActorKind::Categorical, ActorKind::Gaussian] {
             let source = Reinforce::new(kind, ReinforceConfig::default(), 1);
             let mut target = Reinforce::new(kind, ReinforceConfig::default(), 2);
-            let critic_before = target.critic.as_ref().unwrap().scaled_value(&obs);
+            let critic_before = target.critic.as_ref().unwrap().scaled_value(
+                &obs,
+                &Tensor::zeros([1], (tch::Kind::Float, tch::Device::Cpu)),
+            );
             target.init_actor_from(&source, 1.0).unwrap();
             let same = |a: &Tensor, b: &Tensor| (a - b).abs().max().double_value(&[]) == 0.0;
             assert!(same(&target.actor.head(&obs), &source.actor.head(&obs)));
@@ -127,7 +130,10 @@ mod tests {
                 &target.actor.entropy(&obs),
                 &source.actor.entropy(&obs)
             ));
-            let critic_after = target.critic.as_ref().unwrap().scaled_value(&obs);
+            let critic_after = target.critic.as_ref().unwrap().scaled_value(
+                &obs,
+                &Tensor::zeros([1], (tch::Kind::Float, tch::Device::Cpu)),
+            );
             assert!(same(&critic_before, &critic_after));
         }
     }
