@@ -227,16 +227,13 @@ mod tests {
             gaussian.bounded_mean && gaussian.state_dependent_std && gaussian.bootstrap_truncated
         );
         assert!(!gaussian.time_aware_critic);
-        // The discrete lander's critic knows the time, and so does not bootstrap; the mean
-        // baseline has no critic, and a time-aware continuous critic does not bootstrap.
-        let discrete = ReinforceConfig::default();
-        assert!(discrete.time_aware_critic && !discrete.bootstrap_truncated);
-        let c = learn(&["--baseline", "mean"]);
-        assert!(!c.time_aware_critic && !c.bootstrap_truncated && c.validate().is_ok());
+        // A critic that knows the time does not bootstrap; the mean baseline has none.
+        let c = learn(&["--time-aware-critic", "true"]);
+        assert!(c.time_aware_critic && !c.bootstrap_truncated && c.validate().is_ok());
         let c = learn(&["--continuous", "--time-aware-critic", "true"]);
         assert!(c.time_aware_critic && !c.bootstrap_truncated && c.validate().is_ok());
-        let c = learn(&["--time-aware-critic", "false"]);
-        assert!(!c.time_aware_critic && c.bootstrap_truncated && c.validate().is_ok());
+        let c = learn(&["--baseline", "mean"]);
+        assert!(!c.time_aware_critic && !c.bootstrap_truncated && c.validate().is_ok());
         let c = learn(&[
             "--continuous",
             "--gamma",

@@ -80,10 +80,9 @@ pub struct TrainArgs {
     pub state_dependent_std: Option<bool>,
     /// The learned value also sees how many steps into its episode each state is (the time
     /// limit ends every episode at 1000 steps), with --baseline value; the time limit then
-    /// ends an episode as any ending does, not bootstrapped [default: true for the discrete
-    /// lander with the value baseline, false otherwise]
-    #[arg(long, action = clap::ArgAction::Set)]
-    pub time_aware_critic: Option<bool>,
+    /// ends an episode as any ending does, not bootstrapped
+    #[arg(long, action = clap::ArgAction::Set, default_value_t = ReinforceConfig::default().time_aware_critic)]
+    pub time_aware_critic: bool,
     #[arg(long, value_parser = float(&GAMMA), help = GAMMA.to_string())]
     pub gamma: Option<f64>,
     /// Passes over the batch, each in --minibatches gradient steps (off-policy reuse of the
@@ -144,8 +143,7 @@ pub struct TrainArgs {
     /// An episode the time limit (1000 steps) cut off is worth, past its last step, the
     /// learned value of where it was cut, as if the lander flew on (with --baseline value);
     /// false: nothing, as if the episode had ended there [default: true with the value
-    /// baseline and a critic that does not know the time (--time-aware-critic false, the
-    /// continuous lander's), false otherwise]
+    /// baseline and a critic that does not know the time, false otherwise]
     #[arg(long, action = clap::ArgAction::Set)]
     pub bootstrap_truncated: Option<bool>,
     /// Greedy evaluation on the validation seeds every this many updates, and after the
@@ -191,10 +189,6 @@ pub struct TrainArgs {
 impl TrainArgs {
     pub fn reinforce(&self) -> ReinforceConfig {
         let defaults = ReinforceConfig::defaults_for(ActorKind::for_continuous(self.continuous));
-        // The defaults that need the value baseline go with it.
-        let time_aware_critic = self
-            .time_aware_critic
-            .unwrap_or(defaults.time_aware_critic && self.baseline == Baseline::Value);
         ReinforceConfig {
             gamma: self.gamma.unwrap_or(defaults.gamma),
             learning_rate: self.lr.unwrap_or(defaults.learning_rate),
@@ -206,7 +200,7 @@ impl TrainArgs {
             state_dependent_std: self
                 .state_dependent_std
                 .unwrap_or(defaults.state_dependent_std),
-            time_aware_critic,
+            time_aware_critic: self.time_aware_critic,
             epochs: self.epochs,
             minibatches: self.minibatches,
             reuse_batches: self.reuse_batches,
@@ -227,7 +221,7 @@ impl TrainArgs {
             // A critic that does not know the time bootstraps where the limit cut off.
             bootstrap_truncated: self
                 .bootstrap_truncated
-                .unwrap_or(self.baseline == Baseline::Value && !time_aware_critic),
+                .unwrap_or(self.baseline == Baseline::Value && !self.time_aware_critic),
         }
     }
 

@@ -421,6 +421,35 @@ mod tests {
         );
     }
 
+    /// A time-aware critic comes back time-aware (its first layer reads the time: a
+    /// critic of the state alone would not load its tensors), and values as it did; an
+    /// older checkpoint, without the field, loads the critic of the state alone.
+    #[test]
+    fn a_time_aware_critic_survives_a_round_trip() {
+        let tmp = tempfile::tempdir().unwrap();
+        let config = ReinforceConfig {
+            time_aware_critic: true,
+            bootstrap_truncated: false,
+            ..ReinforceConfig::default()
+        };
+        let learner = Reinforce::new(ActorKind::Categorical, config, 5);
+        save(&learner, 5, &Progress::default(), &tmp.path().join("t")).unwrap();
+        let (loaded, sidecar) = load(&tmp.path().join("t.safetensors")).unwrap();
+        assert!(sidecar.config.time_aware_critic);
+        assert_eq!(
+            sidecar.tensors["critic.l0.weight"],
+            vec![HIDDEN, OBS_DIM + 1]
+        );
+        let obs = Tensor::from_slice(&[0.3f32; 16]).view([2, 8]);
+        let elapsed = Tensor::from_slice(&[3.0f32, 700.0]);
+        let value = |l: &Reinforce| l.critic.as_ref().unwrap().scaled_value(&obs, &elapsed);
+        assert!(value(&learner).allclose(&value(&loaded), 0.0, 0.0, false));
+        let mut older = serde_json::to_value(&sidecar.config).unwrap();
+        older.as_object_mut().unwrap().remove("time_aware_critic");
+        let older: ReinforceConfig = serde_json::from_value(older).unwrap();
+        assert!(!older.time_aware_critic);
+    }
+
     /// The actor's tensors and Adam's moments, as `save` writes them.
     fn named(learner: &Reinforce) -> Vec<(String, Tensor)> {
         let mut named: Vec<(String, Tensor)> = learner.vs.variables().into_iter().collect();

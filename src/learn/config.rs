@@ -162,7 +162,8 @@ pub struct ReinforceConfig {
     #[serde(default)]
     pub state_dependent_std: bool,
     /// The critic also sees how many steps into its episode each state is; the time limit
-    /// then ends an episode as any ending does (no bootstrap).
+    /// then ends an episode as any ending does (no bootstrap). Measured, not the default:
+    /// over the topics it passed seeds 0..15 and lost three of 16..31 (docs/benchmarks.md).
     #[serde(default)]
     pub time_aware_critic: bool,
 }
@@ -264,11 +265,11 @@ impl Default for ReinforceConfig {
             clip_ratio: Some(0.2),
             clip_around: ClipAround::UpdateStart,
             gae_lambda: None,
-            bootstrap_truncated: false,
+            bootstrap_truncated: true,
             bounded_mean: false,
             log_std_init: LOG_STD_INIT.default,
             state_dependent_std: false,
-            time_aware_critic: true,
+            time_aware_critic: false,
         }
     }
 }
@@ -303,8 +304,6 @@ impl ReinforceConfig {
             c.gae_lambda = Some(0.98);
             c.bounded_mean = true;
             c.state_dependent_std = true;
-            c.time_aware_critic = false;
-            c.bootstrap_truncated = true;
         }
         c
     }
@@ -500,14 +499,12 @@ mod tests {
             ReinforceConfig {
                 gae_lambda: Some(0.95),
                 baseline: Baseline::Mean,
-                time_aware_critic: false,
                 ..Default::default()
             },
             // Bootstrapping needs V(s) too.
             ReinforceConfig {
                 bootstrap_truncated: true,
                 baseline: Baseline::Mean,
-                time_aware_critic: false,
                 ..Default::default()
             },
             // Truncation of a loss the clip replaces would be silently ignored.

@@ -352,13 +352,13 @@ mod tests {
         ep
     }
 
-    /// The bug the time-aware critic fixes: a lander sitting on the pad with an engine
-    /// firing until the time limit was valued, from its state alone, as one about to come
-    /// to rest and land (the state is the same; only the time left differs), so the update
-    /// saw little wrong with firing there, and on some seeds the policy never stopped
-    /// (docs/benchmarks.md, "A critic that knows the time"). Two episodes through one state:
-    /// early, 30 steps before a landing's +100; late, 30 steps before the time limit cuts
-    /// the episode off with nothing. The time-aware critic learns them apart.
+    /// What the time-aware critic is for: a lander sitting on the pad with an engine firing
+    /// until the time limit is valued, from its state alone, as one about to come to rest
+    /// and land (the state is the same; only the time left differs), and the failing seeds'
+    /// policies sat and fired so (docs/benchmarks.md, "A critic that knows the time"). Two
+    /// episodes through one state: early, 30 steps before a landing's +100; late, 30 steps
+    /// before the time limit cuts the episode off with nothing. The time-aware critic,
+    /// given the steps into each episode by the update, learns them apart.
     #[test]
     fn a_time_aware_critic_tells_a_landing_ahead_from_the_time_limit_ahead() {
         let (flying, sitting) = ([0.5f32; 8], [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0]);

@@ -65,7 +65,6 @@ fn clone_learner(kind: ActorKind, seed: i64) -> Reinforce {
     let config = ReinforceConfig {
         baseline: Baseline::Mean,
         bootstrap_truncated: false,
-        time_aware_critic: false,
         gae_lambda: None,
         ..ReinforceConfig::defaults_for(kind)
     };
