@@ -227,6 +227,10 @@ mod tests {
             gaussian.bounded_mean && gaussian.state_dependent_std && gaussian.bootstrap_truncated
         );
         assert!(!gaussian.time_aware_critic);
+        // The discrete lander's advantages are GAE's at PPO's λ; without the value baseline,
+        // which GAE needs, none.
+        assert_eq!(learn(&[]).gae_lambda, Some(0.95));
+        assert_eq!(learn(&["--baseline", "mean"]).gae_lambda, None);
         // A critic that knows the time does not bootstrap; the mean baseline has none.
         let c = learn(&["--time-aware-critic", "true"]);
         assert!(c.time_aware_critic && !c.bootstrap_truncated && c.validate().is_ok());

@@ -128,8 +128,8 @@ pub struct TrainArgs {
           default_value = ReinforceConfig::default().clip_around.flag_name())]
     pub clip_around: ClipAround,
     /// Generalised advantage estimation's λ, in [0, 1], with --baseline value (none: the
-    /// reward-to-go minus V; the default for the discrete lander, 0.98 for the continuous
-    /// one with the value baseline).
+    /// reward-to-go minus V). Default with the value baseline: 0.95 for the discrete
+    /// lander, 0.98 for the continuous one.
     #[arg(long, value_parser = limit(&GAE_LAMBDA))]
     pub gae_lambda: Option<Limit>,
     #[arg(long, default_value_t = ReinforceConfig::default().entropy_until,

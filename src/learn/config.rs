@@ -90,7 +90,7 @@ pub const CLIP_RATIO: FloatSpec = FloatSpec {
 };
 pub const GAE_LAMBDA: FloatSpec = FloatSpec {
     name: "gae_lambda",
-    description: "Generalised advantage estimation's λ with the value baseline (default: none, the reward-to-go, for the discrete lander; 0.98 for the continuous)",
+    description: "Generalised advantage estimation's λ with the value baseline (none: the reward-to-go minus V; default 0.95 for the discrete lander, 0.98 for the continuous)",
     default: f64::INFINITY,
     range: Range::Within(0.0, 1.0),
 };
@@ -142,7 +142,9 @@ pub struct ReinforceConfig {
     /// The policy the clip keeps each gradient step near.
     #[serde(default = "before_options::clip_around")]
     pub clip_around: ClipAround,
-    /// GAE's λ for the value baseline's advantages (None: reward-to-go minus V).
+    /// GAE's λ for the value baseline's advantages (None: reward-to-go minus V). The
+    /// discrete lander's 0.95 (PPO's usual) weighs each action by what followed it soon:
+    /// over the topics 32 of 32 seeds passed against 31 with the reward-to-go.
     #[serde(default)]
     pub gae_lambda: Option<f64>,
     /// An episode the time limit cut off is worth, past its last step, the learned value
@@ -264,7 +266,7 @@ impl Default for ReinforceConfig {
             entropy_until: ENTROPY_UNTIL.default,
             clip_ratio: Some(0.2),
             clip_around: ClipAround::UpdateStart,
-            gae_lambda: None,
+            gae_lambda: Some(0.95),
             bootstrap_truncated: true,
             bounded_mean: false,
             log_std_init: LOG_STD_INIT.default,
@@ -539,6 +541,7 @@ mod tests {
         ));
         let mean = ReinforceConfig {
             baseline: Baseline::Mean,
+            gae_lambda: None,
             ..aware
         };
         assert!(matches!(
